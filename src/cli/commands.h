@@ -1,0 +1,19 @@
+// One function per subcommand, each in its own file. They return the process exit code and throw
+// UsageError for user errors.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace meshreel::cli {
+
+using Argv = std::vector<std::string>;
+
+int cmd_info(const Argv& args);
+int cmd_convert(const Argv& args);
+int cmd_demo(const Argv& args);
+
+// The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
+std::string sample_data_dir();
+
+}  // namespace meshreel::cli

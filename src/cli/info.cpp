@@ -1,0 +1,52 @@
+#include <cstdio>
+
+#include "args.h"
+#include "commands.h"
+#include "meshreel/io/mesh_io.h"
+#include "meshreel/io/mesh_report.h"
+
+namespace meshreel::cli {
+
+namespace {
+
+constexpr const char* kHelp = R"(usage: meshreel info FILE... [--units mm|cm|m] [--json]
+
+Prints for each file its kind, vertex, face and UV counts, whether it has normals and colours, its bounding
+box and size in the file's unit (guessed from the size unless --units says it) and in millimetres.
+  --units U   the files' unit instead of the guess
+  --json      one JSON object per line instead of text
+Exit code 1 if any file cannot be read (the others are still reported).
+)";
+
+}  // namespace
+
+int cmd_info(const Argv& argv) {
+  Args args(argv, {"units"}, {"help", "json"});
+  if (args.flag("help")) {
+    std::fputs(kHelp, stdout);
+    return 0;
+  }
+  if (args.positional().empty()) throw UsageError("needs at least one FILE (see --help)");
+  ReadMeshParams params;
+  if (auto u = args.get("units")) {
+    params.units = parse_unit(*u);
+    if (!params.units) throw UsageError("--units must be mm, cm or m, got '" + *u + "'");
+  }
+  int rc = 0;
+  for (const std::string& path : args.positional()) {
+    auto imported = read_mesh(path, params);
+    if (!imported) {
+      std::fprintf(stderr, "meshreel info: %s\n", imported.error().message.c_str());
+      rc = 1;
+      continue;
+    }
+    if (args.flag("json")) {
+      std::printf("%s\n", describe_import_json(path, *imported).c_str());
+    } else {
+      std::printf("%s\n%s", path.c_str(), describe_import(*imported).c_str());
+    }
+  }
+  return rc;
+}
+
+}  // namespace meshreel::cli

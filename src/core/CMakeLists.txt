@@ -1,0 +1,9 @@
+# meshreel_core: geometry, I/O, registration, compression. Eigen and small libraries only: never GL, GLFW,
+# ImGui or OpenNI (docs/architecture.md).
+file(GLOB_RECURSE MESHREEL_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(meshreel_core STATIC ${MESHREEL_CORE_SOURCES})
+target_include_directories(meshreel_core PUBLIC ${MESHREEL_SOURCE_DIR}/include)
+target_include_directories(meshreel_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(meshreel_core
+  PUBLIC Eigen3::Eigen Threads::Threads
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv)

@@ -1,0 +1,79 @@
+#include "meshreel/io/mesh_io.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include "meshreel/io/gltf.h"
+#include "meshreel/io/obj.h"
+#include "meshreel/io/ply.h"
+
+namespace meshreel {
+
+MeshFormat format_from_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".obj") return MeshFormat::Obj;
+  if (ext == ".ply") return MeshFormat::Ply;
+  if (ext == ".gltf" || ext == ".glb") return MeshFormat::Gltf;
+  return MeshFormat::Unknown;
+}
+
+const char* format_name(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::Obj: return "OBJ";
+    case MeshFormat::Ply: return "PLY";
+    case MeshFormat::Gltf: return "glTF";
+    case MeshFormat::Unknown: break;
+  }
+  return "unknown";
+}
+
+Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& params) {
+  ImportedMesh out;
+  out.format = format_from_path(path);
+  Expected<Mesh> mesh = Error{""};
+  switch (out.format) {
+    case MeshFormat::Obj: mesh = read_obj(path); break;
+    case MeshFormat::Ply: mesh = read_ply(path); break;
+    case MeshFormat::Gltf: mesh = read_gltf(path); break;
+    case MeshFormat::Unknown:
+      return Error{path + ": unknown file type (expected .obj, .ply, .gltf or .glb)"};
+  }
+  if (!mesh) return mesh.error();
+  out.mesh = std::move(mesh).value();
+  const std::string problem = validate_mesh(out.mesh);
+  if (!problem.empty()) return Error{path + ": " + problem};
+  out.guess = guess_unit(bounding_box(out.mesh.V).largest_extent());
+  out.unit_was_guessed = !params.units.has_value();
+  out.file_unit = params.units.value_or(out.guess.unit);
+  const double s = mm_per_unit(out.file_unit);
+  if (s != 1.0) scale_mesh(out.mesh, s);
+  return out;
+}
+
+Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshParams& params) {
+  const MeshFormat format = format_from_path(path);
+  if (format != MeshFormat::Obj && format != MeshFormat::Ply) {
+    return Error{path + ": can only write .obj or .ply here"};
+  }
+  const double s = 1.0 / mm_per_unit(params.units);
+  const Mesh* to_write = &mesh;
+  Mesh scaled;
+  if (s != 1.0) {
+    scaled = mesh;
+    scale_mesh(scaled, s);
+    to_write = &scaled;
+  }
+  if (format == MeshFormat::Obj) {
+    ObjWriteParams p;
+    if (!mesh.material.texture_path.empty()) {
+      p.mtl_name = std::filesystem::path(path).stem().string() + ".mtl";
+    }
+    return write_obj(path, *to_write, p);
+  }
+  PlyWriteParams p;
+  p.format = params.ply_ascii ? PlyFormat::Ascii : PlyFormat::BinaryLittleEndian;
+  return write_ply(path, *to_write, p);
+}
+
+}  // namespace meshreel

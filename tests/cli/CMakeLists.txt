@@ -1,0 +1,15 @@
+file(GLOB MESHREEL_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(MESHREEL_CLI_TEST_SOURCES)
+  add_executable(meshreel_cli_tests ${MESHREEL_CLI_TEST_SOURCES})
+  target_link_libraries(meshreel_cli_tests PRIVATE meshreel_core GTest::gtest_main)
+  target_compile_definitions(meshreel_cli_tests PRIVATE
+    MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>"
+    MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}"
+    MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}")
+  add_dependencies(meshreel_cli_tests meshreel)
+  set(_labels cli)
+  if(MESHREEL_SANITIZE)
+    list(APPEND _labels sanitize)
+  endif()
+  gtest_discover_tests(meshreel_cli_tests PROPERTIES LABELS "${_labels}" DISCOVERY_TIMEOUT 60)
+endif()
