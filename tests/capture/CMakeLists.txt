@@ -1,0 +1,5 @@
+file(GLOB MESHREEL_CAPTURE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(meshreel_capture_tests ${MESHREEL_CAPTURE_TEST_SOURCES})
+target_link_libraries(meshreel_capture_tests PRIVATE meshreel_capture GTest::gtest_main)
+target_compile_definitions(meshreel_capture_tests PRIVATE MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}")
+gtest_discover_tests(meshreel_capture_tests PROPERTIES LABELS "capture" DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,154 @@
+// Runs the real `meshreel` executable: exit codes, messages and outputs as a user sees them.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "meshreel/io/mesh_io.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout and stderr together
+};
+
+RunResult run(const std::string& args) {
+  RunResult r;
+  const std::string cmd = std::string(MESHREEL_CLI_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("meshreel_cli_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+const std::string kSample = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
+
+int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST(Cli, HelpAndUnknownCommand) {
+  EXPECT_EQ(run("--help").exit_code, 0);
+  for (const char* cmd : {"info", "convert", "demo"}) {
+    const RunResult r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << cmd;
+    EXPECT_NE(r.out.find("usage: meshreel " + std::string(cmd)), std::string::npos) << r.out;
+  }
+  const RunResult bad = run("frobnicate");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.out.find("unknown command"), std::string::npos);
+  EXPECT_EQ(count_lines(bad.out), 1) << bad.out;
+}
+
+TEST(Cli, UserErrorsAreOneLineAndExitOne) {
+  const fs::path d = temp_dir("errors");
+  const RunResult missing = run("info " + (d / "nope.obj").string());
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.out.find("nope.obj"), std::string::npos);
+  EXPECT_EQ(count_lines(missing.out), 1) << missing.out;
+
+  const RunResult bad_unit = run("info " + kSample + " --units furlong");
+  EXPECT_EQ(bad_unit.exit_code, 1);
+  EXPECT_NE(bad_unit.out.find("--units"), std::string::npos);
+
+  const RunResult bad_opt = run("convert a.obj b.ply --frobnicate");
+  EXPECT_EQ(bad_opt.exit_code, 1);
+  EXPECT_NE(bad_opt.out.find("--frobnicate"), std::string::npos);
+
+  std::ofstream(d / "broken.obj") << "v 1 2 3\nv 1 2\n";
+  const RunResult broken = run("convert " + (d / "broken.obj").string() + " " + (d / "out.ply").string());
+  EXPECT_EQ(broken.exit_code, 1);
+  EXPECT_NE(broken.out.find("broken.obj:2"), std::string::npos) << broken.out;
+  EXPECT_FALSE(fs::exists(d / "out.ply"));
+}
+
+TEST(Cli, InfoReportsTheSample) {
+  const RunResult r = run("info " + kSample);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("vertices    26719"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("26384 polygons"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("UVs         28911"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("unit        cm (guessed"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("mm)"), std::string::npos) << r.out;
+
+  const RunResult j = run("info --json --units mm " + kSample);
+  ASSERT_EQ(j.exit_code, 0) << j.out;
+  EXPECT_NE(j.out.find("\"unit\":\"mm\""), std::string::npos) << j.out;
+  EXPECT_NE(j.out.find("\"unit_guessed\":false"), std::string::npos) << j.out;
+}
+
+TEST(Cli, InfoGoesOnAfterABadFile) {
+  const fs::path d = temp_dir("partial");
+  std::ofstream(d / "empty.ply") << "";
+  const RunResult r = run("info " + (d / "empty.ply").string() + " " + kSample);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.out.find("empty.ply"), std::string::npos);
+  EXPECT_NE(r.out.find("vertices    26719"), std::string::npos) << r.out;
+}
+
+TEST(Cli, ConvertKeepsTheInputUnitUnlessAsked) {
+  const fs::path d = temp_dir("convert");
+  const fs::path ply = d / "face.ply", obj = d / "face.obj", mm = d / "face_mm.ply";
+  ASSERT_EQ(run("convert " + kSample + " " + ply.string()).exit_code, 0);
+  ASSERT_EQ(run("convert " + ply.string() + " " + obj.string()).exit_code, 0);
+  ASSERT_EQ(run("convert " + kSample + " " + mm.string() + " --out-units mm").exit_code, 0);
+
+  meshreel::ReadMeshParams as_cm;
+  as_cm.units = meshreel::Unit::Centimetre;
+  auto original = meshreel::read_mesh(kSample, as_cm);
+  auto via_ply = meshreel::read_mesh(ply.string(), as_cm);
+  auto via_obj = meshreel::read_mesh(obj.string(), as_cm);
+  meshreel::ReadMeshParams as_mm;
+  as_mm.units = meshreel::Unit::Millimetre;
+  auto in_mm = meshreel::read_mesh(mm.string(), as_mm);
+  ASSERT_TRUE(original && via_ply && via_obj && in_mm);
+  ASSERT_EQ(via_ply->mesh.V.rows(), original->mesh.V.rows());
+  ASSERT_EQ(via_obj->mesh.V.rows(), original->mesh.V.rows());
+  EXPECT_EQ(via_ply->mesh.F, original->mesh.F);
+  // A round trip in the file's own unit must not rescale: same numbers to float precision.
+  EXPECT_LT((via_ply->mesh.V - original->mesh.V).cwiseAbs().maxCoeff(), 1e-3f);
+  EXPECT_LT((via_obj->mesh.V - original->mesh.V).cwiseAbs().maxCoeff(), 1e-3f);
+  // --out-units mm writes ten times the centimetre numbers.
+  EXPECT_LT((in_mm->mesh.V - original->mesh.V).cwiseAbs().maxCoeff(), 1e-3f);
+  auto raw_mm = meshreel::read_mesh(mm.string(), as_cm);
+  ASSERT_TRUE(raw_mm);
+  EXPECT_NEAR(raw_mm->mesh.V(0, 0), 10.0f * original->mesh.V(0, 0), 1e-2f);
+}
+
+TEST(Cli, ConvertNeverDestroysAnExistingFileOnFailure) {
+  const fs::path d = temp_dir("keep");
+  const fs::path target = d / "precious.ply";
+  std::ofstream(target) << "precious";
+  std::ofstream(d / "bad.obj") << "f 1 2 3\n";
+  EXPECT_EQ(run("convert " + (d / "bad.obj").string() + " " + target.string()).exit_code, 1);
+  std::ifstream in(target);
+  std::string content((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(content, "precious");
+}
+
+TEST(Cli, DemoRunsOnTheBundledSample) {
+  const fs::path d = temp_dir("demo");
+  const RunResult r = run("demo --out " + d.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("read back identical"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d / "ict_neutral.ply"));
+  // Not a terminal here: no progress bar control characters in the output.
+  EXPECT_EQ(r.out.find('\r'), std::string::npos);
+}
