@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "meshreel/mesh.h"
+#include "meshreel/progress.h"
 #include "meshreel/status.h"
 #include "meshreel/units.h"
 
@@ -19,6 +20,7 @@ const char* format_name(MeshFormat format);
 
 struct ReadMeshParams {
   std::optional<Unit> units;  // the file's unit; guessed from the bounding box when empty
+  ProgressFn progress;        // reading progress; returning false cancels the read (an Error results)
 };
 
 struct ImportedMesh {

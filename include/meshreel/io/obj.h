@@ -5,12 +5,14 @@
 #include <string>
 
 #include "meshreel/mesh.h"
+#include "meshreel/progress.h"
 #include "meshreel/status.h"
 
 namespace meshreel {
 
 struct ObjReadParams {
   bool read_material = true;  // parse the .mtl named by mtllib for map_Kd and Kd
+  ProgressFn progress;        // fraction of the file parsed; returning false cancels (an Error results)
 };
 
 Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params = {});

@@ -7,11 +7,13 @@
 #include <string>
 
 #include "meshreel/mesh.h"
+#include "meshreel/progress.h"
 #include "meshreel/status.h"
 
 namespace meshreel {
 
-Expected<Mesh> read_ply(const std::string& path);
+// `progress` gets the fraction of elements read; returning false cancels (an Error results).
+Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress = {});
 
 enum class PlyFormat { Ascii, BinaryLittleEndian, BinaryBigEndian };
 

@@ -33,13 +33,19 @@ Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& 
   out.format = format_from_path(path);
   Expected<Mesh> mesh = Error{""};
   switch (out.format) {
-    case MeshFormat::Obj: mesh = read_obj(path); break;
-    case MeshFormat::Ply: mesh = read_ply(path); break;
+    case MeshFormat::Obj: {
+      ObjReadParams p;
+      p.progress = params.progress;
+      mesh = read_obj(path, p);
+      break;
+    }
+    case MeshFormat::Ply: mesh = read_ply(path, params.progress); break;
     case MeshFormat::Gltf: mesh = read_gltf(path); break;
     case MeshFormat::Unknown:
       return Error{path + ": unknown file type (expected .obj, .ply, .gltf or .glb)"};
   }
   if (!mesh) return mesh.error();
+  if (!report(params.progress, 1.0, "read")) return Error{path + ": reading cancelled"};
   out.mesh = std::move(mesh).value();
   const std::string problem = validate_mesh(out.mesh);
   if (!problem.empty()) return Error{path + ": " + problem};

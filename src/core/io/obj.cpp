@@ -143,8 +143,12 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params) {
   bool any_vt_corner = false, all_vt_corners = true;
   size_t line_no = 0;
 
+  const size_t total_bytes = all.size();
   while (!all.empty()) {
     ++line_no;
+    if ((line_no & 0xFFFF) == 0 && !report(params.progress, double(total_bytes - all.size()) / double(total_bytes), "reading OBJ")) {
+      return Error{path + ": reading cancelled"};
+    }
     const size_t nl = all.find('\n');
     std::string_view line = all.substr(0, nl);
     all.remove_prefix(nl == std::string_view::npos ? all.size() : nl + 1);

@@ -164,7 +164,7 @@ int find_prop(const Element& e, std::initializer_list<const char*> names) {
 
 }  // namespace
 
-Expected<Mesh> read_ply(const std::string& path) {
+Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
   auto bytes = read_file_bytes(path);
   if (!bytes) return bytes.error();
   const std::string_view all = *bytes;
@@ -271,6 +271,9 @@ Expected<Mesh> read_ply(const std::string& path) {
       if (iq >= 0) mesh.Q.resize(n);
       std::vector<double> vals(e.props.size());
       for (Eigen::Index i = 0; i < n; ++i) {
+        if ((i & 0xFFFF) == 0xFFFF && !report(progress, double(i) / double(n) * 0.7, "reading PLY vertices")) {
+          return fail("reading cancelled");
+        }
         for (size_t k = 0; k < e.props.size(); ++k) {
           const Property& p = e.props[k];
           if (p.is_list) {
@@ -311,6 +314,9 @@ Expected<Mesh> read_ply(const std::string& path) {
       if (list_k < 0 && e.count > 0) return fail("face element has no vertex_indices list");
       std::vector<double> poly;
       for (uint64_t i = 0; i < e.count; ++i) {
+        if ((i & 0xFFFF) == 0xFFFF && !report(progress, 0.7 + 0.3 * double(i) / double(e.count), "reading PLY faces")) {
+          return fail("reading cancelled");
+        }
         for (size_t k = 0; k < e.props.size(); ++k) {
           const Property& p = e.props[k];
           double cnt = 1;

@@ -1,0 +1,80 @@
+// The workbench: owns the window, the model (Workspace, Jobs, Log), the renderer and the panels, and runs
+// the frame loop. main() only parses the command line and hands over.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "jobs.h"
+#include "log.h"
+#include "meshreel/render/renderer.h"
+#include "options.h"
+#include "panels/panels.h"
+#include "workspace.h"
+
+struct GLFWwindow;
+
+namespace meshreel::app {
+
+enum class Tab { Capture, Import, Register, Compress, Play };
+inline constexpr int kTabCount = 5;
+const char* tab_name(Tab tab);
+std::optional<Tab> parse_tab(std::string_view name);
+
+class App {
+ public:
+  explicit App(Options options);
+  ~App();
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
+
+  // Creates the window and GL state, runs until closed (or until the automation flags are done).
+  // Returns the process exit code.
+  int run();
+
+  // From GLFW's drop callback: files dropped onto the window, opened at the start of the next frame.
+  void on_drop(std::vector<std::string> paths);
+
+ private:
+  bool init_window();
+  void init_imgui();
+  void frame();
+  void layout(int window_w, int window_h);
+  void draw_ui();
+  void apply_job_reports();
+  void render_scene(int framebuffer_w, int framebuffer_h, float scale_x, float scale_y);
+  bool automation_done();
+
+  Options options_;
+  GLFWwindow* window_ = nullptr;
+  bool imgui_ready_ = false;
+
+  Workspace workspace_;
+  Jobs jobs_;
+  Log log_;
+  ViewState view_;
+  std::unique_ptr<render::Renderer> renderer_;
+
+  Tab tab_ = Tab::Import;
+  bool select_tab_ = true;  // push tab_ into the tab bar on the next frame
+  CapturePanel capture_;
+  ImportPanel import_;
+  RegisterPanel register_;
+  CompressPanel compress_;
+  PlayPanel play_;
+  AssetsPanel assets_;
+  LogPanel log_panel_;
+  ViewportPanel viewport_;
+
+  Rect tabs_rect_, assets_rect_, log_rect_;
+  uint64_t seen_structure_ = 0;
+  size_t seen_asset_count_ = 0;
+  std::vector<std::string> dropped_;
+
+  // Automation: frames rendered since every --open finished loading; -1 while still loading.
+  int frames_since_idle_ = -1;
+  double automation_start_s_ = 0.0;
+};
+
+}  // namespace meshreel::app

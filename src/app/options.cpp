@@ -1,0 +1,71 @@
+#include "options.h"
+
+#include <charconv>
+#include <cstdio>
+#include <string_view>
+
+namespace meshreel::app {
+
+namespace {
+bool parse_int(std::string_view text, int& out) {
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
+  return ec == std::errc() && end == text.data() + text.size();
+}
+}  // namespace
+
+std::string usage_text() {
+  return "usage: meshreel-studio [options] [FILE...]\n"
+         "\n"
+         "The MeshReel workbench: tabs Capture, Import, Register, Compress, Play over one 3D viewport.\n"
+         "\n"
+         "options:\n"
+         "  --open FILE        load a mesh (OBJ, PLY, glTF/GLB); repeatable; bare FILE arguments do the same\n"
+         "  --tab NAME         start on tab NAME: capture, import, register, compress or play (default import)\n"
+         "  --screenshot PNG   save the whole window as PNG once loading has finished, then exit\n"
+         "  --frames N         render N frames after all --open loads have finished, then exit\n"
+         "                     (with --screenshot: the screenshot is of frame N; default 3)\n"
+         "  --size WxH         window size in pixels (default 1280x800)\n"
+         "  --help             show this text\n"
+         "\n"
+         "viewport: left drag orbits, middle drag or shift+left drag pans, the wheel zooms towards the cursor,\n"
+         "F frames everything visible.\n";
+}
+
+std::variant<Options, std::string> parse_options(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view arg = argv[i];
+    auto value = [&](std::string& out) -> bool {
+      if (i + 1 >= argc) return false;
+      out = argv[++i];
+      return true;
+    };
+    std::string v;
+    if (arg == "--help" || arg == "-h") {
+      o.help = true;
+    } else if (arg == "--open") {
+      if (!value(v)) return std::string("--open needs a FILE");
+      o.open.push_back(v);
+    } else if (arg == "--tab") {
+      if (!value(o.tab)) return std::string("--tab needs a NAME");
+    } else if (arg == "--screenshot") {
+      if (!value(o.screenshot)) return std::string("--screenshot needs a PNG path");
+    } else if (arg == "--frames") {
+      if (!value(v) || !parse_int(v, o.frames) || o.frames < 1) return std::string("--frames needs a count >= 1");
+    } else if (arg == "--size") {
+      const size_t x = value(v) ? v.find('x') : std::string::npos;
+      if (x == std::string::npos || !parse_int(std::string_view(v).substr(0, x), o.width) ||
+          !parse_int(std::string_view(v).substr(x + 1), o.height) || o.width < 320 || o.height < 240) {
+        return std::string("--size needs WxH, at least 320x240");
+      }
+    } else if (!arg.empty() && arg[0] == '-') {
+      return "unknown option " + std::string(arg);
+    } else {
+      o.open.emplace_back(arg);
+    }
+  }
+  if (!o.screenshot.empty() && o.frames == 0) o.frames = 3;
+  return o;
+}
+
+}  // namespace meshreel::app

@@ -1,0 +1,25 @@
+// meshreel-studio's command line. The automation flags exist for tests and docs: load files, pick a tab,
+// render a few frames once loading has finished, save a screenshot, exit.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace meshreel::app {
+
+struct Options {
+  std::vector<std::string> open;   // --open FILE, repeatable; also bare FILE arguments
+  std::string tab;                 // --tab NAME (case-insensitive); empty: Import
+  std::string screenshot;          // --screenshot PNG
+  int frames = 0;                  // --frames N: frames rendered after loads finish, then exit (0: run on)
+  int width = 1280, height = 800;  // --size WxH
+  bool help = false;
+};
+
+// Parsed options, or the message for a usage error.
+std::variant<Options, std::string> parse_options(int argc, char** argv);
+std::string usage_text();
+
+}  // namespace meshreel::app

@@ -1,0 +1,174 @@
+#include "workspace.h"
+
+#include <algorithm>
+
+namespace meshreel::app {
+
+const char* asset_kind_name(AssetKind kind) {
+  switch (kind) {
+    case AssetKind::Mesh: return "mesh";
+    case AssetKind::PointCloud: return "point cloud";
+    case AssetKind::DepthRecording: return "depth recording";
+    case AssetKind::Animation: return "animation";
+  }
+  return "?";
+}
+
+const Mesh* Asset::mesh() const {
+  if (auto* m = std::get_if<std::shared_ptr<const Mesh>>(&data)) return m->get();
+  if (auto* a = std::get_if<std::shared_ptr<const Animation>>(&data)) return *a ? &(*a)->topology : nullptr;
+  return nullptr;
+}
+
+const PointCloud* Asset::point_cloud() const {
+  auto* p = std::get_if<std::shared_ptr<const PointCloud>>(&data);
+  return p ? p->get() : nullptr;
+}
+
+const Animation* Asset::animation() const {
+  auto* p = std::get_if<std::shared_ptr<const Animation>>(&data);
+  return p ? p->get() : nullptr;
+}
+
+const DepthRecording* Asset::depth_recording() const {
+  auto* p = std::get_if<std::shared_ptr<const DepthRecording>>(&data);
+  return p ? p->get() : nullptr;
+}
+
+AssetStats asset_stats(const Asset& asset) {
+  AssetStats s;
+  if (const Mesh* m = asset.mesh()) {
+    s.vertices = m->num_vertices();
+    s.faces = m->num_faces();
+    s.uvs = m->has_uvs() ? m->UV.rows() : 0;
+    s.has_normals = m->has_normals();
+    s.has_colors = m->has_colors();
+    s.has_scalar = m->has_scalar();
+    s.box = bounding_box(m->V);
+  } else if (const PointCloud* c = asset.point_cloud()) {
+    s.vertices = c->size();
+    s.has_normals = c->has_normals();
+    s.has_colors = c->has_colors();
+    s.has_scalar = c->has_confidence();
+    s.box = bounding_box(c->P);
+  } else if (const DepthRecording* r = asset.depth_recording()) {
+    s.frames = r->frame_count;
+  }
+  if (const Animation* a = asset.animation()) s.frames = a->num_frames();
+  return s;
+}
+
+uint64_t Workspace::add(Asset asset) {
+  asset.id = next_id_++;
+  asset.revision = next_revision_++;
+  asset.name = unique_name(asset.name.empty() ? std::string("asset") : asset.name);
+  assets_.push_back(std::move(asset));
+  ++structure_revision_;
+  return assets_.back().id;
+}
+
+bool Workspace::remove(uint64_t id) {
+  auto it = std::find_if(assets_.begin(), assets_.end(), [&](const Asset& a) { return a.id == id; });
+  if (it == assets_.end()) return false;
+  assets_.erase(it);
+  if (selected_ == id) selected_.reset();
+  ++structure_revision_;
+  return true;
+}
+
+void Workspace::clear() {
+  assets_.clear();
+  selected_.reset();
+  ++structure_revision_;
+}
+
+const Asset* Workspace::find(uint64_t id) const {
+  for (const Asset& a : assets_) {
+    if (a.id == id) return &a;
+  }
+  return nullptr;
+}
+
+Asset* Workspace::find_mutable(uint64_t id) { return const_cast<Asset*>(std::as_const(*this).find(id)); }
+
+bool Workspace::set_data(uint64_t id, AssetData data) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->data = std::move(data);
+  a->revision = next_revision_++;
+  return true;
+}
+
+bool Workspace::set_visible(uint64_t id, bool visible) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->visible = visible;
+  return true;
+}
+
+bool Workspace::set_coloring(uint64_t id, Coloring coloring) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->coloring = coloring;
+  return true;
+}
+
+bool Workspace::set_file_unit(uint64_t id, Unit unit) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  const float ratio = static_cast<float>(mm_per_unit(unit) / mm_per_unit(a->file_unit));
+  a->file_unit = unit;
+  a->unit_was_guessed = false;
+  if (ratio == 1.0f) return true;
+  // Copy, scale, swap: a job may still hold the old data.
+  if (auto* m = std::get_if<std::shared_ptr<const Mesh>>(&a->data); m && *m) {
+    auto scaled = std::make_shared<Mesh>(**m);
+    scale_mesh(*scaled, ratio);
+    a->data = std::shared_ptr<const Mesh>(std::move(scaled));
+  } else if (auto* c = std::get_if<std::shared_ptr<const PointCloud>>(&a->data); c && *c) {
+    auto scaled = std::make_shared<PointCloud>(**c);
+    scaled->P *= ratio;
+    a->data = std::shared_ptr<const PointCloud>(std::move(scaled));
+  } else if (auto* an = std::get_if<std::shared_ptr<const Animation>>(&a->data); an && *an) {
+    auto scaled = std::make_shared<Animation>(**an);
+    scale_mesh(scaled->topology, ratio);
+    for (MatrixX3f& f : scaled->frames) f *= ratio;
+    a->data = std::shared_ptr<const Animation>(std::move(scaled));
+  }
+  a->revision = next_revision_++;
+  return true;
+}
+
+void Workspace::select(std::optional<uint64_t> id) {
+  if (id && !find(*id)) id.reset();
+  selected_ = id;
+}
+
+AlignedBox3 Workspace::visible_bounds() const {
+  AlignedBox3 all;
+  for (const Asset& a : assets_) {
+    if (!a.visible) continue;
+    const AlignedBox3 b = asset_stats(a).box;
+    if (b.empty) continue;
+    if (all.empty) {
+      all = b;
+    } else {
+      all.min = all.min.cwiseMin(b.min);
+      all.max = all.max.cwiseMax(b.max);
+    }
+  }
+  return all;
+}
+
+std::string Workspace::unique_name(const std::string& wanted) const {
+  auto taken = [&](const std::string& n) {
+    return std::any_of(assets_.begin(), assets_.end(), [&](const Asset& a) { return a.name == n; });
+  };
+  if (!taken(wanted)) return wanted;
+  for (int k = 2;; ++k) {
+    std::string candidate = wanted + " (" + std::to_string(k) + ")";
+    if (!taken(candidate)) return candidate;
+  }
+}
+
+}  // namespace meshreel::app

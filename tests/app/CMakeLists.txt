@@ -1,0 +1,22 @@
+# meshreel_app_tests: the workbench model (Workspace, Jobs, commands, options) and the camera math; no
+# display needed. meshreel_gui_tests: runs the real meshreel-studio under a display (scripts/test wraps
+# ctest in xvfb-run) and inspects its screenshots.
+find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED)
+
+add_executable(meshreel_app_tests camera_test.cpp jobs_test.cpp options_test.cpp workspace_test.cpp)
+target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_render GTest::gtest_main)
+target_compile_definitions(meshreel_app_tests PRIVATE
+  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOUT 60)
+
+add_executable(meshreel_gui_tests gui_test.cpp)
+target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
+target_link_libraries(meshreel_gui_tests PRIVATE GTest::gtest_main ${STB_LIBRARY})
+target_compile_definitions(meshreel_gui_tests PRIVATE
+  MESHREEL_STUDIO_EXE="$<TARGET_FILE:meshreel-studio>"
+  MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
+  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MESHREEL_GUI_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gui_out")
+add_dependencies(meshreel_gui_tests meshreel-studio)
+gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" TIMEOUT 180 DISCOVERY_TIMEOUT 60)

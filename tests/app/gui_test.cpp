@@ -1,0 +1,199 @@
+// Runs the real meshreel-studio and inspects its screenshots. Needs a display: scripts/test runs ctest under
+// xvfb-run (Mesa llvmpipe gives OpenGL 4.5 core); without DISPLAY the screenshot tests skip.
+#include <gtest/gtest.h>
+#include <stb_image.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWidth = 1280, kHeight = 800;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult run_studio(const std::string& args, const std::string& env_prefix = "") {
+  const std::string cmd = env_prefix + "'" MESHREEL_STUDIO_EXE "' " + args + " 2>&1";
+  RunResult r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return r;
+  char buffer[4096];
+  size_t n;
+  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+bool have_display() {
+  const char* d = std::getenv("DISPLAY");
+  return d && *d;
+}
+
+struct Image {
+  int w = 0, h = 0;
+  std::vector<unsigned char> rgb;
+  const unsigned char* at(int x, int y) const { return &rgb[(static_cast<size_t>(y) * w + x) * 3]; }
+};
+
+Image load_png(const std::string& path) {
+  Image img;
+  int n = 0;
+  unsigned char* p = stbi_load(path.c_str(), &img.w, &img.h, &n, 3);
+  if (p) {
+    img.rgb.assign(p, p + static_cast<size_t>(img.w) * img.h * 3);
+    stbi_image_free(p);
+  }
+  return img;
+}
+
+// Inside the 3D view at the default 1280x800 layout (left column ~384 px, log ~160 px at the bottom), clear of
+// the toolbar and the axes.
+struct Region {
+  int x0 = 450, y0 = 60, x1 = 1230, y1 = 600;
+};
+
+std::string out_path(const std::string& name) {
+  fs::create_directories(MESHREEL_GUI_TEST_OUT_DIR);
+  const std::string p = std::string(MESHREEL_GUI_TEST_OUT_DIR) + "/" + name;
+  fs::remove(p);
+  return p;
+}
+
+std::string shot(const std::string& name, const std::string& args, RunResult* result = nullptr) {
+  const std::string png = out_path(name);
+  RunResult r = run_studio(args + " --screenshot '" + png + "' --frames 5");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  if (result) *result = r;
+  return png;
+}
+
+size_t distinct_colours(const Image& img, Region r) {
+  std::set<uint32_t> colours;
+  for (int y = r.y0; y < r.y1; ++y) {
+    for (int x = r.x0; x < r.x1; ++x) {
+      const unsigned char* p = img.at(x, y);
+      colours.insert((uint32_t(p[0]) << 16) | (uint32_t(p[1]) << 8) | p[2]);
+    }
+  }
+  return colours.size();
+}
+
+#define REQUIRE_DISPLAY()                                                                        \
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY: run under xvfb-run -a -s \"-screen 0 1600x1000x24\""
+
+TEST(StudioCli, HelpExitsZero) {
+  const RunResult r = run_studio("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--screenshot"), std::string::npos) << r.output;
+}
+
+TEST(StudioCli, UnknownTabIsAUsageError) {
+  const RunResult r = run_studio("--tab nonsense");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("unknown tab"), std::string::npos) << r.output;
+}
+
+TEST(StudioCli, NoDisplayExitsOneWithAClearMessage) {
+  const RunResult r = run_studio("--screenshot /dev/null --frames 1", "env -u DISPLAY -u WAYLAND_DISPLAY ");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("meshreel-studio: cannot open a window (no display?)"), std::string::npos) << r.output;
+}
+
+TEST(StudioGui, FaceScreenshotDiffersFromEmptyOne) {
+  REQUIRE_DISPLAY();
+  const std::string face = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/generic_neutral_mesh.obj";
+  if (!fs::exists(face)) GTEST_SKIP() << "real data absent: " << face;
+
+  const Image with = load_png(shot("face.png", "--open '" + face + "'"));
+  const Image without = load_png(shot("empty.png", ""));
+  ASSERT_EQ(with.w, kWidth);
+  ASSERT_EQ(with.h, kHeight);
+  ASSERT_EQ(without.w, kWidth);
+  ASSERT_EQ(without.h, kHeight);
+
+  // A lit, smooth-shaded face has many shades; the empty view is a vertical gradient (few hundred at most).
+  const Region view;
+  const size_t face_colours = distinct_colours(with, view);
+  const size_t empty_colours = distinct_colours(without, view);
+  EXPECT_GT(face_colours, 1000u);
+  EXPECT_GT(face_colours, 2 * empty_colours);
+
+  // The face covers a good part of the view once framed: measured 15.6% of the whole window at 1280x800
+  // (llvmpipe); half of that still rules out an empty or unframed view.
+  size_t differing = 0;
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      const unsigned char *a = with.at(x, y), *b = without.at(x, y);
+      if (std::abs(a[0] - b[0]) + std::abs(a[1] - b[1]) + std::abs(a[2] - b[2]) > 24) ++differing;
+    }
+  }
+  const double share = static_cast<double>(differing) / (kWidth * kHeight);
+  std::printf("pixels differing between face and empty screenshots: %.1f%%; distinct colours in view: %zu vs %zu\n",
+              100.0 * share, face_colours, empty_colours);
+  EXPECT_GT(share, 0.08);
+}
+
+TEST(StudioGui, EveryTabRenders) {
+  REQUIRE_DISPLAY();
+  for (const char* tab : {"capture", "import", "register", "compress", "play"}) {
+    const Image img = load_png(shot(std::string("tab_") + tab + ".png", std::string("--tab ") + tab));
+    EXPECT_EQ(img.w, kWidth) << tab;
+    EXPECT_EQ(img.h, kHeight) << tab;
+  }
+}
+
+TEST(StudioGui, FailedOpenIsLoggedAndStillExitsZero) {
+  REQUIRE_DISPLAY();
+  RunResult r;
+  const Image img = load_png(shot("failed.png", "--open /nonexistent/missing.obj", &r));
+  EXPECT_EQ(img.w, kWidth);
+  EXPECT_NE(r.output.find("error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("missing.obj"), std::string::npos) << r.output;
+}
+
+TEST(StudioGui, TexturedMeshShowsItsTexture) {
+  REQUIRE_DISPLAY();
+  const Image img =
+      load_png(shot("textured.png", "--open '" MESHREEL_APP_TEST_DATA_DIR "/checker_quad.obj'"));
+  ASSERT_EQ(img.w, kWidth);
+  size_t red = 0, blue = 0;
+  const Region view;
+  for (int y = view.y0; y < view.y1; ++y) {
+    for (int x = view.x0; x < view.x1; ++x) {
+      const unsigned char* p = img.at(x, y);
+      if (p[0] > 2 * p[2] + 40 && p[0] > 2 * p[1]) ++red;
+      if (p[2] > 2 * p[0] + 40 && p[2] > p[1] + 40) ++blue;
+    }
+  }
+  EXPECT_GT(red, 10000u) << "red checker cells";
+  EXPECT_GT(blue, 10000u) << "blue checker cells";
+}
+
+TEST(StudioGui, ScalarMeshShowsTheColormapAndLegend) {
+  REQUIRE_DISPLAY();
+  const Image img =
+      load_png(shot("scalar.png", "--open '" MESHREEL_APP_TEST_DATA_DIR "/scalar_grid.ply'"));
+  ASSERT_EQ(img.w, kWidth);
+  // Viridis runs from purple to yellow: both ends must show.
+  size_t yellow = 0, purple = 0;
+  for (int y = 0; y < kHeight; ++y) {
+    for (int x = 0; x < kWidth; ++x) {
+      const unsigned char* p = img.at(x, y);
+      if (p[0] > 150 && p[1] > 150 && p[2] < 90) ++yellow;
+      if (p[2] > p[1] + 30 && p[0] > p[1] + 10) ++purple;
+    }
+  }
+  EXPECT_GT(yellow, 500u);
+  EXPECT_GT(purple, 500u);
+}
+
+}  // namespace

@@ -1,0 +1,42 @@
+#include "options.h"
+
+#include <gtest/gtest.h>
+
+namespace meshreel::app {
+namespace {
+
+std::variant<Options, std::string> parse(std::vector<std::string> args) {
+  args.insert(args.begin(), "meshreel-studio");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  return parse_options(static_cast<int>(argv.size()), argv.data());
+}
+
+TEST(Options, AutomationFlags) {
+  auto r = parse({"--open", "a.obj", "--open", "b.ply", "c.glb", "--tab", "play", "--screenshot", "s.png",
+                  "--frames", "5", "--size", "640x480"});
+  ASSERT_TRUE(std::holds_alternative<Options>(r));
+  const Options& o = std::get<Options>(r);
+  EXPECT_EQ(o.open, (std::vector<std::string>{"a.obj", "b.ply", "c.glb"}));
+  EXPECT_EQ(o.tab, "play");
+  EXPECT_EQ(o.screenshot, "s.png");
+  EXPECT_EQ(o.frames, 5);
+  EXPECT_EQ(o.width, 640);
+  EXPECT_EQ(o.height, 480);
+}
+
+TEST(Options, ScreenshotDefaultsToAFewFrames) {
+  auto r = parse({"--screenshot", "s.png"});
+  ASSERT_TRUE(std::holds_alternative<Options>(r));
+  EXPECT_GT(std::get<Options>(r).frames, 0);
+}
+
+TEST(Options, UsageErrorsAreMessages) {
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--frames", "zero"})));
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--open"})));
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--size", "12"})));
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--bogus"})));
+}
+
+}  // namespace
+}  // namespace meshreel::app
