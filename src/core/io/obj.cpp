@@ -137,6 +137,7 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params) {
   std::vector<float> v, vt, vn;
   std::vector<int32_t> f, fuv;
   std::vector<int32_t> fvn;  // per-corner normal index, -1 if none
+  std::vector<uint32_t> face_line;  // source line of each triangle, for range errors found at the end
   std::vector<Corner> poly;
   std::string mtllib, first_usemtl;
   int64_t polygons = 0;
@@ -199,6 +200,7 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params) {
           if (c->v > INT32_MAX || c->vt > INT32_MAX || c->vn > INT32_MAX) {
             return Error{where(path, line_no) + "index too large"};
           }
+          if (c == &poly[0]) face_line.push_back(uint32_t(std::min<size_t>(line_no, UINT32_MAX)));
           f.push_back(int32_t(c->v));
           fuv.push_back(int32_t(c->vt));
           fvn.push_back(int32_t(c->vn));
@@ -215,16 +217,17 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params) {
   const int64_t nv = int64_t(v.size() / 3), nvt = int64_t(vt.size() / 2), nvn = int64_t(vn.size() / 3);
   if (nv == 0) return Error{path + ": no vertices ('v' lines) in the file"};
   for (size_t i = 0; i < f.size(); ++i) {
+    const std::string at = path + ":" + std::to_string(face_line[i / 3]) + ":";
     if (f[i] >= nv) {
-      return Error{path + ": face " + std::to_string(i / 3) + " refers to vertex " + std::to_string(f[i] + 1) +
+      return Error{at + " face " + std::to_string(i / 3) + " refers to vertex " + std::to_string(f[i] + 1) +
                    " but the file has " + std::to_string(nv) + " vertices"};
     }
     if (fuv[i] >= nvt) {
-      return Error{path + ": face " + std::to_string(i / 3) + " refers to texture coordinate " +
+      return Error{at + " face " + std::to_string(i / 3) + " refers to texture coordinate " +
                    std::to_string(fuv[i] + 1) + " but the file has " + std::to_string(nvt)};
     }
     if (fvn[i] >= nvn) {
-      return Error{path + ": face " + std::to_string(i / 3) + " refers to normal " + std::to_string(fvn[i] + 1) +
+      return Error{at + " face " + std::to_string(i / 3) + " refers to normal " + std::to_string(fvn[i] + 1) +
                    " but the file has " + std::to_string(nvn)};
     }
   }
@@ -240,16 +243,26 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params) {
     mesh.FUV = Eigen::Map<const MatrixX3i>(fuv.data(), nf, 3);
   }
   if (nvn > 0) {
-    // OBJ normals are per corner; MeshReel's are per vertex: average the corners' normals.
+    // OBJ normals are per corner; MeshReel's are per vertex. A vertex whose corners all name one normal
+    // keeps it exactly (so a round trip is lossless); only genuinely different normals are averaged.
     MatrixX3f N = MatrixX3f::Zero(nv, 3);
+    std::vector<int32_t> first(size_t(nv), -1);
+    std::vector<char> mixed(size_t(nv), 0);
     bool any = false;
     for (size_t i = 0; i < f.size(); ++i) {
       if (fvn[i] < 0) continue;
+      const size_t vi = size_t(f[i]);
+      if (first[vi] < 0) first[vi] = fvn[i];
+      else if (first[vi] != fvn[i]) mixed[vi] = 1;
       N.row(f[i]) += Eigen::Map<const Eigen::RowVector3f>(&vn[size_t(fvn[i]) * 3]);
       any = true;
     }
     if (any) {
       for (Eigen::Index i = 0; i < nv; ++i) {
+        if (first[size_t(i)] >= 0 && !mixed[size_t(i)]) {
+          N.row(i) = Eigen::Map<const Eigen::RowVector3f>(&vn[size_t(first[size_t(i)]) * 3]);
+          continue;
+        }
         const float len = N.row(i).norm();
         N.row(i) = len > 0 ? Eigen::RowVector3f(N.row(i) / len) : Eigen::RowVector3f(0, 0, 1);
       }

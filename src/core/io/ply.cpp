@@ -271,7 +271,7 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
       if (iq >= 0) mesh.Q.resize(n);
       std::vector<double> vals(e.props.size());
       for (Eigen::Index i = 0; i < n; ++i) {
-        if ((i & 0xFFFF) == 0xFFFF && !report(progress, double(i) / double(n) * 0.7, "reading PLY vertices")) {
+        if (i % std::max<Eigen::Index>(n / 64, 1) == 0 && !report(progress, double(i) / double(n) * 0.7, "reading PLY vertices")) {
           return fail("reading cancelled");
         }
         for (size_t k = 0; k < e.props.size(); ++k) {
@@ -314,7 +314,7 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
       if (list_k < 0 && e.count > 0) return fail("face element has no vertex_indices list");
       std::vector<double> poly;
       for (uint64_t i = 0; i < e.count; ++i) {
-        if ((i & 0xFFFF) == 0xFFFF && !report(progress, 0.7 + 0.3 * double(i) / double(e.count), "reading PLY faces")) {
+        if (i % std::max<uint64_t>(e.count / 64, 1) == 0 && !report(progress, 0.7 + 0.3 * double(i) / double(e.count), "reading PLY faces")) {
           return fail("reading cancelled");
         }
         for (size_t k = 0; k < e.props.size(); ++k) {
