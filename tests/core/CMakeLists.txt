@@ -5,8 +5,9 @@ target_link_libraries(meshreel_core_tests PRIVATE meshreel_core GTest::gtest_mai
 target_compile_definitions(meshreel_core_tests PRIVATE
   MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
   MESHREEL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../data")
+# The sanitizer build labels its tests "sanitize" (a single label: gtest_discover_tests splits lists).
 set(_labels core)
 if(MESHREEL_SANITIZE)
-  list(APPEND _labels sanitize)
+  set(_labels sanitize)
 endif()
 gtest_discover_tests(meshreel_core_tests PROPERTIES LABELS "${_labels}" DISCOVERY_TIMEOUT 60)
