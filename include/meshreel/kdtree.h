@@ -54,7 +54,7 @@ class KdTree {
   bool empty() const { return size() == 0; }
   // The tree's own copy of the points (#N x 3).
   const MatrixX3f& points() const;
-  // Bytes held: the tree nodes and index permutation plus the copy of the points.
+  // Bytes held: the tree nodes, the copy of the points and a second copy in leaf order (see kdtree.cpp).
   size_t memory_bytes() const;
 
   // Nearest point to `query`; {-1, inf} when the tree is empty. Ties between equidistant points go to

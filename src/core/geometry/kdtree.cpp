@@ -38,17 +38,20 @@ using Index = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<f
 // Collects every point with squared distance <= r2. nanoflann only offers a point whose distance is
 // strictly below worstDist(), and it prunes subtrees with a lower bound accumulated in float; the slightly
 // enlarged worstDist() keeps points exactly on the sphere (and their subtrees) in play, and addPoint then
-// applies the exact inclusive test.
+// applies the exact inclusive test. `original` maps leaf-order positions back to input rows.
 class InclusiveRadiusSet {
  public:
-  InclusiveRadiusSet(float r2, std::vector<Neighbor>& out)
-      : r2_(r2), slack_(std::nextafter(r2 * (1.0f + 1e-5f), std::numeric_limits<float>::infinity())), out_(out) {
+  InclusiveRadiusSet(float r2, const int32_t* original, std::vector<Neighbor>& out)
+      : r2_(r2),
+        slack_(std::nextafter(r2 * (1.0f + 1e-5f), std::numeric_limits<float>::infinity())),
+        original_(original),
+        out_(out) {
     out_.clear();
   }
   size_t size() const { return out_.size(); }
   bool full() const { return true; }
-  bool addPoint(float dist, uint32_t index) {
-    if (dist <= r2_) out_.push_back({int32_t(index), dist});
+  bool addPoint(float dist, uint32_t position) {
+    if (dist <= r2_) out_.push_back({original_[position], dist});
     return true;
   }
   float worstDist() const { return slack_; }
@@ -56,6 +59,7 @@ class InclusiveRadiusSet {
  private:
   float r2_;
   float slack_;
+  const int32_t* original_;
   std::vector<Neighbor>& out_;
 };
 
@@ -91,21 +95,37 @@ void parallel_rows(int64_t rows, int threads, const Body& body) {
 }  // namespace
 
 struct KdTree::Impl {
-  MatrixX3f points;
+  MatrixX3f points;  // as given, for points()
+  // The points again, permuted into the tree's leaf order, and original[i] = the input row of leaf_points
+  // row i. FLANN's KDTreeSingleIndex does the same (`reorder`): a leaf's points become one contiguous block
+  // instead of N scattered rows, which made 1-NN queries ~1.4x faster on 300k points (docs/benchmarks.md)
+  // for 16 extra bytes a point.
+  MatrixX3f leaf_points;
+  std::vector<int32_t> original;
   PointRows rows;
-  // nanoflann keeps a reference to `rows`, which points into `points`: both live in this heap object, so
-  // moving the KdTree (moving the unique_ptr) never invalidates them.
+  // nanoflann keeps a reference to `rows`, which points into `leaf_points`: all live in this heap object,
+  // so moving the KdTree (moving the unique_ptr) never invalidates them.
   std::unique_ptr<Index> index;
 
   Impl(MatrixX3f&& p, const KdTreeParams& params) : points(std::move(p)) {
     assert(points.rows() <= std::numeric_limits<int32_t>::max());
     assert(params.leaf_max_size >= 1);
-    rows.data = points.data();
-    rows.count = size_t(points.rows());
-    if (rows.count > 0) {
-      index = std::make_unique<Index>(
-          3, rows, nanoflann::KDTreeSingleIndexAdaptorParams(size_t(std::max(1, params.leaf_max_size))));
+    const size_t n = size_t(points.rows());
+    if (n == 0) return;
+    rows = {points.data(), n};
+    index = std::make_unique<Index>(
+        3, rows, nanoflann::KDTreeSingleIndexAdaptorParams(size_t(std::max(1, params.leaf_max_size))));
+    // Reorder: nodes hold split values and offsets into vAcc, never point data, so after permuting the
+    // points into vAcc order, vAcc becomes the identity and the tree is unchanged.
+    original.resize(n);
+    leaf_points.resize(points.rows(), 3);
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t row = index->vAcc[i];
+      original[i] = int32_t(row);
+      leaf_points.row(int64_t(i)) = points.row(int64_t(row));
+      index->vAcc[i] = uint32_t(i);
     }
+    rows.data = leaf_points.data();
   }
 
   int knn(const float* q, int k, int32_t* idx, float* d2) const {
@@ -114,13 +134,15 @@ struct KdTree::Impl {
     nanoflann::KNNResultSet<float, int32_t, size_t> set{static_cast<size_t>(n)};
     set.init(idx, d2);
     index->findNeighbors(set, q, nanoflann::SearchParams());
-    return int(set.size());
+    const int found = int(set.size());
+    for (int j = 0; j < found; ++j) idx[j] = original[size_t(idx[j])];
+    return found;
   }
 
   int radius(const float* q, float radius_mm, std::vector<Neighbor>& out, bool sorted) const {
     out.clear();
     if (!index || !(radius_mm >= 0.0f)) return 0;
-    InclusiveRadiusSet set(radius_mm * radius_mm, out);
+    InclusiveRadiusSet set(radius_mm * radius_mm, original.data(), out);
     index->findNeighbors(set, q, nanoflann::SearchParams());
     if (sorted) std::sort(out.begin(), out.end(), closer);
     return int(out.size());
@@ -146,7 +168,8 @@ const MatrixX3f& KdTree::points() const {
 
 size_t KdTree::memory_bytes() const {
   if (!impl_) return 0;
-  size_t bytes = sizeof(Impl) + size_t(impl_->points.size()) * sizeof(float);
+  size_t bytes = sizeof(Impl) + size_t(impl_->points.size() + impl_->leaf_points.size()) * sizeof(float) +
+                 impl_->original.size() * sizeof(int32_t);
   if (impl_->index) bytes += sizeof(Index) + impl_->index->usedMemory(*impl_->index);
   return bytes;
 }

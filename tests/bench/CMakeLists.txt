@@ -1,0 +1,27 @@
+# Benchmarks: not part of the test suite (scripts/test never builds them); scripts/bench configures
+# build-bench/ with -DMESHREEL_BUILD_BENCH=ON, runs them and writes their tables into docs/benchmarks.md.
+# The option is declared here, so it is OFF unless given on the command line (the top-level CMakeLists
+# only includes this folder when it is ON).
+option(MESHREEL_BUILD_BENCH "Build the benchmarks in tests/bench" OFF)
+
+if(NOT DEFINED MESHREEL_SHARED_DATA_DIR)
+  set(MESHREEL_SHARED_DATA_DIR "${MESHREEL_SOURCE_DIR}/../shared/data" CACHE PATH "Folder with the shared real test data")
+endif()
+
+add_custom_target(meshreel_bench)
+
+# kdtree: meshreel::KdTree (nanoflann) vs FLANN. FLANN is optional and only ever used here: the product
+# does not depend on it (docs/dependencies.md).
+add_executable(meshreel_kdtree_bench kdtree_bench.cpp)
+target_link_libraries(meshreel_kdtree_bench PRIVATE meshreel_core)
+target_compile_definitions(meshreel_kdtree_bench PRIVATE MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}")
+pkg_check_modules(FLANN QUIET IMPORTED_TARGET flann)
+if(FLANN_FOUND)
+  message(STATUS "kdtree bench: FLANN ${FLANN_VERSION} found, FLANN columns on")
+  target_compile_definitions(meshreel_kdtree_bench PRIVATE MESHREEL_HAVE_FLANN=1)
+  # Imported, so its include directories are SYSTEM: FLANN's own warnings do not trip -Werror.
+  target_link_libraries(meshreel_kdtree_bench PRIVATE PkgConfig::FLANN)
+else()
+  message(STATUS "kdtree bench: FLANN not found (pkg-config flann), FLANN columns skipped")
+endif()
+add_dependencies(meshreel_bench meshreel_kdtree_bench)
