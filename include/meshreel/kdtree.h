@@ -20,8 +20,8 @@
 namespace meshreel {
 
 struct KdTreeParams {
-  // Points per leaf before a node is split. 10 is nanoflann's default; 10-20 is flat on 3-D scans
-  // (docs/benchmarks.md), larger leaves build faster and query slower.
+  // Points per leaf before a node is split. 10 is nanoflann's (and FLANN's) default and what the benchmark
+  // uses; larger leaves build faster and scan more points per query. Answers do not depend on it.
   int leaf_max_size = 10;
 };
 

@@ -98,8 +98,8 @@ struct KdTree::Impl {
   MatrixX3f points;  // as given, for points()
   // The points again, permuted into the tree's leaf order, and original[i] = the input row of leaf_points
   // row i. FLANN's KDTreeSingleIndex does the same (`reorder`): a leaf's points become one contiguous block
-  // instead of N scattered rows, which made 1-NN queries ~1.4x faster on 300k points (docs/benchmarks.md)
-  // for 16 extra bytes a point.
+  // instead of N scattered rows. Without it FLANN answered 300k-point queries ~1.5x faster in one run;
+  // with it the two are level within this machine's noise (docs/dependencies.md). Costs 16 B a point.
   MatrixX3f leaf_points;
   std::vector<int32_t> original;
   PointRows rows;
