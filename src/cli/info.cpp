@@ -4,6 +4,7 @@
 #include "commands.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/mesh_report.h"
+#include "meshreel/io/three_ba.h"
 
 namespace meshreel::cli {
 
@@ -11,7 +12,8 @@ namespace {
 
 constexpr const char* kHelp = R"(usage: meshreel info FILE... [--units mm|cm|m] [--json]
 
-Prints for each file its kind, vertex, face and UV counts, whether it has normals and colours, its bounding
+Prints for each file its kind (for .3ba animations: the header: layout, frames, vertices, components,
+quantisation, sections), vertex, face and UV counts, whether it has normals and colours, its bounding
 box and size in the file's unit (guessed from the size unless --units says it) and in millimetres.
   --units U   the files' unit instead of the guess
   --json      one JSON object per line instead of text
@@ -34,6 +36,16 @@ int cmd_info(const Argv& argv) {
   }
   int rc = 0;
   for (const std::string& path : args.positional()) {
+    if (path.size() > 4 && path.compare(path.size() - 4, 4, ".3ba") == 0) {
+      auto info = inspect_3ba(path);
+      if (!info) {
+        std::fprintf(stderr, "meshreel info: %s\n", info.error().message.c_str());
+        rc = 1;
+        continue;
+      }
+      std::printf("%s\n%s", path.c_str(), describe_3ba(*info).c_str());
+      continue;
+    }
     auto imported = read_mesh(path, params);
     if (!imported) {
       std::fprintf(stderr, "meshreel info: %s\n", imported.error().message.c_str());

@@ -18,6 +18,9 @@ commands:
   info FILE...            what a mesh or point file holds: counts, UVs, normals, bounding box, unit
   convert IN OUT          convert between OBJ and PLY (reads glTF too), keeping or changing the unit
   demo [--out DIR]        run the pipeline headless on the bundled sample and print a summary
+  compress --in X --out A.3ba   PCA-compress an animation (OBJ frames, PC2, glTF) into .3ba (v1 or legacy)
+  decompress A.3ba --out-dir D  write a .3ba's frames back as OBJ or PC2
+  export A.3ba --out A.glb      glTF 2.0 binary with morph targets and a weights animation
 )";
 
 }  // namespace
@@ -38,7 +41,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::map<std::string, int (*)(const Argv&)> commands = {
-      {"info", cmd_info}, {"convert", cmd_convert}, {"demo", cmd_demo}};
+      {"info", cmd_info},         {"convert", cmd_convert},       {"demo", cmd_demo},
+      {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export}};
   auto it = commands.find(cmd);
   if (it == commands.end()) {
     std::fprintf(stderr, "meshreel: unknown command '%s' (see meshreel --help)\n", cmd.c_str());

@@ -6,4 +6,5 @@ target_include_directories(meshreel_core PUBLIC ${MESHREEL_SOURCE_DIR}/include)
 target_include_directories(meshreel_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshreel_core
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv)
+  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv
+          meshoptimizer::meshoptimizer)

@@ -1,0 +1,29 @@
+// glTF 2.0 binary (.glb) export of a PCA-compressed animation: the base mesh (frame 0, split at texture
+// seams so each vertex has one UV), its texture, and the animation as morph targets with a weights
+// animation. The trajectory basis maps onto morph targets directly: component k along axis c is a target
+// whose displacement is C[k, v] on that axis, with weight EVn[3f + c, k] - EVn[c, k] at frame f; the mean
+// trajectory becomes the node's translation animation. Positions are written in metres (glTF's unit).
+#pragma once
+
+#include <string>
+
+#include "meshreel/compressed_animation.h"
+#include "meshreel/status.h"
+
+namespace meshreel {
+
+struct GltfExportParams {
+  bool embed_texture = true;   // the topology's texture bytes (or texture_path file), PNG or JPEG
+  double metres_per_mm = 0.001;
+};
+
+struct GltfExportResult {
+  std::string bytes;      // the .glb
+  int morph_targets = 0;
+  int64_t vertices = 0;   // after the seam split
+};
+
+Expected<GltfExportResult> export_glb(const CompressedAnimation& compressed, const GltfExportParams& params = {});
+Status write_glb(const std::string& path, const CompressedAnimation& compressed, const GltfExportParams& params = {});
+
+}  // namespace meshreel
