@@ -7,7 +7,7 @@
 //  - both entropy-coded with an adaptive binary range coder (contexts per component and neighbour activity);
 //  - triangles and UV indices with meshoptimizer's index codec, UVs quantised to uv_bits with its vertex
 //    codec, both then zstd; optional embedded texture (PNG/JPEG bytes).
-// Container: magic, version, sections each with tag, sizes and CRC-32. docs/formats.md has the layout.
+// Container: magic, version, sections each with tag, sizes and CRC-32. docs/formats-compression.md has the layout.
 #pragma once
 
 #include <string>
