@@ -12,6 +12,7 @@ option(MESHREEL_BUILD_GUI "Build the render layer and meshreel-studio" ON)
 option(MESHREEL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MESHREEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MESHREEL_WERROR "Treat warnings as errors" ON)
+option(MESHREEL_BUILD_BENCH "Build the benchmarks in tests/bench" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -31,6 +32,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
+find_package(meshoptimizer REQUIRED)  # Debian's libmeshoptimizer-dev: the .3ba v1 topology codec
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 

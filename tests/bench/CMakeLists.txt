@@ -25,3 +25,7 @@ else()
   message(STATUS "kdtree bench: FLANN not found (pkg-config flann), FLANN columns skipped")
 endif()
 add_dependencies(meshreel_bench meshreel_kdtree_bench)
+
+# compression: legacy .3ba vs v1 vs PC2 (+zstd) vs glTF morph targets, on ICT, Fox and MorphStressTest.
+include(${CMAKE_CURRENT_SOURCE_DIR}/compression.cmake)
+add_dependencies(meshreel_bench compression_bench)
