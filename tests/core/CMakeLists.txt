@@ -1,7 +1,7 @@
 # One executable for the core suites keeps link time low; ctest sees each test case separately.
 file(GLOB_RECURSE MESHREEL_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(meshreel_core_tests ${MESHREEL_CORE_TEST_SOURCES})
-target_link_libraries(meshreel_core_tests PRIVATE meshreel_core GTest::gtest_main)
+target_link_libraries(meshreel_core_tests PRIVATE meshreel_core meshreel_opencv GTest::gtest_main)
 target_compile_definitions(meshreel_core_tests PRIVATE
   MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
   MESHREEL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../data")

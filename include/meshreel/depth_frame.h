@@ -1,0 +1,67 @@
+// One depth image from a (real or virtual) depth camera, and its back-projection to points.
+// Camera frame: x right, y down, z forward along the optical axis (OpenCV / Kinect convention), millimetres.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "meshreel/point_cloud.h"
+#include "meshreel/status.h"
+
+namespace meshreel {
+
+// Pinhole intrinsics in pixels; pixel (u, v) has its centre at (u, v), so a 640x480 sensor has cx ~ 319.5.
+struct CameraIntrinsics {
+  int width = 640;
+  int height = 480;
+  double fx = 525.0;
+  double fy = 525.0;
+  double cx = 319.5;
+  double cy = 239.5;
+};
+
+struct DepthFrame {
+  CameraIntrinsics intrinsics;
+  std::vector<uint16_t> depth;          // width * height, row-major; 0 means "no measurement"
+  double depth_units_per_metre = 1000;  // depth scale: 1000 for mm PNGs (Kinect/OpenNI), 5000 for TUM
+  double timestamp_s = 0.0;
+
+  int width() const { return intrinsics.width; }
+  int height() const { return intrinsics.height; }
+  uint16_t raw(int u, int v) const { return depth[static_cast<size_t>(v) * static_cast<size_t>(width()) + u]; }
+  // Depth in millimetres, 0 when missing.
+  double depth_mm(int u, int v) const { return raw(u, v) * (1000.0 / depth_units_per_metre); }
+};
+
+struct BackProjectParams {
+  int stride_px = 1;             // take every stride-th pixel in x and y (subsampling)
+  double min_depth_mm = 1.0;     // readings outside [min, max] are dropped
+  double max_depth_mm = 1.0e7;
+  bool estimate_normals = true;  // from image neighbours, oriented towards the camera
+  // A neighbour whose depth differs by more than this fraction of the centre depth is a depth discontinuity:
+  // it is not used for the normal, and the point is flagged as boundary.
+  double discontinuity_fraction = 0.03;
+};
+
+// The points of a depth frame plus what the organized layout tells: which pixel each point came from, the
+// point at each pixel, and which points lie on the boundary of the measured region (next to a hole, the
+// image border or a depth jump) -- registration rejects pairs that land there.
+struct OrganizedPointCloud {
+  PointCloud cloud;                   // mm, camera frame
+  std::vector<int32_t> pixel_of_point;  // #P, v * width + u (in the full-resolution image)
+  std::vector<int32_t> point_at_pixel;  // width * height, -1 where no point
+  std::vector<uint8_t> boundary;      // #P, 1 on the boundary
+  CameraIntrinsics intrinsics;
+};
+
+OrganizedPointCloud back_project(const DepthFrame& frame, const BackProjectParams& params = {});
+
+// Reads a single-channel 16-bit PNG or TIFF. 8-bit, colour or float images are an error naming the file and
+// what was found.
+Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntrinsics& intrinsics,
+                                      double depth_units_per_metre);
+// Writes a 16-bit PNG (temporary file then rename).
+Status write_depth_png(const std::string& path, const DepthFrame& frame);
+
+}  // namespace meshreel

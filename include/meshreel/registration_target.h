@@ -1,0 +1,79 @@
+// What every registration method registers onto: a target point set in millimetres with unit normals, which of
+// its points lie on the boundary of the measured region, an optional organized (depth-image) layout for
+// projective association, and a nearest-neighbour index built once and shared by all methods and frames.
+// Also the correspondence settings that all methods share (search and rejection of unreliable pairs).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "meshreel/depth_frame.h"
+#include "meshreel/mesh.h"
+#include "meshreel/point_cloud.h"
+#include "meshreel/status.h"
+
+namespace meshreel {
+
+namespace detail {
+class NnIndex;
+}
+
+struct RegistrationTarget {
+  PointCloud cloud;               // P #P x 3 (mm), N #P x 3 unit normals (always present)
+  std::vector<uint8_t> boundary;  // #P, 1 on the boundary of the measured surface (empty: unknown)
+  // Organized targets (from a depth image) also allow projective association.
+  bool organized = false;
+  CameraIntrinsics intrinsics;
+  std::vector<int32_t> point_at_pixel;  // width * height, -1 where no point
+  std::shared_ptr<const detail::NnIndex> index;
+  double largest_extent_mm = 0.0;
+
+  int64_t size() const { return cloud.size(); }
+};
+
+struct TargetParams {
+  int normal_neighbours = 12;          // for PCA normals when the input has none
+  bool detect_boundary = true;         // for unorganized clouds: angular-gap test on the k neighbours
+  int boundary_neighbours = 16;
+  double boundary_gap_deg = 90.0;      // a point whose neighbours leave a gap wider than this is on the boundary
+  // Normals of an unorganized cloud are oriented towards this point (a scan's viewpoint); NaN: away from the
+  // centroid.
+  Eigen::Vector3d viewpoint_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+};
+
+// Points with a non-finite coordinate are dropped. Fewer than 3 finite points is an error.
+Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetParams& params = {});
+// Normals from the faces, boundary from edges used by one face (a point set gets PCA normals).
+Expected<RegistrationTarget> make_target(const Mesh& mesh, const TargetParams& params = {});
+// Keeps the depth image layout for projective association; boundary from holes and depth jumps.
+Expected<RegistrationTarget> make_target(const OrganizedPointCloud& organized, const TargetParams& params = {});
+
+// PCA normals from the k nearest neighbours, oriented away from the centroid (or towards `viewpoint_mm`).
+MatrixX3f estimate_normals(const MatrixX3f& P, int k,
+                           const Eigen::Vector3d& viewpoint_mm = Eigen::Vector3d::Constant(
+                               std::numeric_limits<double>::quiet_NaN()));
+// 1 for vertices on an edge used by exactly one triangle.
+std::vector<uint8_t> mesh_boundary_vertices(const MatrixX3i& F, int64_t num_vertices);
+
+enum class CorrespondenceSearch {
+  KdTree,      // closest target point (Besl & McKay 1992)
+  BruteForce,  // the same by exhaustive search: slow, for checking the tree
+  Projective,  // project into the target's depth image (KinectFusion); needs an organized target
+};
+
+// How source points are paired with target points and which pairs are rejected as unreliable.
+struct CorrespondenceParams {
+  CorrespondenceSearch search = CorrespondenceSearch::KdTree;
+  double max_correspondence_dist_mm = 0.0;  // fixed cap on the pair distance; 0: none
+  // Adaptive cap from the distance distribution: median + sigma * 1.4826 * MAD; 0: off.
+  double adaptive_rejection_sigma = 3.0;
+  double min_rejection_dist_mm = 1.0;       // the adaptive cap never drops below this
+  double max_normal_angle_deg = 60.0;       // pairs whose normals differ more are rejected; >= 180: off
+  bool reject_target_boundary = true;       // pairs landing on a target boundary point are rejected
+  int projective_window_px = 2;             // projective search looks in a (2w+1)^2 window for the closest
+};
+
+}  // namespace meshreel

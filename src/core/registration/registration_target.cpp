@@ -1,0 +1,267 @@
+// Registration targets (normals, boundary, index) and the shared correspondence search with rejection of
+// unreliable pairs: distance (fixed, or adaptive from the median and MAD of the residuals, after Zhang 1994),
+// normal compatibility, and target boundary (Turk & Levoy 1994). Projective association after Newcombe et al.,
+// "KinectFusion: Real-time dense surface mapping and tracking", ISMAR 2011.
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "registration/correspondence.h"
+#include "registration/nn_index.h"
+
+namespace meshreel {
+
+namespace {
+
+void finish(RegistrationTarget& t) {
+  t.index = std::make_shared<detail::NnIndex>(t.cloud.P);
+  t.largest_extent_mm = bounding_box(t.cloud.P).largest_extent();
+}
+
+// Keeps finite points; returns the kept indices.
+std::vector<int32_t> finite_rows(const MatrixX3f& P) {
+  std::vector<int32_t> keep;
+  keep.reserve(static_cast<size_t>(P.rows()));
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    if (P.row(i).allFinite()) keep.push_back(static_cast<int32_t>(i));
+  return keep;
+}
+
+template <class M>
+M take_rows(const M& X, const std::vector<int32_t>& rows) {
+  if (X.rows() == 0) return X;
+  M out(static_cast<Eigen::Index>(rows.size()), X.cols());
+  for (size_t k = 0; k < rows.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = X.row(rows[k]);
+  return out;
+}
+
+std::vector<uint8_t> cloud_boundary(const MatrixX3f& P, const MatrixX3f& N, const detail::NnIndex& index, int k,
+                                    double gap_deg) {
+  std::vector<uint8_t> b(static_cast<size_t>(P.rows()), 0);
+  std::vector<int32_t> nb(static_cast<size_t>(k));
+  std::vector<float> d2(static_cast<size_t>(k));
+  std::vector<double> ang;
+  const double gap = gap_deg * M_PI / 180.0;
+  for (Eigen::Index i = 0; i < P.rows(); ++i) {
+    const int n = index.knn(P.row(i).data(), k, nb.data(), d2.data());
+    const Eigen::Vector3d p = P.row(i).cast<double>(), nrm = N.row(i).cast<double>();
+    Eigen::Vector3d u = nrm.unitOrthogonal(), v = nrm.cross(u);
+    ang.clear();
+    for (int j = 0; j < n; ++j) {
+      if (nb[static_cast<size_t>(j)] == i) continue;
+      const Eigen::Vector3d d = P.row(nb[static_cast<size_t>(j)]).cast<double>().transpose() - p;
+      ang.push_back(std::atan2(d.dot(v), d.dot(u)));
+    }
+    if (ang.size() < 3) {
+      b[static_cast<size_t>(i)] = 1;
+      continue;
+    }
+    std::sort(ang.begin(), ang.end());
+    double max_gap = ang.front() + 2 * M_PI - ang.back();
+    for (size_t j = 1; j < ang.size(); ++j) max_gap = std::max(max_gap, ang[j] - ang[j - 1]);
+    b[static_cast<size_t>(i)] = max_gap > gap ? 1 : 0;
+  }
+  return b;
+}
+
+}  // namespace
+
+MatrixX3f estimate_normals(const MatrixX3f& P, int k, const Eigen::Vector3d& viewpoint_mm) {
+  MatrixX3f N(P.rows(), 3);
+  if (P.rows() == 0) return N;
+  detail::NnIndex index(P);
+  const Eigen::Vector3d centroid = P.cast<double>().colwise().mean().transpose();
+  const bool use_view = viewpoint_mm.allFinite();
+  k = std::max(3, k);
+  std::vector<int32_t> nb(static_cast<size_t>(k));
+  std::vector<float> d2(static_cast<size_t>(k));
+  for (Eigen::Index i = 0; i < P.rows(); ++i) {
+    const int n = index.knn(P.row(i).data(), k, nb.data(), d2.data());
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int j = 0; j < n; ++j) mean += P.row(nb[static_cast<size_t>(j)]).cast<double>().transpose();
+    mean /= std::max(1, n);
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (int j = 0; j < n; ++j) {
+      const Eigen::Vector3d d = P.row(nb[static_cast<size_t>(j)]).cast<double>().transpose() - mean;
+      C += d * d.transpose();
+    }
+    Eigen::Vector3d nrm(0, 0, 1);
+    if (n >= 3) {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+      nrm = es.eigenvectors().col(0);
+    }
+    const Eigen::Vector3d p = P.row(i).cast<double>();
+    const Eigen::Vector3d away = use_view ? Eigen::Vector3d(viewpoint_mm - p) : Eigen::Vector3d(p - centroid);
+    if (nrm.dot(away) < 0) nrm = -nrm;
+    N.row(i) = nrm.cast<float>().transpose();
+  }
+  return N;
+}
+
+std::vector<uint8_t> mesh_boundary_vertices(const MatrixX3i& F, int64_t num_vertices) {
+  std::vector<std::pair<int64_t, int64_t>> edges;
+  edges.reserve(static_cast<size_t>(F.rows()) * 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      int64_t a = F(f, k), b = F(f, (k + 1) % 3);
+      if (a > b) std::swap(a, b);
+      edges.emplace_back(a, b);
+    }
+  std::sort(edges.begin(), edges.end());
+  std::vector<uint8_t> out(static_cast<size_t>(num_vertices), 0);
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) {
+      const auto [a, b] = edges[i];
+      if (a >= 0 && a < num_vertices) out[static_cast<size_t>(a)] = 1;
+      if (b >= 0 && b < num_vertices) out[static_cast<size_t>(b)] = 1;
+    }
+    i = j;
+  }
+  return out;
+}
+
+Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetParams& params) {
+  const std::vector<int32_t> keep = finite_rows(cloud.P);
+  if (keep.size() < 3)
+    return Error{"target has " + std::to_string(keep.size()) + " finite points; registration needs at least 3"};
+  RegistrationTarget t;
+  t.cloud.P = take_rows(cloud.P, keep);
+  if (cloud.has_normals()) t.cloud.N = take_rows(cloud.N, keep);
+  if (cloud.has_confidence()) {
+    t.cloud.confidence.resize(static_cast<Eigen::Index>(keep.size()));
+    for (size_t k = 0; k < keep.size(); ++k) t.cloud.confidence(static_cast<Eigen::Index>(k)) = cloud.confidence(keep[k]);
+  }
+  bool normals_ok = t.cloud.has_normals() && t.cloud.N.allFinite();
+  if (normals_ok)
+    for (Eigen::Index i = 0; i < t.cloud.N.rows(); ++i)
+      if (t.cloud.N.row(i).squaredNorm() < 0.25f) normals_ok = false;
+  if (!normals_ok) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, params.viewpoint_mm);
+  else t.cloud.N.rowwise().normalize();
+  finish(t);
+  if (params.detect_boundary)
+    t.boundary = cloud_boundary(t.cloud.P, t.cloud.N, *t.index, params.boundary_neighbours, params.boundary_gap_deg);
+  return t;
+}
+
+Expected<RegistrationTarget> make_target(const Mesh& mesh, const TargetParams& params) {
+  if (mesh.num_faces() == 0) return make_target(to_point_cloud(mesh), params);
+  if (!mesh.V.allFinite()) {
+    TargetParams p = params;
+    return make_target(to_point_cloud(mesh), p);  // drop the bad vertices; normals from neighbours
+  }
+  if (mesh.V.rows() < 3) return Error{"target has " + std::to_string(mesh.V.rows()) + " points; registration needs at least 3"};
+  RegistrationTarget t;
+  t.cloud.P = mesh.V;
+  t.cloud.N = vertex_normals(mesh.V, mesh.F);
+  if (mesh.has_scalar()) t.cloud.confidence = mesh.Q;
+  t.boundary = mesh_boundary_vertices(mesh.F, mesh.V.rows());
+  finish(t);
+  return t;
+}
+
+Expected<RegistrationTarget> make_target(const OrganizedPointCloud& org, const TargetParams& params) {
+  if (org.cloud.size() < 3)
+    return Error{"depth target has " + std::to_string(org.cloud.size()) + " valid pixels; registration needs at least 3"};
+  RegistrationTarget t;
+  t.cloud = org.cloud;
+  if (!t.cloud.has_normals()) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, Eigen::Vector3d::Zero());
+  t.boundary = org.boundary;
+  t.organized = true;
+  t.intrinsics = org.intrinsics;
+  t.point_at_pixel = org.point_at_pixel;
+  finish(t);
+  return t;
+}
+
+namespace detail {
+
+std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& points, const MatrixX3d& normals,
+                             const std::vector<int32_t>& subset, const CorrespondenceParams& params,
+                             PairStats* stats) {
+  std::vector<Pair> pairs;
+  const int64_t nq = subset.empty() ? points.rows() : static_cast<int64_t>(subset.size());
+  pairs.reserve(static_cast<size_t>(nq));
+  const bool have_normals = normals.rows() == points.rows() && params.max_normal_angle_deg < 180.0;
+  const double cos_max = std::cos(params.max_normal_angle_deg * M_PI / 180.0);
+  const MatrixX3f& TP = target.cloud.P;
+  const MatrixX3f& TN = target.cloud.N;
+  const bool use_boundary = params.reject_target_boundary && target.boundary.size() == static_cast<size_t>(TP.rows());
+  const bool projective = params.search == CorrespondenceSearch::Projective && target.organized;
+  const double cap2 = params.max_correspondence_dist_mm > 0 ? params.max_correspondence_dist_mm * params.max_correspondence_dist_mm
+                                                            : std::numeric_limits<double>::infinity();
+  const CameraIntrinsics& K = target.intrinsics;
+  int64_t found = 0;
+  for (int64_t q = 0; q < nq; ++q) {
+    const int32_t i = subset.empty() ? static_cast<int32_t>(q) : subset[static_cast<size_t>(q)];
+    const Eigen::Vector3d p = points.row(i).transpose();
+    if (!p.allFinite()) continue;
+    int32_t j = -1;
+    float d2 = 0.0f;
+    if (projective) {
+      if (p.z() <= 0) continue;
+      const int u0 = static_cast<int>(std::lround(K.fx * p.x() / p.z() + K.cx));
+      const int v0 = static_cast<int>(std::lround(K.fy * p.y() / p.z() + K.cy));
+      const int w = std::max(0, params.projective_window_px);
+      double best = std::numeric_limits<double>::infinity();
+      for (int v = v0 - w; v <= v0 + w; ++v)
+        for (int u = u0 - w; u <= u0 + w; ++u) {
+          if (u < 0 || v < 0 || u >= K.width || v >= K.height) continue;
+          const int32_t k = target.point_at_pixel[static_cast<size_t>(v) * K.width + u];
+          if (k < 0) continue;
+          const double dd = (TP.row(k).cast<double>().transpose() - p).squaredNorm();
+          if (dd < best) {
+            best = dd;
+            j = k;
+          }
+        }
+      d2 = static_cast<float>(best);
+    } else if (params.search == CorrespondenceSearch::BruteForce) {
+      double best = std::numeric_limits<double>::infinity();
+      for (Eigen::Index k = 0; k < TP.rows(); ++k) {
+        const double dd = (TP.row(k).cast<double>().transpose() - p).squaredNorm();
+        if (dd < best) {
+          best = dd;
+          j = static_cast<int32_t>(k);
+        }
+      }
+      d2 = static_cast<float>(best);
+    } else {
+      const float pf[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
+      j = target.index->nearest(pf, &d2);
+    }
+    if (j < 0) continue;
+    ++found;
+    if (d2 > cap2) continue;
+    if (use_boundary && target.boundary[static_cast<size_t>(j)]) continue;
+    if (have_normals && normals.row(i).dot(TN.row(j).cast<double>()) < cos_max) continue;
+    pairs.push_back({i, j, d2});
+  }
+  double thr = std::isfinite(cap2) ? std::sqrt(cap2) : 0.0;
+  if (params.adaptive_rejection_sigma > 0 && pairs.size() >= 8) {
+    std::vector<float> d(pairs.size());
+    for (size_t k = 0; k < pairs.size(); ++k) d[k] = std::sqrt(pairs[k].dist2);
+    auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+    std::nth_element(d.begin(), mid, d.end());
+    const double med = *mid;
+    for (float& x : d) x = std::abs(x - static_cast<float>(med));
+    std::nth_element(d.begin(), mid, d.end());
+    const double mad = *mid;
+    double a = std::max(params.min_rejection_dist_mm, med + params.adaptive_rejection_sigma * 1.4826 * mad);
+    if (thr > 0) a = std::min(a, thr);
+    thr = a;
+    const float a2 = static_cast<float>(a * a);
+    pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [a2](const Pair& pr) { return pr.dist2 > a2; }), pairs.end());
+  }
+  if (stats) {
+    stats->queried = nq;
+    stats->found = found;
+    stats->threshold_mm = thr;
+  }
+  return pairs;
+}
+
+}  // namespace detail
+}  // namespace meshreel
