@@ -1,0 +1,78 @@
+// Non-rigid registration with an embedded deformation graph (R. W. Sumner, J. Schmid, M. Pauly, "Embedded
+// deformation for shape manipulation", SIGGRAPH 2007; H. Li, R. W. Sumner, M. Pauly, "Global correspondence
+// optimization for non-rigid registration of depth scans", SGP 2008).
+// Nodes g_j sampled evenly on the source carry an affine map (A_j, t_j); a vertex moves by
+//   v' = sum_j w_j(v) [A_j (v - g_j) + g_j + t_j]    over its k nearest nodes (along the mesh).
+// Minimised energy (Gauss-Newton / Levenberg-Marquardt on sparse normal equations, sparse Cholesky):
+//   E = w_rigid E_rigid + w_smooth E_smooth + w_point E_point + w_plane E_plane + w_conf E_conf
+//   E_rigid  = sum_j (c1.c2)^2 + (c1.c3)^2 + (c2.c3)^2 + (1-c1.c1)^2 + (1-c2.c2)^2 + (1-c3.c3)^2, c = columns of A_j
+//   E_smooth = sum_j sum_{k~j} |A_j (g_k - g_j) + g_j + t_j - (g_k + t_k)|^2
+//   E_point  = sum_i c_i^2 |v_i' - q_i|^2,  E_plane = sum_i c_i^2 (n_i . (v_i' - q_i))^2  (closest target points)
+//   E_conf   = sum_i (1 - c_i^2)^2  (Li 2008: per-correspondence confidence, optimised in closed form)
+// The stiffness (w_rigid, w_smooth) starts high and is halved whenever the energy settles, down to its floor.
+// Unreliable pairs (far, normals apart, target boundary) are dropped; unseen parts follow by E_smooth/E_rigid.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "meshreel/mesh.h"
+#include "meshreel/progress.h"
+#include "meshreel/registration_target.h"
+#include "meshreel/status.h"
+
+namespace meshreel {
+
+struct DeformationGraphParams {
+  CorrespondenceParams correspondence;
+  double node_spacing_mm = 10.0;       // nodes are at least this far apart, sampled evenly over the surface
+  int nodes_per_vertex = 4;            // k nearest nodes (along the mesh) influence a vertex
+  double w_rigid_start = 100.0;        // stiffness schedule: start ...
+  double w_smooth_start = 10.0;
+  double w_rigid_end = 1.0;            // ... and floor
+  double w_smooth_end = 0.1;
+  double w_point = 0.1;
+  double w_plane = 1.0;
+  double w_conf = 10.0;                // mm^2: a pair with residual r gets confidence^2 = 1 - r^2 / (2 w_conf)
+  int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)
+  double energy_change_tolerance = 1e-3;  // relative; relax stiffness (or stop at the floor) below this
+};
+
+struct DeformationGraphResult {
+  MatrixX3f V;                          // #V x 3 deformed source (target frame, mm)
+  bool converged = false;
+  int iterations = 0;
+  std::vector<double> rms_history_mm;   // RMS point-to-point distance of the accepted pairs per iteration
+  std::vector<double> energy_history;
+  double rms_mm = 0.0;
+  double inlier_fraction = 0.0;
+  int num_nodes = 0;
+  double seconds = 0.0;
+  std::string message;
+};
+
+class DeformationGraphSolver {
+ public:
+  DeformationGraphSolver();
+  ~DeformationGraphSolver();
+  DeformationGraphSolver(const DeformationGraphSolver&) = delete;
+  DeformationGraphSolver& operator=(const DeformationGraphSolver&) = delete;
+  // source: mesh already in the target frame (after the rigid stage); F may be empty (Euclidean neighbours).
+  Status init(const RegistrationTarget& target, const Mesh& source, const DeformationGraphParams& params = {});
+  bool step();  // one Gauss-Newton iteration with fresh correspondences
+  bool done() const;
+  const DeformationGraphResult& result() const;
+  const MatrixX3d& node_positions() const;  // #nodes x 3 (rest positions g_j)
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
+                                                  const DeformationGraphParams& params = {},
+                                                  const ProgressFn& progress = {});
+
+}  // namespace meshreel

@@ -1,0 +1,22 @@
+// Laplacian mesh smoothing: v <- v + lambda L(v), L the uniform or cotangent Laplacian (normalised by the
+// weight sum). Taubin's lambda|mu scheme (G. Taubin, "A signal processing approach to fair surface design",
+// SIGGRAPH 1995) alternates a shrinking step (lambda > 0) with an inflating one (mu < -lambda), so the mesh
+// does not shrink.
+#pragma once
+
+#include "meshreel/types.h"
+
+namespace meshreel {
+
+struct LaplacianSmoothParams {
+  int iterations = 10;
+  double lambda = 0.5;     // step towards the neighbour average, in (0, 1]
+  double taubin_mu = 0.0;  // 0: plain Laplacian; else the inflating step (e.g. -0.53), applied after each lambda
+  bool cotangent = false;  // cotangent weights (clamped non-negative) instead of uniform
+  bool fix_boundary = true;  // boundary vertices stay put
+};
+
+// V: #V x 3, F: #F x 3. Returns the smoothed positions; vertices on no face are unchanged.
+MatrixX3f laplacian_smooth(const MatrixX3f& V, const MatrixX3i& F, const LaplacianSmoothParams& params = {});
+
+}  // namespace meshreel
