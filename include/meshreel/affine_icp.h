@@ -17,8 +17,8 @@ namespace meshreel {
 
 struct AffineIcpParams {
   CorrespondenceParams correspondence;
-  int max_iterations = 50;
-  double rms_change_tolerance_mm = 1e-4;
+  int max_iterations = 100;
+  double rms_change_tolerance_mm = 1e-6;  // closest-point affine steps are small: a loose tolerance stops early
 };
 
 struct AffineIcpResult {

@@ -36,6 +36,7 @@ struct DeformationGraphParams {
   double w_point = 0.1;
   double w_plane = 1.0;
   double w_conf = 10.0;                // mm^2: a pair with residual r gets confidence^2 = 1 - r^2 / (2 w_conf)
+  int max_fit_vertices = 3000;         // E_fit uses at most this many paired vertices (random, fixed); 0: all
   int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)
   double energy_change_tolerance = 1e-3;  // relative; relax stiffness (or stop at the floor) below this
 };

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -227,8 +228,14 @@ int face(const std::string& data, int frames) {
     bp.rbf.regularization = 1e-3;
     const RbfDeformResult br = rbf_deform(*target, moved, bp);
     evaluate(2, br.V, t_rigid + secs(t1));
+    std::fprintf(stderr, "  rbf: %d controls, %d it, %s, rms %.3f\n", br.num_control_points, br.iterations, br.message.c_str(), br.rms_mm);
     t1 = Clock::now();
-    const DeformationGraphResult gr = deformation_graph_register(*target, moved);
+    DeformationGraphParams gp;
+    if (const char* e = std::getenv("DG_SPACING")) gp.node_spacing_mm = std::atof(e);
+    if (const char* e = std::getenv("DG_ITERS")) gp.max_iterations = std::atoi(e);
+    if (const char* e = std::getenv("DG_RIGID")) gp.w_rigid_start = std::atof(e);
+    if (const char* e = std::getenv("DG_SMOOTH")) gp.w_smooth_start = std::atof(e);
+    const DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
     evaluate(3, gr.V, t_rigid + secs(t1));
     std::fprintf(stderr, "frame %d: scan %lld pts, rigid %.2f mm (%d it), graph %.2f mm vis (%d it, %d nodes, %s) %.2fs\n", fr,
                  (long long)target->size(), vis_rms[0].back(), rr.iterations, vis_rms[3].back(), gr.iterations, gr.num_nodes,

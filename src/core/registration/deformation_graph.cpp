@@ -337,8 +337,16 @@ bool DeformationGraphSolver::step() {
   const MatrixX3d Vd = s.deform(s.x);
   MatrixX3d Nd;
   if (s.F.rows() > 0) Nd = vertex_normals(Vd.cast<float>(), s.F).cast<double>();
-  const auto pairs = detail::find_pairs(*s.target, Vd, Nd, {}, s.p.correspondence);
+  auto pairs = detail::find_pairs(*s.target, Vd, Nd, {}, s.p.correspondence);
   ++s.result.iterations;
+  std::vector<detail::Pair> all_pairs;
+  if (s.p.max_fit_vertices > 0 && pairs.size() > static_cast<size_t>(s.p.max_fit_vertices)) {
+    // Fewer fit rows keep J^T J cheap; the graph has far fewer unknowns than vertices anyway.
+    std::mt19937_64 rng(static_cast<uint64_t>(s.result.iterations));
+    std::shuffle(pairs.begin(), pairs.end(), rng);
+    all_pairs.assign(pairs.begin() + s.p.max_fit_vertices, pairs.end());
+    pairs.resize(static_cast<size_t>(s.p.max_fit_vertices));
+  }
   s.result.inlier_fraction = double(pairs.size()) / double(std::max<Eigen::Index>(1, Vd.rows()));
   if (pairs.size() < 4) {
     s.result.message = "only " + std::to_string(pairs.size()) + " correspondences survived rejection";
@@ -347,13 +355,14 @@ bool DeformationGraphSolver::step() {
   }
   std::vector<double> conf(pairs.size());
   double e2 = 0.0, conf_energy = 0.0;
+  for (const auto& pr : all_pairs) e2 += pr.dist2;
   for (size_t k = 0; k < pairs.size(); ++k) {
     e2 += pairs[k].dist2;
     const double c2 = std::clamp(1.0 - pairs[k].dist2 / (2.0 * std::max(1e-9, s.p.w_conf)), 0.0, 1.0);
     conf[k] = std::sqrt(c2);
     conf_energy += s.p.w_conf * (1 - c2) * (1 - c2);
   }
-  const double rms = std::sqrt(e2 / double(pairs.size()));
+  const double rms = std::sqrt(e2 / double(pairs.size() + all_pairs.size()));
   SpMat J;
   const Eigen::VectorXd r = s.residuals(s.x, pairs, conf, Nd, &J);
   const double E0 = r.squaredNorm();

@@ -314,7 +314,9 @@ bool RbfDeformSolver::step() {
   std::vector<int32_t> nb(static_cast<size_t>(k));
   std::vector<float> d2(static_cast<size_t>(k));
   RigidIcpParams ip;
-  ip.metric = IcpMetric::PointToPlane;
+  // Point-to-point: a small, nearly flat patch under point-to-plane slides freely along the surface, and that
+  // tangential slip would become the control point's correction.
+  ip.metric = IcpMetric::PointToPoint;
   ip.max_iterations = params_.local_icp_iterations;
   ip.correspondence = params_.correspondence;
   ip.min_correspondences = 6;
