@@ -15,6 +15,8 @@ int cmd_demo(const Argv& args);
 int cmd_compress(const Argv& args);
 int cmd_decompress(const Argv& args);
 int cmd_export(const Argv& args);
+int cmd_register(const Argv& args);
+int cmd_smooth(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
 std::string sample_data_dir();

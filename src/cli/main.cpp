@@ -21,6 +21,8 @@ commands:
   compress --in X --out A.3ba   PCA-compress an animation (OBJ frames, PC2, glTF) into .3ba (v1 or legacy)
   decompress A.3ba --out-dir D  write a .3ba's frames back as OBJ or PC2
   export A.3ba --out A.glb      glTF 2.0 binary with morph targets and a weights animation
+  register --source S --target T [--method rigid|affine|rbf|graph]   register a model onto a scan
+  smooth IN OUT           Laplacian / Taubin smoothing, keeping the mesh layout
 )";
 
 }  // namespace
@@ -42,7 +44,8 @@ int main(int argc, char** argv) {
   }
   const std::map<std::string, int (*)(const Argv&)> commands = {
       {"info", cmd_info},         {"convert", cmd_convert},       {"demo", cmd_demo},
-      {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export}};
+      {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export},
+      {"register", cmd_register}, {"smooth", cmd_smooth}};
   auto it = commands.find(cmd);
   if (it == commands.end()) {
     std::fprintf(stderr, "meshreel: unknown command '%s' (see meshreel --help)\n", cmd.c_str());

@@ -29,3 +29,9 @@ add_dependencies(meshreel_bench meshreel_kdtree_bench)
 # compression: legacy .3ba vs v1 vs PC2 (+zstd) vs glTF morph targets, on ICT, Fox and MorphStressTest.
 include(${CMAKE_CURRENT_SOURCE_DIR}/compression.cmake)
 add_dependencies(meshreel_bench compression_bench)
+
+# registration: bunny rigid accuracy and speed, non-rigid accuracy on virtual scans of ICT expressions.
+add_executable(registration_bench registration_bench.cpp)
+target_link_libraries(registration_bench PRIVATE meshreel_core)
+target_compile_definitions(registration_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
+add_dependencies(meshreel_bench registration_bench)
