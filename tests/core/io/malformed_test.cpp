@@ -19,33 +19,17 @@
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/obj.h"
 #include "meshreel/io/ply.h"
+#include "test_support.h"
 
 namespace meshreel {
 namespace {
 
+using ::meshreel::test_support::TempDir;
+using ::meshreel::test_support::read_text;
+using ::meshreel::test_support::write_bytes;
+using ::meshreel::test_support::write_text;
+
 namespace fs = std::filesystem;
-
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("meshreel_malformed_test_" + std::to_string(rd()) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
 
 template <class T>
 void append(std::string& out, T value) {

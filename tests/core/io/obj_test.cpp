@@ -11,47 +11,17 @@
 #include <string>
 
 #include "meshreel/mesh.h"
+#include "test_support.h"
 
 namespace meshreel {
 namespace {
 
+using ::meshreel::test_support::TempDir;
+using ::meshreel::test_support::read_text;
+using ::meshreel::test_support::write_bytes;
+using ::meshreel::test_support::write_text;
+
 namespace fs = std::filesystem;
-
-class TempDir {
- public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("meshreel_obj_test_" + std::to_string(rd()) + "_" + std::to_string(counter++));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
-
-void write_text(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  ASSERT_TRUE(out.good()) << path;
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 Expected<Mesh> read_obj_text(const TempDir& dir, const std::string& name, const std::string& text,
                              const ObjReadParams& params = {}) {
