@@ -7,6 +7,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "meshreel/capture/depth_source.h"
 
 namespace {
 
@@ -17,6 +18,9 @@ usage: meshreel <command> [options]    (meshreel <command> --help for each)
 commands:
   info FILE...            what a mesh or point file holds: counts, UVs, normals, bounding box, unit
   convert IN OUT          convert between OBJ and PLY (reads glTF too), keeping or changing the unit
+  capture --source SRC    static scan (combined frames to PLY/OBJ) or dynamic recording (.oni) from a depth
+                          camera, an .oni recording, a depth image folder or the virtual sensor
+  frames REC.oni|DIR      one point cloud or grid mesh per frame (OBJ or PLY)
   demo [--out DIR]        run the pipeline headless on the bundled sample and print a summary
 )";
 
@@ -38,7 +42,14 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::map<std::string, int (*)(const Argv&)> commands = {
-      {"info", cmd_info}, {"convert", cmd_convert}, {"demo", cmd_demo}};
+      {"info", cmd_info}, {"convert", cmd_convert}, {"demo", cmd_demo}, {"capture", cmd_capture},
+      {"frames", cmd_frames}};
+  // Commands that use OpenNI2 restart once with its private driver folder (for the virtual sensor); a failure
+  // there leaves the system drivers, which is enough for cameras and recordings.
+  if (cmd == "capture" || cmd == "frames" || cmd == "demo") {
+    if (meshreel::Status st = meshreel::capture::reexec_with_private_openni(argc, argv); !st)
+      std::fprintf(stderr, "meshreel: note: %s\n", st.error().message.c_str());
+  }
   auto it = commands.find(cmd);
   if (it == commands.end()) {
     std::fprintf(stderr, "meshreel: unknown command '%s' (see meshreel --help)\n", cmd.c_str());

@@ -7,3 +7,4 @@ target_include_directories(meshreel_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshreel_core
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv)
+set_property(TARGET meshreel_core PROPERTY POSITION_INDEPENDENT_CODE ON)  # linked into the virtual OpenNI2 driver

@@ -1,0 +1,121 @@
+// Depth sources behind one interface: a live OpenNI2 device, an .oni recording played through OpenNI2, a
+// folder of 16-bit PNG/TIFF depth images, and MeshReel's virtual sensor (an OpenNI2 driver that renders a mesh
+// or animation with Kinect-like noise, or serves an image folder). Only the capture layer sees OpenNI.
+//
+// Every call that waits takes a timeout and fails with a message naming the source; nothing blocks forever.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "meshreel/depth_frame.h"
+#include "meshreel/status.h"
+
+namespace meshreel::capture {
+
+enum class SourceKind { Device, OniFile, Images, Virtual };
+
+// What `--source` names: device[:URI], oni:FILE, images:DIR, virtual:MESH_OR_ANIM_OR_SPEC.
+struct SourceSpec {
+  SourceKind kind = SourceKind::Device;
+  std::string location;                      // URI (empty: the first device), file or folder
+  std::optional<CameraIntrinsics> intrinsics;  // overrides what the source reports (required for images)
+  std::optional<double> depth_units_per_metre;  // images: default 1000 (mm); OpenNI sources know theirs
+};
+
+Expected<SourceSpec> parse_source_spec(const std::string& text);
+// "fx,fy,cx,cy" (width and height come from the frames).
+Expected<CameraIntrinsics> parse_intrinsics(const std::string& text);
+
+struct SourceInfo {
+  std::string description;        // e.g. "OpenNI2 device PrimeSense Carmine 1.09 (uri ...)"
+  CameraIntrinsics intrinsics;
+  double depth_units_per_metre = 1000;
+  double fps = 30;
+  std::optional<int64_t> frame_count;  // known for recordings and image folders
+  bool has_color = false;
+};
+
+class DepthSource {
+ public:
+  virtual ~DepthSource() = default;
+  virtual const SourceInfo& info() const = 0;
+  // The next frame; std::nullopt at the end of a recording or folder; an Error when no frame arrived within
+  // timeout_ms or the source failed (the message names the source).
+  virtual Expected<std::optional<DepthFrame>> next_frame(int timeout_ms) = 0;
+  virtual void close() = 0;
+};
+
+struct OpenParams {
+  int timeout_ms = 3000;                       // for opening and the first frame
+  std::optional<CameraIntrinsics> intrinsics;  // OpenNI sources: replaces the FOV-derived fx, fy, cx, cy
+};
+
+// Opens whichever source the spec names.
+Expected<std::unique_ptr<DepthSource>> open_depth_source(const SourceSpec& spec, const OpenParams& params = {});
+
+// A folder of 16-bit PNG or TIFF depth images, in natural order (frame2 before frame10). When some file
+// names contain "depth", only those are taken (folders that hold colour frames beside depth frames).
+Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& dir, const CameraIntrinsics& intrinsics,
+                                                           double depth_units_per_metre);
+// The depth image files open_image_sequence would read, in order.
+Expected<std::vector<std::string>> list_depth_images(const std::string& dir);
+// Natural order: digit runs compare as numbers.
+bool natural_less(const std::string& a, const std::string& b);
+
+// OpenNI2: a device by URI (empty: the first one), mirroring off, depth started (colour too where present).
+Expected<std::unique_ptr<DepthSource>> open_openni_device(const std::string& uri, const OpenParams& params = {});
+// OpenNI2: an .oni recording, stepped manually frame by frame (no frame lost, never seek()).
+Expected<std::unique_ptr<DepthSource>> open_oni_file(const std::string& path, const OpenParams& params = {});
+
+struct DeviceEntry {
+  std::string uri, vendor, name;
+};
+Expected<std::vector<DeviceEntry>> list_openni_devices();
+
+// ---- the virtual sensor -----------------------------------------------------------------------------------
+// The URI under which the virtual driver announces its device.
+inline constexpr const char* kVirtualSensorUri = "meshreel-virtual://sensor";
+// The environment variable the driver reads: the path of a sensor spec (see docs/capture.md).
+inline constexpr const char* kVirtualSensorEnv = "MESHREEL_VIRTUAL_SENSOR";
+
+// Makes the spec the virtual driver serves from `what`: a spec file (*.vsensor) is used as is; a mesh
+// (OBJ/PLY/glTF) or an image folder gets a spec written next to the temporary folder. Sets the environment
+// variable; must be called before OpenNI is first used in this process.
+Expected<std::string> prepare_virtual_sensor(const std::string& what, const std::optional<CameraIntrinsics>& intrinsics,
+                                             std::optional<double> depth_units_per_metre);
+
+// OpenNI2 loads drivers only from <folder of the loaded libOpenNI2.so.0>/OpenNI2/Drivers, so MeshReel keeps a
+// private folder (a symlink to the system libOpenNI2, links to the system drivers and to its own) and the
+// process must be started with LD_LIBRARY_PATH pointing there. Call this first thing in main(): when the
+// variable is not set yet it sets it and re-executes the program (same arguments); otherwise it returns.
+// Returns an error only when the folder cannot be made (then OpenNI still works with the system drivers).
+Status reexec_with_private_openni(int argc, char** argv);
+// The private folder (made on demand), and the path of the virtual driver it links to.
+Expected<std::string> private_openni_dir();
+std::string virtual_driver_path();
+// True when this process loaded libOpenNI2 from the private folder (the virtual driver is available).
+bool virtual_driver_available();
+
+// ---- recording ---------------------------------------------------------------------------------------------
+struct RecordParams {
+  int frames = 30;                          // stop after this many frames (0: until stop is set)
+  const std::atomic<bool>* stop = nullptr;  // optional: set to true to stop early
+  int frame_timeout_ms = 2000;              // a device that stops sending fails after this
+};
+struct RecordResult {
+  int64_t frames_seen = 0;       // frames that arrived from the stream while recording
+  int64_t frames_in_file = 0;    // frames the finished .oni holds (the recorder may keep N-1 of N)
+  int64_t index_gaps = 0;        // frames the driver numbered but that never arrived (dropped upstream)
+  double seconds = 0;
+  double fps = 0;                // frames_seen / seconds
+  std::string description;
+};
+// Records the depth stream of an OpenNI device (live or virtual) to an .oni file through openni::Recorder.
+Expected<RecordResult> record_oni(const std::string& uri, const std::string& out_path, const RecordParams& params = {});
+
+}  // namespace meshreel::capture

@@ -1,0 +1,73 @@
+// The frames MeshReel's virtual depth sensor serves, independent of OpenNI: a mesh or an animation rendered
+// by the virtual depth camera (Kinect-like noise), or a folder of depth images. Used by the OpenNI2 driver
+// (libMeshReelVirtual.so.0) and, without OpenNI, by tests and benchmarks.
+//
+// Spec file (key = value, '#' starts a comment; relative paths are relative to the spec file):
+//   mesh = head.obj                 the subject (OBJ/PLY/glTF); mesh_unit = mm|cm|m overrides the guess
+//   keyframes = a.obj, b.obj        optional: poses with the mesh's topology, visited neutral -> a -> neutral -> b ...
+//   blendshapes = shapes_f32.bin    optional: float32 [shape][vertex][xyz] absolute positions in the mesh's unit
+//   shapes = 14, 24                 the blendshapes to visit (indices), like keyframes
+//   hold_frames = 10                frames the neutral pose is held at the start of the loop
+//   frames_per_key = 8              frames from one key pose to the next
+//   distance_mm = 700               camera to the centre of the mesh's bounding box
+//   yaw_deg = 0, pitch_deg = 0      head pose
+//   background_mm = 0               > 0: a wall this far behind the bounding-box centre
+//   images = DIR                    instead of a mesh: the depth images of DIR in natural order
+//   depth_scale = 1000              the images' units per metre (TUM: 5000)
+//   width = 640, height = 480, fx = 525, fy = 525, cx = 319.5, cy = 239.5, fps = 30
+//   noise = true, seed = 1
+//   frames = 0                      frames in one loop (0: hold + keys, or the image count; a still mesh: endless)
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "meshreel/depth_frame.h"
+#include "meshreel/mesh.h"
+#include "meshreel/status.h"
+#include "meshreel/virtual_depth_camera.h"
+
+namespace meshreel::capture {
+
+struct VirtualSensorSpec {
+  std::string spec_path;
+  std::string mesh, mesh_unit, blendshapes, images;
+  std::vector<std::string> keyframes;
+  std::vector<int> shapes;
+  int hold_frames = 10, frames_per_key = 8, frames = 0;
+  double distance_mm = 700, yaw_deg = 0, pitch_deg = 0, background_mm = 0;
+  double depth_scale = 1000;
+  CameraIntrinsics intrinsics;
+  double fps = 30;
+  bool noise = true;
+  uint64_t seed = 1;
+};
+
+Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, const std::string& spec_path);
+Expected<VirtualSensorSpec> read_virtual_sensor_spec(const std::string& path);
+std::string format_virtual_sensor_spec(const VirtualSensorSpec& spec);
+
+class VirtualSensor {
+ public:
+  static Expected<VirtualSensor> load(const VirtualSensorSpec& spec);
+  const VirtualSensorSpec& spec() const { return spec_; }
+  // Frames in one loop; 0 for a still mesh (every frame differs only by its noise).
+  int loop_length() const { return loop_; }
+  // Frame i (0-based, wraps around the loop) in millimetres (1000 units per metre).
+  Expected<DepthFrame> frame(int64_t i) const;
+  // The exact depth of frame i (no noise, float mm, 0 = nothing), for tests.
+  std::vector<float> true_depth_mm(int64_t i) const;
+
+ private:
+  MatrixX3f pose(int64_t i) const;
+  VirtualDepthCameraParams camera(int64_t i) const;
+  VirtualSensorSpec spec_;
+  Mesh mesh_;                    // mm, triangles
+  std::vector<MatrixX3f> keys_;  // mm
+  std::vector<std::string> image_files_;
+  Eigen::Isometry3d T_camera_model_ = Eigen::Isometry3d::Identity();
+  int loop_ = 0;
+};
+
+}  // namespace meshreel::capture
