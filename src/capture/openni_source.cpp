@@ -21,7 +21,8 @@ namespace {
 std::string oni_error() {
   const char* e = openni::OpenNI::getExtendedError();
   std::string s = e ? e : "";
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ' || s.back() == '\t')) s.pop_back();
+  while (!s.empty() && (s.front() == '\t' || s.front() == ' ')) s.erase(s.begin());
   return s.empty() ? std::string("no details from OpenNI2") : s;
 }
 
@@ -99,10 +100,11 @@ class OpenNISourceBase : public DepthSource {
 
  protected:
   // Opens `uri` (a device URI or an .oni path) and starts depth.
-  Status open_device(const std::string& uri, const std::string& what, const OpenParams& params, bool want_color) {
+  Status open_device(const std::string& uri, const std::string& what, const OpenParams& params, bool want_color,
+                     bool is_file) {
     if (Status st = ensure_openni(); !st) return st;
     if (device_.open(uri.empty() ? openni::ANY_DEVICE : uri.c_str()) != openni::STATUS_OK)
-      return Error{what + ": cannot open: " + oni_error()};
+      return Error{what + (is_file ? ": cannot open (corrupt or truncated .oni?): " : ": cannot open: ") + oni_error()};
     if (!device_.hasSensor(openni::SENSOR_DEPTH)) return Error{what + ": has no depth sensor"};
     if (depth_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK)
       return Error{what + ": cannot create the depth stream: " + oni_error()};
@@ -164,7 +166,7 @@ class OpenNIDeviceSource final : public OpenNISourceBase {
       target = list[0].getUri();
     }
     const std::string what = "OpenNI2 device " + target;
-    if (Status st = open_device(target, what, params, true); !st) return st;
+    if (Status st = open_device(target, what, params, true, false); !st) return st;
     const openni::DeviceInfo& di = device_.getDeviceInfo();
     info_.description = std::string("OpenNI2 device ") + di.getVendor() + " " + di.getName() + " (" + target + ")";
     return Status::Ok();
@@ -191,14 +193,14 @@ class OniFileSource final : public OpenNISourceBase {
     const auto size = fs::file_size(path, ec);
     if (ec || size < 64) return Error{path + ": not an .oni recording (" + std::to_string(size) + " bytes)"};
     {
-      // OpenNI's player accepts anything at first; check the magic ("NIR") so that a wrong file fails here.
+      // Check the signature ("NI10", the OpenNI file format) so that a wrong file fails here, with a message.
       std::ifstream f(path, std::ios::binary);
       char magic[4] = {};
       f.read(magic, 4);
-      if (!f || std::memcmp(magic, "NIR", 3) != 0) return Error{path + ": not an .oni recording (bad file signature)"};
+      if (!f || std::memcmp(magic, "NI10", 4) != 0) return Error{path + ": not an .oni recording (bad file signature)"};
     }
     const std::string what = "recording " + path;
-    if (Status st = open_device(path, what, params, false); !st) return st;
+    if (Status st = open_device(path, what, params, false, true); !st) return st;
     openni::PlaybackControl* pc = device_.getPlaybackControl();
     if (!pc) return Error{what + ": OpenNI2 gives no playback control"};
     pc->setSpeed(-1.0f);  // manual stepping: one frame per read, none dropped (speed 0 drops frames)
@@ -262,6 +264,7 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
     const auto t0 = std::chrono::steady_clock::now();
     int last_index = -1;
     Status failure;
+    std::chrono::steady_clock::time_point t_first{}, t_last{};
     // The recorder writes on its own thread; this loop only counts frames and watches the frame numbers.
     while ((params.frames <= 0 || r.frames_seen < params.frames) && !(params.stop && params.stop->load())) {
       int index = 0;
@@ -272,8 +275,13 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
       }
       if (last_index >= 0 && index > last_index + 1) r.index_gaps += index - last_index - 1;
       last_index = index;
+      t_last = std::chrono::steady_clock::now();
+      if (r.frames_seen == 0) t_first = t_last;
       ++r.frames_seen;
     }
+    // The sensor's rate: frame arrivals, first to last.
+    const double span = std::chrono::duration<double>(t_last - t_first).count();
+    r.fps = (r.frames_seen > 1 && span > 0) ? static_cast<double>(r.frames_seen - 1) / span : 0.0;
     // One more frame period lets the asynchronous recorder write the last frame it was handed.
     int spare = 0;
     if (failure.ok()) (void)dev.next_frame_indexed(params.frame_timeout_ms, spare);
@@ -288,7 +296,6 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
     fs::rename(tmp, out_path, ec);
     if (ec) return Error{out_path + ": cannot rename the finished recording: " + ec.message()};
   }
-  r.fps = r.seconds > 0 ? static_cast<double>(r.frames_seen) / r.seconds : 0.0;
   auto check = open_oni_file(out_path);
   if (!check) return Error{out_path + ": the finished recording does not play back: " + check.error().message};
   r.frames_in_file = check.value()->info().frame_count.value_or(0);

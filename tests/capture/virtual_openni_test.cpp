@@ -1,0 +1,172 @@
+// The whole OpenNI2 path through MeshReel's virtual driver: enumerate, open, stream, record to .oni, play back.
+// The recorder is asynchronous (the file may start one frame late and hold N-1 of N), so frames are compared
+// by content against the frames the sensor renders, never by position.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <filesystem>
+
+#include "meshreel/capture/depth_scan.h"
+#include "meshreel/capture/depth_source.h"
+#include "test_env.h"
+#include "virtual_driver/virtual_sensor.h"
+
+namespace meshreel::capture {
+namespace {
+
+const VirtualSensor& sensor() {
+  static const VirtualSensor s = [] {
+    auto spec = read_virtual_sensor_spec(test::sensor_spec_path());
+    EXPECT_TRUE(spec.ok());
+    auto vs = VirtualSensor::load(*spec);
+    EXPECT_TRUE(vs.ok()) << (vs ? "" : vs.error().message);
+    return std::move(vs.value());
+  }();
+  return s;
+}
+
+// Equal depth, except that Debian's OpenNI2 16z codec (the recorder's lossless depth codec) sometimes gives the
+// last pixels of a frame the value of the pixel after them: seen on 1 frame in ~20, at most 2 pixels, in the
+// final row. Anything else must be identical.
+bool same_frame(const std::vector<uint16_t>& ref, const std::vector<uint16_t>& got, bool allow_codec_tail) {
+  if (ref.size() != got.size()) return false;
+  const size_t tail = allow_codec_tail ? 8 : 0;
+  for (size_t q = 0; q < ref.size(); ++q) {
+    if (ref[q] == got[q]) continue;
+    if (q + tail < ref.size() || std::abs(int(ref[q]) - int(got[q])) > 16) return false;
+  }
+  return true;
+}
+
+// The index of the sensor frame equal to f (searching [from, from + span)), or -1.
+int64_t match(const DepthFrame& f, int64_t from, int64_t span = 40, bool allow_codec_tail = false) {
+  for (int64_t i = std::max<int64_t>(0, from); i < from + span; ++i) {
+    auto ref = sensor().frame(i);
+    if (ref && same_frame(ref->depth, f.depth, allow_codec_tail)) return i;
+  }
+  return -1;
+}
+
+TEST(VirtualOpenNI, DriverIsLoadedAndEnumerated) {
+  ASSERT_TRUE(virtual_driver_available()) << "the suite did not re-execute with the private OpenNI2 folder";
+  auto list = list_openni_devices();
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  bool found = false;
+  for (const auto& d : *list) found = found || d.uri == kVirtualSensorUri;
+  EXPECT_TRUE(found);
+}
+
+TEST(VirtualOpenNI, OpensAndStreamsFramesInOrder) {
+  auto src = open_openni_device(kVirtualSensorUri);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  const SourceInfo& info = (*src)->info();
+  EXPECT_EQ(info.intrinsics.width, 160);
+  EXPECT_EQ(info.intrinsics.height, 120);
+  EXPECT_NEAR(info.intrinsics.fx, 131.25, 1e-3);  // from the FOV the driver reports
+  EXPECT_NEAR(info.intrinsics.fy, 131.25, 1e-3);
+  EXPECT_NEAR(info.intrinsics.cx, 79.5, 1e-9);
+  EXPECT_EQ(info.depth_units_per_metre, 1000);
+  EXPECT_EQ(info.fps, 60);
+  int64_t prev = -1;
+  for (int k = 0; k < 8; ++k) {
+    auto f = (*src)->next_frame(2000);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    ASSERT_TRUE(f->has_value());
+    const int64_t i = match(**f, prev + 1);
+    ASSERT_GE(i, 0) << "live frame " << k << " matches no rendered frame";
+    if (prev >= 0) {
+      EXPECT_EQ(i, prev + 1) << "frame dropped between live frames";
+    }
+    prev = i;
+    // The sphere (radius 100, centre at 600 mm) is in the middle, not mirrored: the wall at 900 mm around it.
+    EXPECT_NEAR((*f)->depth_mm(80, 60), 500, 8);
+    EXPECT_NEAR((*f)->depth_mm(3, 60), 900, 10);
+  }
+  (*src)->close();
+}
+
+TEST(VirtualOpenNI, RecordsToOniAndPlaysBackEveryFrame) {
+  const std::string path = test::temp_dir() + "/rec.oni";
+  RecordParams rp;
+  rp.frames = 20;
+  auto r = record_oni(kVirtualSensorUri, path, rp);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->frames_seen, 20);
+  EXPECT_EQ(r->index_gaps, 0);
+  EXPECT_GE(r->frames_in_file, 19);
+  EXPECT_LE(r->frames_in_file, 22);
+  EXPECT_GT(r->fps, 50);
+
+  for (int pass = 0; pass < 2; ++pass) {  // reopening reads from the start again (instead of seek())
+    auto src = open_oni_file(path);
+    ASSERT_TRUE(src.ok()) << src.error().message;
+    ASSERT_EQ((*src)->info().frame_count.value_or(0), r->frames_in_file);
+    EXPECT_NEAR((*src)->info().intrinsics.fx, 131.25, 1e-3);
+    int64_t prev = -1, n = 0;
+    while (true) {
+      auto f = (*src)->next_frame(2000);
+      ASSERT_TRUE(f.ok()) << f.error().message;
+      if (!f->has_value()) break;
+      const int64_t i = match(**f, prev + 1, prev < 0 ? 40 : 1, true);
+      ASSERT_GE(i, 0) << "played frame " << n << " differs from every rendered frame near " << prev + 1;
+      prev = i;
+      ++n;
+    }
+    EXPECT_EQ(n, r->frames_in_file);
+    (*src)->close();
+  }
+}
+
+TEST(VirtualOpenNI, StaticScanFromRecordingAndGridMesh) {
+  const std::string path = test::temp_dir() + "/scan.oni";
+  RecordParams rp;
+  rp.frames = 12;
+  ASSERT_TRUE(record_oni(kVirtualSensorUri, path, rp).ok());
+  auto src = open_oni_file(path);
+  ASSERT_TRUE(src.ok());
+  StaticScanParams sp;
+  sp.frames = 10;
+  sp.max_depth_mm = 800;  // the sphere only, not the wall
+  auto scan = static_scan(**src, sp);
+  ASSERT_TRUE(scan.ok()) << scan.error().message;
+  EXPECT_EQ(scan->frames_read, 10);
+  ASSERT_GT(scan->mesh.V.rows(), 500);
+  EXPECT_GT(scan->mesh.F.rows(), scan->mesh.V.rows());
+  EXPECT_LT(scan->mesh.V.col(2).maxCoeff(), 800.f);
+  // Points lie on the sphere: |p - c| = 100 mm.
+  const Eigen::Vector3f c(0, 0, 600);
+  double worst = 0;
+  for (Eigen::Index i = 0; i < scan->mesh.V.rows(); ++i)
+    worst = std::max(worst, std::abs((scan->mesh.V.row(i).transpose() - c).norm() - 100.0));
+  EXPECT_LT(worst, 6.0);
+}
+
+TEST(VirtualOpenNI, BadInputFailsQuicklyWithAMessage) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto dev = open_openni_device("no-such-device://x");
+  ASSERT_FALSE(dev.ok());
+  EXPECT_NE(dev.error().message.find("no-such-device://x"), std::string::npos);
+
+  const std::string bad = test::temp_dir() + "/corrupt.oni";
+  {
+    std::ofstream f(bad, std::ios::binary);
+    f << "NI10";
+    for (int i = 0; i < 4000; ++i) f.put(static_cast<char>((i * 7919) & 0xff));
+  }
+  auto oni = open_oni_file(bad);
+  ASSERT_FALSE(oni.ok());
+  EXPECT_NE(oni.error().message.find("corrupt.oni"), std::string::npos) << oni.error().message;
+  const std::string text = test::temp_dir() + "/text.oni";
+  { std::ofstream(text) << "this is not a recording, just some text that is long enough to pass the size check.\n"; }
+  auto t = open_oni_file(text);
+  ASSERT_FALSE(t.ok());
+  EXPECT_NE(t.error().message.find("not an .oni recording"), std::string::npos);
+  auto missing = open_oni_file(test::temp_dir() + "/missing.oni");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("no such recording"), std::string::npos);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+}
+
+}  // namespace
+}  // namespace meshreel::capture
