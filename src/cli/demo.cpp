@@ -1,12 +1,17 @@
 // The headless pipeline demo: what `scripts/run` shows on a machine without a display. Each issue extends
-// it by its stage; today it loads the bundled sample, reports it, writes a converted copy and checks it.
+// it by its stage; today it loads the bundled sample, reports it, writes a converted copy and checks it, and
+// captures: it plays the bundled recording (made by the virtual sensor from the ICT face) through OpenNI2,
+// combines its still frames into one grid mesh and writes it as PLY.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 #include "args.h"
 #include "commands.h"
+#include "meshreel/capture/depth_scan.h"
+#include "meshreel/capture/depth_source.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/mesh_report.h"
 #include "progress_bar.h"
@@ -72,11 +77,57 @@ int cmd_demo(const Argv& argv) {
   bar.finish();
 
   std::printf("1. import base model (%.2f s)\n%s", t_import, describe_import(*imported, 5).c_str());
-  std::printf("2. capture, register, compress: arrive with their issues (see docs/)\n");
+  // Capture: the bundled .oni through OpenNI2 (the same path as a camera's recording).
+  const std::string recording = data + "/ict-face/ict_face_expressions.oni";
+  const fs::path scan_path = out / "ict_face_scan.ply";
+  bool capture_ok = false;
+  std::printf("2. capture from %s\n", recording.c_str());
+  {
+    const auto tc = std::chrono::steady_clock::now();
+    auto src = capture::open_oni_file(recording);
+    if (!src) {
+      std::printf("   FAILED: %s\n", src.error().message.c_str());
+    } else {
+      const capture::SourceInfo info = (*src)->info();
+      capture::StaticScanParams sp;
+      sp.frames = 10;           // the recording holds the neutral face still for its first 10 frames
+      sp.max_depth_mm = 800;    // the face, not the wall 250 mm behind it
+      sp.mesh = capture::ScanMesh::Grid;
+      auto scan = capture::static_scan(**src, sp);
+      (*src)->close();
+      if (!scan) {
+        std::printf("   FAILED: %s\n", scan.error().message.c_str());
+      } else if (Status st = write_mesh(scan_path.string(), scan->mesh); !st) {
+        std::printf("   FAILED: %s\n", st.error().message.c_str());
+      } else {
+        const AlignedBox3 box = bounding_box(scan->mesh.V);
+        double spread = 0;
+        int64_t n = 0;
+        for (size_t i = 0; i < scan->fusion.stddev_mm.size(); ++i)
+          if (scan->fusion.frame.depth[i] > 0) {
+            spread += scan->fusion.stddev_mm[i];
+            ++n;
+          }
+        std::printf("   source       %s, %.0f fps, fx=%.1f (from the stream's field of view)\n",
+                    info.description.c_str(), info.fps, info.intrinsics.fx);
+        std::printf("   static scan  %d frames combined per pixel (mean near median) in %.3f s; per-frame noise "
+                    "%.2f mm -> %.2f mm expected combined (sigma / sqrt N)\n",
+                    scan->frames_read, scan->seconds_combine, n ? spread / n : 0.0,
+                    n ? spread / n / std::sqrt(static_cast<double>(scan->frames_read)) : 0.0);
+        std::printf("   result       %s: %lld points, %lld triangles (grid, cut at depth jumps), %.0f x %.0f x %.0f mm, "
+                    "%.2f s\n",
+                    scan_path.string().c_str(), static_cast<long long>(scan->points),
+                    static_cast<long long>(scan->mesh.F.rows()), box.size().x(), box.size().y(), box.size().z(),
+                    seconds_since(tc));
+        capture_ok = scan->points > 1000 && scan->mesh.F.rows() > 1000;
+      }
+    }
+  }
+  std::printf("   register, compress: arrive with their issues (see docs/)\n");
   std::printf("3. converted copy  %s (PLY, %s): %s\n", copy.string().c_str(), unit_name(wp.units),
               same ? "read back identical" : "MISMATCH on read-back");
   std::printf("\ndemo finished in %.2f s\n", seconds_since(t0));
-  return same ? 0 : 1;
+  return same && capture_ok ? 0 : 1;
 }
 
 }  // namespace meshreel::cli

@@ -3,6 +3,7 @@
 // meshreel-virtual://sensor, whose depth stream serves the spec's frames at its fps (1 mm units). The stream
 // answers every property openni::Recorder stores (cropping, video mode, FOV, mirroring, min/max value, stride),
 // so recordings made from it play back, and FOV-based intrinsics come out exact when cx, cy are centred.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -134,7 +135,8 @@ class VirtualDepthStream final : public oni::driver::StreamBase {
     while (running_) {
       auto depth = sensor_->frame(i);
       std::this_thread::sleep_until(next);
-      next += period;
+      // On schedule at the sensor's rate; a frame that took longer than a period is not followed by a burst.
+      next = std::max(next + period, clock::now());
       if (!running_) break;
       if (!depth) {
         // An unreadable image mid-stream: stop sending, so the application times out with its own message.

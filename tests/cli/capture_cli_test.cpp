@@ -1,0 +1,120 @@
+// meshreel capture / frames as a user runs them: real processes, each bounded by `timeout`, so a hang fails
+// the test instead of stalling it. Bad input must give exit code 1 and a one-line reason within 5 s.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int rc = -1;
+  std::string out;
+  double seconds = 0;
+};
+
+// Runs the CLI with args (a shell fragment), with environment `env`, killed after 20 s.
+CliRun run(const std::string& args, const std::string& env = "env -u MESHREEL_VIRTUAL_SENSOR") {
+  const std::string cmd = env + " timeout -k 2 20 " MESHREEL_CLI_EXE " " + args + " 2>&1";
+  CliRun r;
+  const auto t0 = std::chrono::steady_clock::now();
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = p ? pclose(p) : -1;
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+fs::path temp_dir() {
+  static const fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("meshreel-capture-cli-" + std::to_string(::getpid()));
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+TEST(CaptureCli, NoDeviceAttachedIsAClearErrorWithin5s) {
+  const CliRun r = run("capture --source device --mode static --out " + (temp_dir() / "x.ply").string());
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("no OpenNI2 depth camera found"), std::string::npos) << r.out;
+  EXPECT_LT(r.seconds, 5.0);
+}
+
+TEST(CaptureCli, CorruptRecordingAndEightBitImagesAndMissingIntrinsics) {
+  const fs::path bad = temp_dir() / "corrupt.oni";
+  {
+    std::ofstream f(bad, std::ios::binary);
+    f << "NI10";
+    for (int i = 0; i < 3000; ++i) f.put(static_cast<char>((i * 31) & 0xff));
+  }
+  CliRun r = run("frames " + bad.string() + " --out-dir " + (temp_dir() / "fr").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("corrupt.oni"), std::string::npos) << r.out;
+  EXPECT_LT(r.seconds, 5.0);
+
+  const fs::path eight = temp_dir() / "eight";
+  fs::create_directories(eight);
+  cv::imwrite((eight / "d0.png").string(), cv::Mat(30, 40, CV_8UC1, cv::Scalar(9)));
+  r = run("capture --source images:" + eight.string() + " --intrinsics 50,50,20,15 --out " + (temp_dir() / "e.ply").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("must be 16-bit unsigned, found 8-bit"), std::string::npos) << r.out;
+  r = run("capture --source images:" + eight.string() + " --out " + (temp_dir() / "e.ply").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("intrinsics missing"), std::string::npos) << r.out;
+  r = run("capture --source images:" + eight.string() + " --intrinsics 50,50 --out " + (temp_dir() / "e.ply").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("expected 4 numbers"), std::string::npos) << r.out;
+}
+
+TEST(CaptureCli, PoissonSaysItArrivesWithRepair) {
+  const CliRun r = run("capture --source images:/nonexistent --intrinsics 1,1,1,1 --mesh poisson --out " +
+                    (temp_dir() / "p.ply").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("poisson meshing arrives with the repair module"), std::string::npos) << r.out;
+}
+
+// Virtual sensor serving images: 3 good frames, then one that cannot be read, so the sensor stops sending.
+TEST(CaptureCli, VirtualSensorThatStopsSendingTimesOut) {
+  const fs::path dir = temp_dir() / "stops";
+  fs::create_directories(dir);
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir / ("depth_" + std::to_string(i) + ".png")).string(), cv::Mat(48, 64, CV_16UC1, cv::Scalar(700 + i)));
+  std::ofstream(dir / "depth_3.png") << "not a png";
+  const CliRun r = run("capture --source virtual:" + dir.string() +
+                        " --intrinsics 60,60,31.5,23.5 --frames 30 --timeout-ms 1000 --out " + (temp_dir() / "s.ply").string(),
+                    "");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("no depth frame within 1000 ms"), std::string::npos) << r.out;
+  EXPECT_LT(r.seconds, 5.0);
+}
+
+TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
+  const std::string mesh = MESHREEL_SOURCE_DIR "/data/ict-face/ict_neutral.obj";
+  const fs::path oni = temp_dir() / "v.oni";
+  CliRun r = run("capture --source virtual:" + mesh + " --mode dynamic --frames 6 --out " + oni.string(), "");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("6 seen live"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0 dropped"), std::string::npos) << r.out;
+  r = run("frames " + oni.string() + " --out-dir " + (temp_dir() / "vf").string() + " --format obj --mesh grid --max-frames 3");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_TRUE(fs::exists(temp_dir() / "vf" / "frame_00002.obj"));
+  r = run("capture --source oni:" + oni.string() + " --frames 5 --max-depth-mm 1500 --mesh none --out " +
+          (temp_dir() / "v.ply").string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("5 combined"), std::string::npos) << r.out;
+}
+
+}  // namespace
