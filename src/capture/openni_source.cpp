@@ -262,7 +262,7 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
       return Error{out_path + ": cannot attach the depth stream to the recorder: " + oni_error()};
     if (rec.start() != openni::STATUS_OK) return Error{out_path + ": cannot start recording: " + oni_error()};
     const auto t0 = std::chrono::steady_clock::now();
-    int last_index = -1;
+    int first_index = -1, last_index = -1;
     Status failure;
     std::chrono::steady_clock::time_point t_first{}, t_last{};
     // The recorder writes on its own thread; this loop only counts frames and watches the frame numbers.
@@ -274,10 +274,12 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
         break;
       }
       if (last_index >= 0 && index > last_index + 1) r.index_gaps += index - last_index - 1;
+      if (first_index < 0) first_index = index;
       last_index = index;
       t_last = std::chrono::steady_clock::now();
       if (r.frames_seen == 0) t_first = t_last;
-      ++r.frames_seen;
+      // Count by the sensor's frame numbers: a frame this loop missed was still handed to the recorder.
+      r.frames_seen = last_index - first_index + 1;
     }
     // The sensor's rate: frame arrivals, first to last.
     const double span = std::chrono::duration<double>(t_last - t_first).count();

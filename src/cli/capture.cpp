@@ -116,7 +116,8 @@ int cmd_capture(const Argv& argv) {
     if (rp.frames == 0) std::fprintf(stderr, "recording until Ctrl-C ...\n");
     auto r = capture::record_oni(uri, *out, rp);
     if (!r) throw UsageError(r.error().message);
-    std::printf("recorded %s\n  source   %s\n  frames   %lld seen live, %lld in the file, %lld dropped by the sensor\n"
+    std::printf("recorded %s\n  source   %s\n  frames   %lld delivered by the sensor, %lld in the file (%lld not read live; "
+                "the recorder still got them)\n"
                 "  rate     %.1f fps over %.2f s\n",
                 out->c_str(), r->description.c_str(), static_cast<long long>(r->frames_seen),
                 static_cast<long long>(r->frames_in_file), static_cast<long long>(r->index_gaps), r->fps, r->seconds);

@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
   if (!rec) {
     std::printf("| record 90 frames | FAILED: %s | |\n", rec.error().message.c_str());
   } else {
-    std::printf("| record 90 frames 640x480 from the virtual sensor via openni::Recorder | %.2f fps, %lld gaps, "
+    std::printf("| record 90 frames 640x480 from the virtual sensor via openni::Recorder | %.2f fps, %lld not read live (recorder still got them), "
                 "%lld frames in the file | 30 fps, 0 dropped |\n",
                 rec->fps, static_cast<long long>(rec->index_gaps), static_cast<long long>(rec->frames_in_file));
     std::printf("| .oni size (90 frames, 16z lossless) | %.1f MB | |\n", fs::file_size(dir / "rec.oni") / 1e6);

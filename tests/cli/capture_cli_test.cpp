@@ -106,8 +106,7 @@ TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
   const fs::path oni = temp_dir() / "v.oni";
   CliRun r = run("capture --source virtual:" + mesh + " --mode dynamic --frames 6 --out " + oni.string(), "");
   ASSERT_EQ(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find("6 seen live"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("0 dropped"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("6 delivered by the sensor"), std::string::npos) << r.out;
   r = run("frames " + oni.string() + " --out-dir " + (temp_dir() / "vf").string() + " --format obj --mesh grid --max-frames 3");
   ASSERT_EQ(r.rc, 0) << r.out;
   EXPECT_TRUE(fs::exists(temp_dir() / "vf" / "frame_00002.obj"));

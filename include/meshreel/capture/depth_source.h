@@ -108,9 +108,10 @@ struct RecordParams {
   int frame_timeout_ms = 2000;              // a device that stops sending fails after this
 };
 struct RecordResult {
-  int64_t frames_seen = 0;       // frames that arrived from the stream while recording
-  int64_t frames_in_file = 0;    // frames the finished .oni holds (the recorder may keep N-1 of N)
-  int64_t index_gaps = 0;        // frames the driver numbered but that never arrived (dropped upstream)
+  int64_t frames_seen = 0;       // frames the sensor delivered while recording (by its frame numbers)
+  int64_t frames_in_file = 0;    // frames the finished .oni holds (the recorder is asynchronous: N-1 .. N+1)
+  int64_t index_gaps = 0;        // frames this loop did not read itself (OpenNI keeps only the newest unread
+                                 // frame); the recorder has its own callback and still gets them
   double seconds = 0;
   double fps = 0;                // frames_seen / seconds
   std::string description;
