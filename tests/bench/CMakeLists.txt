@@ -35,3 +35,10 @@ add_executable(registration_bench registration_bench.cpp)
 target_link_libraries(registration_bench PRIVATE meshreel_core)
 target_compile_definitions(registration_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
 add_dependencies(meshreel_bench registration_bench)
+
+# capture: back-projection, combining frames, recording through OpenNI2 with the virtual sensor.
+add_executable(capture_bench capture_bench.cpp)
+target_link_libraries(capture_bench PRIVATE meshreel_capture)
+target_compile_definitions(capture_bench PRIVATE MESHREEL_SHARED_DATA_DIR="${MESHREEL_SOURCE_DIR}/../shared/data"
+  MESHREEL_SOURCE_MESH="${MESHREEL_SOURCE_DIR}/data/ict-face/ict_neutral.obj")
+add_dependencies(meshreel_bench capture_bench)
