@@ -1,0 +1,119 @@
+// Boundary loops from half-edges: a half-edge (a, b) is on the boundary when no face has (b, a).
+#include "meshreel/boundary_loops.h"
+
+#include <algorithm>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace meshreel {
+
+namespace {
+
+uint64_t key(int32_t a, int32_t b) { return (uint64_t(uint32_t(a)) << 32) | uint32_t(b); }
+
+std::unordered_set<uint64_t> half_edges(const MatrixX3i& F) {
+  std::unordered_set<uint64_t> h;
+  h.reserve(size_t(F.rows()) * 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) h.insert(key(F(f, c), F(f, (c + 1) % 3)));
+  }
+  return h;
+}
+
+}  // namespace
+
+std::vector<BoundaryLoop> boundary_loops(const MatrixX3f& V, const MatrixX3i& F) {
+  const std::unordered_set<uint64_t> h = half_edges(F);
+  // Outgoing boundary half-edges per vertex, in face order so that the result is deterministic.
+  std::unordered_map<int32_t, std::vector<int32_t>> out;
+  std::vector<std::pair<int32_t, int32_t>> starts;
+  std::unordered_set<uint64_t> seen;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = F(f, c), b = F(f, (c + 1) % 3);
+      if (a == b || h.count(key(b, a)) || !seen.insert(key(a, b)).second) continue;
+      out[a].push_back(b);
+      starts.emplace_back(a, b);
+    }
+  }
+  std::unordered_set<uint64_t> used;
+  std::vector<BoundaryLoop> loops;
+  auto emit = [&](std::vector<int32_t> verts) {
+    if (verts.size() < 3) return;
+    BoundaryLoop loop;
+    for (size_t i = 0; i < verts.size(); ++i) {
+      loop.perimeter_mm += double((V.row(verts[i]) - V.row(verts[(i + 1) % verts.size()])).norm());
+    }
+    loop.vertices = std::move(verts);
+    loops.push_back(std::move(loop));
+  };
+  for (const auto& [a0, b0] : starts) {
+    if (used.count(key(a0, b0))) continue;
+    std::vector<int32_t> path = {a0};
+    std::unordered_map<int32_t, size_t> pos = {{a0, 0}};
+    used.insert(key(a0, b0));
+    int32_t cur = b0;
+    bool closed = false;
+    while (true) {
+      auto it = pos.find(cur);
+      if (it != pos.end()) {
+        // Back at a vertex of the path: the part since then is a simple loop (the whole path at the start).
+        std::vector<int32_t> cycle(path.begin() + ptrdiff_t(it->second), path.end());
+        for (size_t i = it->second; i < path.size(); ++i) pos.erase(path[i]);
+        path.resize(it->second);
+        emit(std::move(cycle));
+        if (path.empty()) {
+          closed = true;
+          break;
+        }
+      }
+      pos[cur] = path.size();
+      path.push_back(cur);
+      int32_t next = -1;
+      auto o = out.find(cur);
+      if (o != out.end()) {
+        for (int32_t b : o->second) {
+          if (!used.count(key(cur, b))) {
+            next = b;
+            break;
+          }
+        }
+      }
+      if (next < 0) break;  // an open chain (non-manifold rim): not a hole
+      used.insert(key(cur, next));
+      cur = next;
+    }
+    (void)closed;
+  }
+  return loops;
+}
+
+int64_t count_boundary_edges(const MatrixX3i& F) {
+  const std::unordered_set<uint64_t> h = half_edges(F);
+  int64_t n = 0;
+  for (uint64_t k : h) {
+    const int32_t a = int32_t(k >> 32), b = int32_t(k & 0xffffffffu);
+    if (!h.count(key(b, a))) ++n;
+  }
+  return n;
+}
+
+int64_t count_nonmanifold_edges(const MatrixX3i& F) {
+  std::unordered_map<uint64_t, int> directed;
+  std::unordered_map<uint64_t, int> undirected;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = F(f, c), b = F(f, (c + 1) % 3);
+      ++directed[key(a, b)];
+      ++undirected[key(std::min(a, b), std::max(a, b))];
+    }
+  }
+  int64_t n = 0;
+  for (const auto& [k, c] : undirected) {
+    const int32_t a = int32_t(k >> 32), b = int32_t(k & 0xffffffffu);
+    if (c > 2 || directed[key(a, b)] > 1 || directed[key(b, a)] > 1) ++n;
+  }
+  return n;
+}
+
+}  // namespace meshreel
