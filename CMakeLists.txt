@@ -12,6 +12,7 @@ option(MESHREEL_BUILD_GUI "Build the render layer and meshreel-studio" ON)
 option(MESHREEL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(MESHREEL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MESHREEL_WERROR "Treat warnings as errors" ON)
+option(MESHREEL_BUILD_BENCH "Build the benchmarks in tests/bench (not part of scripts/test)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -45,8 +46,15 @@ target_link_libraries(meshreel_opencv INTERFACE ${OPENCV_core_LIB} ${OPENCV_imgp
 
 set(MESHREEL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 
+# Optional: the screened Poisson backend (meshreel_reconstruct) and the CGAL comparison (bench only).
+find_package(Open3D CONFIG QUIET)
+if(NOT Open3D_FOUND)
+  message(STATUS "Open3D not found: meshreel repair --poisson-depth will report that it is unavailable")
+endif()
+
 add_subdirectory(src/core)
 add_subdirectory(src/capture)
+add_subdirectory(src/reconstruct)
 if(MESHREEL_BUILD_GUI)
   add_subdirectory(src/render)
   add_subdirectory(src/app)
@@ -56,4 +64,7 @@ add_subdirectory(src/cli)
 if(MESHREEL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(MESHREEL_BUILD_BENCH)
+  add_subdirectory(tests/bench)
 endif()

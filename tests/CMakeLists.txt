@@ -7,6 +7,7 @@ set(MESHREEL_SHARED_DATA_DIR "${MESHREEL_SOURCE_DIR}/../shared/data" CACHE PATH 
 add_subdirectory(core)
 add_subdirectory(cli)
 add_subdirectory(capture)
+add_subdirectory(reconstruct)
 if(MESHREEL_BUILD_GUI AND NOT MESHREEL_SANITIZE)
   add_subdirectory(app)
 endif()
