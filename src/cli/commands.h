@@ -12,6 +12,7 @@ using Argv = std::vector<std::string>;
 int cmd_info(const Argv& args);
 int cmd_convert(const Argv& args);
 int cmd_demo(const Argv& args);
+int cmd_repair(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
 std::string sample_data_dir();

@@ -18,6 +18,7 @@ commands:
   info FILE...            what a mesh or point file holds: counts, UVs, normals, bounding box, unit
   convert IN OUT          convert between OBJ and PLY (reads glTF too), keeping or changing the unit
   demo [--out DIR]        run the pipeline headless on the bundled sample and print a summary
+  repair IN OUT           fill holes, rebuild from points by screened Poisson, smooth (mesh or point files)
 )";
 
 }  // namespace
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   const std::map<std::string, int (*)(const Argv&)> commands = {
-      {"info", cmd_info}, {"convert", cmd_convert}, {"demo", cmd_demo}};
+      {"info", cmd_info}, {"convert", cmd_convert}, {"demo", cmd_demo}, {"repair", cmd_repair}};
   auto it = commands.find(cmd);
   if (it == commands.end()) {
     std::fprintf(stderr, "meshreel: unknown command '%s' (see meshreel --help)\n", cmd.c_str());
