@@ -1,7 +1,9 @@
 // Repair benchmarks: MeshReel's hole filling against CGAL's triangulate_refine_and_fair_hole, and screened
 // Poisson (Open3D 0.16, MeshReel's backend) against CGAL's Poisson_reconstruction_function, with time and
 // peak memory. Each Poisson run happens in a forked child so its peak resident set is its own.
-//   repair_bench [--holes] [--poisson] [--check] [--points N] [--depth D]
+//   repair_bench [--holes] [--poisson] [--check] [--points N] [--depth D] [--cgal-radius R] [--skip-open3d]
+// (--cgal-radius: CGAL's surface-mesher facet radius bound in average spacings; 30 is CGAL's default and
+// gives a far coarser mesh than depth 8, smaller values approach Open3D's resolution at more cost.)
 // Prints markdown tables (docs/benchmarks-repair.md).
 #include <sys/wait.h>
 #include <unistd.h>
@@ -280,7 +282,7 @@ void measure(const Mesh& m, const PointCloud& cloud, double sphere_R, PoissonRun
   r.err_max = e.back();
 }
 
-void run_poisson(int n, int depth) {
+void run_poisson(int n, int depth, double cgal_radius, bool skip_open3d) {
   struct Data {
     std::string name;
     PointCloud cloud;
@@ -339,6 +341,7 @@ void run_poisson(int n, int depth) {
       std::fflush(stdout);
     };
     for (int threads : {1, 2}) {
+      if (skip_open3d) break;
       for (double trim : {0.0, 0.02}) {
         if (threads == 2 && trim > 0.0) continue;
         const PoissonRun r = in_child([&](PoissonRun& out) {
@@ -374,7 +377,7 @@ void run_poisson(int n, int depth) {
       SM out_mesh;
       const bool ok = CGAL::poisson_surface_reconstruction_delaunay(
           pts.begin(), pts.end(), CGAL::First_of_pair_property_map<std::pair<Point, Vector>>(),
-          CGAL::Second_of_pair_property_map<std::pair<Point, Vector>>(), out_mesh, spacing);
+          CGAL::Second_of_pair_property_map<std::pair<Point, Vector>>(), out_mesh, spacing, 20.0, cgal_radius, 0.375);
       out.seconds = now_s() - t;
       if (!ok) {
         std::snprintf(out.failure, sizeof out.failure, "CGAL returned false");
@@ -382,7 +385,10 @@ void run_poisson(int n, int depth) {
       }
       measure(from_sm(out_mesh), d.cloud, d.R, out);
     });
-    row("CGAL 5.5 Poisson_reconstruction_function (defaults: angle 20, radius 30, distance 0.375 x spacing)", r);
+    char label[160];
+    std::snprintf(label, sizeof label, "CGAL 5.5 Poisson_reconstruction_function (angle 20, radius %g, distance 0.375 x spacing%s)",
+                  cgal_radius, cgal_radius == 30.0 ? ": defaults" : "");
+    row(label, r);
 #endif
   }
 }
@@ -392,6 +398,8 @@ void run_poisson(int n, int depth) {
 int main(int argc, char** argv) {
   bool holes = false, poisson = false, check = false;
   int n = 100000, depth = 8;
+  double cgal_radius = 30.0;
+  bool skip_open3d = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--holes") holes = true;
@@ -399,14 +407,16 @@ int main(int argc, char** argv) {
     else if (a == "--check") check = true;
     else if (a == "--points" && i + 1 < argc) n = std::atoi(argv[++i]);
     else if (a == "--depth" && i + 1 < argc) depth = std::atoi(argv[++i]);
+    else if (a == "--cgal-radius" && i + 1 < argc) cgal_radius = std::atof(argv[++i]);
+    else if (a == "--skip-open3d") skip_open3d = true;
     else {
-      std::fprintf(stderr, "usage: repair_bench [--holes] [--poisson] [--check] [--points N] [--depth D]\n");
+      std::fprintf(stderr, "usage: repair_bench [--holes] [--poisson] [--check] [--points N] [--depth D] [--cgal-radius R] [--skip-open3d]\n");
       return 1;
     }
   }
   if (!holes && !poisson) holes = poisson = true;
   bool ok = true;
   if (holes) ok = run_holes(check);
-  if (poisson) run_poisson(n, depth);
+  if (poisson) run_poisson(n, depth, cgal_radius, skip_open3d);
   return check && !ok ? 1 : 0;
 }
