@@ -58,9 +58,10 @@ std::vector<BoundaryLoop> boundary_loops(const MatrixX3f& V, const MatrixX3i& F)
       auto it = pos.find(cur);
       if (it != pos.end()) {
         // Back at a vertex of the path: the part since then is a simple loop (the whole path at the start).
-        std::vector<int32_t> cycle(path.begin() + ptrdiff_t(it->second), path.end());
-        for (size_t i = it->second; i < path.size(); ++i) pos.erase(path[i]);
-        path.resize(it->second);
+        const size_t start = it->second;  // read before the erase below invalidates `it`
+        std::vector<int32_t> cycle(path.begin() + ptrdiff_t(start), path.end());
+        for (size_t i = start; i < path.size(); ++i) pos.erase(path[i]);
+        path.resize(start);
         emit(std::move(cycle));
         if (path.empty()) {
           closed = true;
