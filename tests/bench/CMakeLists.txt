@@ -42,3 +42,18 @@ target_link_libraries(capture_bench PRIVATE meshreel_capture)
 target_compile_definitions(capture_bench PRIVATE MESHREEL_SHARED_DATA_DIR="${MESHREEL_SOURCE_DIR}/../shared/data"
   MESHREEL_SOURCE_MESH="${MESHREEL_SOURCE_DIR}/data/ict-face/ict_neutral.obj")
 add_dependencies(meshreel_bench capture_bench)
+
+# repair: hole filling against CGAL's triangulate_refine_and_fair_hole, Poisson Open3D vs CGAL. CGAL is
+# compiled only here (its headers take minutes), and only when found.
+find_package(CGAL CONFIG QUIET)
+add_executable(repair_bench repair_bench.cpp)
+target_link_libraries(repair_bench PRIVATE meshreel_reconstruct)
+target_include_directories(repair_bench PRIVATE ${MESHREEL_SOURCE_DIR}/src/core ${MESHREEL_SOURCE_DIR}/tests/core/repair)
+target_compile_definitions(repair_bench PRIVATE MESHREEL_SHARED_DATA_DIR="${MESHREEL_SOURCE_DIR}/../shared/data")
+if(CGAL_FOUND)
+  target_link_libraries(repair_bench PRIVATE CGAL::CGAL)
+  target_compile_definitions(repair_bench PRIVATE MESHREEL_HAVE_CGAL=1)
+else()
+  message(STATUS "CGAL not found: repair_bench runs without the CGAL comparison")
+endif()
+add_dependencies(meshreel_bench repair_bench)
