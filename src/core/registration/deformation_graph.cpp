@@ -4,12 +4,18 @@
 //  H. Li, R. W. Sumner, M. Pauly, "Global Correspondence Optimization for Non-Rigid Registration of Depth
 //  Scans", SGP 2008 (point-to-point + point-to-plane fitting, confidence weights E_conf, stiffness relaxation).
 // Nodes are connected along the mesh (geodesic Voronoi cells that touch), so that the lips or eyelids, close in
-// space but not along the surface, do not drag each other. The only Eigen sparse solver in the project lives here.
+// space but not along the surface, do not drag each other. A vertex takes weights from the k nearest among its
+// owner node and that node's one ring, so J^T J couples only nodes at most two rings apart: its pattern (12 x 12
+// blocks per coupled node pair) is built and analysed once and filled in place every step. The only Eigen
+// sparse solver in the project lives here.
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
+#include <cassert>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <numeric>
 #include <queue>
 #include <random>
@@ -43,18 +49,33 @@ struct DeformationGraphSolver::Impl {
   std::vector<std::vector<Influence>> influence; // vertex -> nodes
   Eigen::VectorXd x;                             // 12 per node: A column-major, then t
   double w_rigid = 0, w_smooth = 0;
+  int stage_iterations = 0;
   double prev_energy = std::numeric_limits<double>::infinity();
-  double lm_mu = 1e-4;
   DeformationGraphResult result;
   bool done = true;
+
+  // Normal-equation pattern: for node b, the sorted nodes a with a nonzero block (a, b); block_base[blk][c] is the
+  // offset in H's value array of the block's row 0 in its column c (rows of a block are contiguous).
+  std::vector<std::vector<int32_t>> coupled;
+  std::vector<std::array<int64_t, 12>> block_base;
+  std::vector<int32_t> block_start;  // node b's blocks are block_start[b] .. block_start[b + 1] - 1
+  std::vector<int32_t> vertex_blocks;  // per vertex, k x k block ids (row-major over its influence list)
+  std::vector<int32_t> vertex_blocks_start;
+  SpMat H;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> chol;
+  bool analysed = false;
 
   Eigen::Index nn() const { return G.rows(); }
 
   void build_graph(uint64_t seed);
+  void build_pattern();
+  int32_t block_id(int32_t a, int32_t b) const;
   MatrixX3d deform(const Eigen::VectorXd& xs) const;
-  // Residuals (and Jacobian when J != nullptr) for fixed pairs and confidences.
-  Eigen::VectorXd residuals(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs,
-                            const std::vector<double>& conf, const MatrixX3d& Nq, SpMat* J) const;
+  Eigen::Vector3d deform_vertex(const Eigen::VectorXd& xs, int32_t i) const;
+  // Energy for fixed pairs and confidences; with g != nullptr, also the Gauss-Newton system (H, g) at xs.
+  double energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs, const std::vector<double>& conf,
+                double fit_scale, Eigen::VectorXd* g);
+  void add_block(int32_t blk, const Eigen::Vector4d& aa, const Eigen::Vector4d& ab, const Eigen::Matrix3d& M);
 };
 
 void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
@@ -158,7 +179,7 @@ void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
     std::sort(e.begin(), e.end());
     e.erase(std::unique(e.begin(), e.end()), e.end());
   }
-  // Vertex weights from the k nearest among the owner node and its neighbours (two rings).
+  // Vertex weights from the k nearest among the owner node and its one ring.
   std::vector<int32_t> cand;
   for (Eigen::Index i = 0; i < n; ++i) {
     int32_t o = owner[static_cast<size_t>(i)];
@@ -169,10 +190,7 @@ void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
     }
     if (o < 0) continue;
     cand.assign(1, o);
-    for (int32_t a : edges[static_cast<size_t>(o)]) {
-      cand.push_back(a);
-      for (int32_t b : edges[static_cast<size_t>(a)]) cand.push_back(b);
-    }
+    for (int32_t a : edges[static_cast<size_t>(o)]) cand.push_back(a);
     std::sort(cand.begin(), cand.end());
     cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
     std::vector<std::pair<double, int32_t>> ds;
@@ -194,104 +212,176 @@ void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
   }
 }
 
-MatrixX3d DeformationGraphSolver::Impl::deform(const Eigen::VectorXd& xs) const {
-  MatrixX3d out = MatrixX3d::Zero(V0.rows(), 3);
-  for (Eigen::Index i = 0; i < V0.rows(); ++i) {
-    const Eigen::Vector3d v = V0.row(i).transpose();
-    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-    if (influence[static_cast<size_t>(i)].empty()) acc = v;
-    for (const auto& in : influence[static_cast<size_t>(i)]) {
-      const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * in.node);
-      const Eigen::Vector3d g = G.row(in.node).transpose();
-      acc += in.w * (A * (v - g) + g + xs.segment<3>(12 * in.node + 9));
-    }
-    out.row(i) = acc.transpose();
+void DeformationGraphSolver::Impl::build_pattern() {
+  const auto m = static_cast<size_t>(nn());
+  std::vector<std::vector<int32_t>> c(m);
+  for (size_t j = 0; j < m; ++j) {
+    c[j].push_back(static_cast<int32_t>(j));
+    for (int32_t k : edges[j]) c[j].push_back(k);
   }
+  for (const auto& inf : influence)
+    for (const auto& a : inf)
+      for (const auto& b : inf) c[static_cast<size_t>(b.node)].push_back(a.node);
+  for (auto& l : c) {
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+  }
+  coupled = std::move(c);
+  // Column-major layout: column 12 b + q holds, for each a in coupled[b], rows 12 a .. 12 a + 11.
+  const Eigen::Index n = 12 * nn();
+  H.resize(n, n);
+  Eigen::VectorXi per_col(n);
+  for (size_t b = 0; b < m; ++b)
+    for (int q = 0; q < 12; ++q) per_col(static_cast<Eigen::Index>(12 * b) + q) = static_cast<int>(12 * coupled[b].size());
+  H.reserve(per_col);
+  for (size_t b = 0; b < m; ++b)
+    for (int q = 0; q < 12; ++q)
+      for (int32_t a : coupled[b])
+        for (int r = 0; r < 12; ++r) H.insert(12 * a + r, static_cast<Eigen::Index>(12 * b) + q) = 0.0;
+  H.makeCompressed();
+  block_start.assign(m + 1, 0);
+  for (size_t b = 0; b < m; ++b) block_start[b + 1] = block_start[b] + static_cast<int32_t>(coupled[b].size());
+  block_base.resize(static_cast<size_t>(block_start[m]));
+  const int* outer = H.outerIndexPtr();
+  for (size_t b = 0; b < m; ++b)
+    for (size_t pos = 0; pos < coupled[b].size(); ++pos)
+      for (int q = 0; q < 12; ++q)
+        block_base[static_cast<size_t>(block_start[b]) + pos][static_cast<size_t>(q)] =
+            outer[12 * b + static_cast<size_t>(q)] + static_cast<int64_t>(12 * pos);
+  vertex_blocks.clear();
+  vertex_blocks_start.assign(influence.size() + 1, 0);
+  for (size_t i = 0; i < influence.size(); ++i) {
+    for (const auto& a : influence[i])
+      for (const auto& b : influence[i]) vertex_blocks.push_back(block_id(a.node, b.node));
+    vertex_blocks_start[i + 1] = static_cast<int32_t>(vertex_blocks.size());
+  }
+  analysed = false;
+}
+
+int32_t DeformationGraphSolver::Impl::block_id(int32_t a, int32_t b) const {
+  const auto& l = coupled[static_cast<size_t>(b)];
+  const auto it = std::lower_bound(l.begin(), l.end(), a);
+  assert(it != l.end() && *it == a);
+  return block_start[static_cast<size_t>(b)] + static_cast<int32_t>(it - l.begin());
+}
+
+// Block (a, b) += kron(aa ab^T, M): every residual here has a Jacobian kron(alpha^T, I3) (or M^(1/2) times it)
+// in a node's 12 unknowns, ordered [A(:,0); A(:,1); A(:,2); t].
+void DeformationGraphSolver::Impl::add_block(int32_t blk, const Eigen::Vector4d& aa, const Eigen::Vector4d& ab,
+                                            const Eigen::Matrix3d& M) {
+  double* val = H.valuePtr();
+  const auto& base = block_base[static_cast<size_t>(blk)];
+  for (int l = 0; l < 4; ++l) {
+    if (ab(l) == 0.0) continue;
+    for (int e = 0; e < 3; ++e) {
+      double* col = val + base[static_cast<size_t>(3 * l + e)];
+      for (int k = 0; k < 4; ++k) {
+        const double s = aa(k) * ab(l);
+        col[3 * k + 0] += s * M(0, e);
+        col[3 * k + 1] += s * M(1, e);
+        col[3 * k + 2] += s * M(2, e);
+      }
+    }
+  }
+}
+
+Eigen::Vector3d DeformationGraphSolver::Impl::deform_vertex(const Eigen::VectorXd& xs, int32_t i) const {
+  const Eigen::Vector3d v = V0.row(i).transpose();
+  const auto& inf = influence[static_cast<size_t>(i)];
+  if (inf.empty()) return v;
+  Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+  for (const auto& in : inf) {
+    const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * in.node);
+    const Eigen::Vector3d g = G.row(in.node).transpose();
+    acc += in.w * (A * (v - g) + g + xs.segment<3>(12 * in.node + 9));
+  }
+  return acc;
+}
+
+MatrixX3d DeformationGraphSolver::Impl::deform(const Eigen::VectorXd& xs) const {
+  MatrixX3d out(V0.rows(), 3);
+  for (Eigen::Index i = 0; i < V0.rows(); ++i) out.row(i) = deform_vertex(xs, static_cast<int32_t>(i)).transpose();
   return out;
 }
 
-Eigen::VectorXd DeformationGraphSolver::Impl::residuals(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs,
-                                                       const std::vector<double>& conf, const MatrixX3d& Nq,
-                                                       SpMat* J) const {
-  const Eigen::Index m = nn();
-  size_t n_smooth = 0;
-  for (const auto& e : edges) n_smooth += e.size();
-  const Eigen::Index rows = static_cast<Eigen::Index>(pairs.size() * 4 + n_smooth * 3 + static_cast<size_t>(m) * 6);
-  Eigen::VectorXd r = Eigen::VectorXd::Zero(rows);
-  std::vector<Eigen::Triplet<double>> tr;
-  if (J) tr.reserve(pairs.size() * 4 * 16 + n_smooth * 15 + static_cast<size_t>(m) * 36);
-  Eigen::Index row = 0;
-  const double sp = std::sqrt(p.w_point), sl = std::sqrt(p.w_plane), ss = std::sqrt(w_smooth), sr = std::sqrt(w_rigid);
+double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs,
+                                            const std::vector<double>& conf, double fit_scale, Eigen::VectorXd* g) {
+  const bool sys = g != nullptr;
+  if (sys) {
+    std::fill(H.valuePtr(), H.valuePtr() + H.nonZeros(), 0.0);
+    g->setZero(xs.size());
+  }
+  double E = 0.0;
   const MatrixX3f& TP = target->cloud.P;
   const MatrixX3f& TN = target->cloud.N;
+  std::array<Eigen::Vector4d, 16> alpha;
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto& pr = pairs[k];
-    const Eigen::Vector3d v = V0.row(pr.source).transpose();
-    Eigen::Vector3d vd = Eigen::Vector3d::Zero();
-    for (const auto& in : influence[static_cast<size_t>(pr.source)]) {
-      const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * in.node);
-      const Eigen::Vector3d g = G.row(in.node).transpose();
-      vd += in.w * (A * (v - g) + g + xs.segment<3>(12 * in.node + 9));
-    }
+    const Eigen::Vector3d vd = deform_vertex(xs, pr.source);
     const Eigen::Vector3d q = TP.row(pr.target).cast<double>().transpose();
     const Eigen::Vector3d nq = TN.row(pr.target).cast<double>().transpose();
-    const double c = conf[k];
-    for (int d = 0; d < 3; ++d) r(row + d) = sp * c * (vd(d) - q(d));
-    r(row + 3) = sl * c * nq.dot(vd - q);
-    if (J)
-      for (const auto& in : influence[static_cast<size_t>(pr.source)]) {
-        const Eigen::Vector3d u = v - G.row(in.node).transpose();
-        const int base = 12 * in.node;
-        for (int d = 0; d < 3; ++d) {
-          for (int mm = 0; mm < 3; ++mm) {
-            tr.emplace_back(row + d, base + mm * 3 + d, sp * c * in.w * u(mm));
-            tr.emplace_back(row + 3, base + mm * 3 + d, sl * c * nq(d) * in.w * u(mm));
-          }
-          tr.emplace_back(row + d, base + 9 + d, sp * c * in.w);
-          tr.emplace_back(row + 3, base + 9 + d, sl * c * nq(d) * in.w);
-        }
-      }
-    row += 4;
+    const double c2 = conf[k] * conf[k] * fit_scale;
+    const Eigen::Vector3d d = vd - q;
+    const double dn = nq.dot(d);
+    E += c2 * (p.w_point * d.squaredNorm() + p.w_plane * dn * dn);
+    if (!sys) continue;
+    const Eigen::Matrix3d M = c2 * (p.w_point * Eigen::Matrix3d::Identity() + p.w_plane * nq * nq.transpose());
+    const Eigen::Vector3d Mr = M * d;
+    const auto& inf = influence[static_cast<size_t>(pr.source)];
+    const Eigen::Vector3d v = V0.row(pr.source).transpose();
+    for (size_t a = 0; a < inf.size(); ++a) {
+      alpha[a] << inf[a].w * (v - G.row(inf[a].node).transpose()), inf[a].w;
+      for (int kk = 0; kk < 4; ++kk) g->segment<3>(12 * inf[a].node + 3 * kk) += alpha[a](kk) * Mr;
+    }
+    const int32_t* blk = vertex_blocks.data() + vertex_blocks_start[static_cast<size_t>(pr.source)];
+    for (size_t a = 0; a < inf.size(); ++a)
+      for (size_t b = 0; b < inf.size(); ++b) add_block(blk[a * inf.size() + b], alpha[a], alpha[b], M);
   }
-  (void)Nq;
-  for (Eigen::Index j = 0; j < m; ++j) {
+  const Eigen::Matrix3d Ms = w_smooth * Eigen::Matrix3d::Identity();
+  const Eigen::Vector4d et(0, 0, 0, -1);
+  for (Eigen::Index j = 0; j < nn(); ++j) {
     const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * j);
     const Eigen::Vector3d gj = G.row(j).transpose();
+    const auto jj = static_cast<int32_t>(j);
     for (int32_t kk : edges[static_cast<size_t>(j)]) {
-      const Eigen::Vector3d gk = G.row(kk).transpose();
-      const Eigen::Vector3d e = A * (gk - gj) + gj + xs.segment<3>(12 * j + 9) - gk - xs.segment<3>(12 * kk + 9);
-      for (int d = 0; d < 3; ++d) r(row + d) = ss * e(d);
-      if (J)
-        for (int d = 0; d < 3; ++d) {
-          for (int mm = 0; mm < 3; ++mm) tr.emplace_back(row + d, 12 * j + mm * 3 + d, ss * (gk - gj)(mm));
-          tr.emplace_back(row + d, 12 * j + 9 + d, ss);
-          tr.emplace_back(row + d, 12 * kk + 9 + d, -ss);
-        }
-      row += 3;
+      const Eigen::Vector3d dg = G.row(kk).transpose() - gj;
+      const Eigen::Vector3d e = A * dg - dg + xs.segment<3>(12 * j + 9) - xs.segment<3>(12 * kk + 9);
+      E += w_smooth * e.squaredNorm();
+      if (!sys) continue;
+      Eigen::Vector4d aj;
+      aj << dg, 1.0;
+      const Eigen::Vector3d Mr = w_smooth * e;
+      for (int q = 0; q < 4; ++q) g->segment<3>(12 * j + 3 * q) += aj(q) * Mr;
+      g->segment<3>(12 * kk + 9) -= Mr;
+      add_block(block_id(jj, jj), aj, aj, Ms);
+      add_block(block_id(kk, jj), et, aj, Ms);
+      add_block(block_id(jj, kk), aj, et, Ms);
+      add_block(block_id(kk, kk), et, et, Ms);
     }
   }
-  for (Eigen::Index j = 0; j < m; ++j) {
+  // E_rigid: 6 residuals on the columns of A_j; its 9 x 9 Gauss-Newton block goes on the diagonal.
+  const int pa[3] = {0, 0, 1}, pb[3] = {1, 2, 2};
+  for (Eigen::Index j = 0; j < nn(); ++j) {
     const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * j);
-    const Eigen::Vector3d c0 = A.col(0), c1 = A.col(1), c2 = A.col(2);
-    const Eigen::Vector3d* cols[3] = {&c0, &c1, &c2};
-    const int pa[3] = {0, 0, 1}, pb[3] = {1, 2, 2};
+    Eigen::Matrix<double, 6, 9> Jr = Eigen::Matrix<double, 6, 9>::Zero();
+    Eigen::Matrix<double, 6, 1> r;
     for (int q = 0; q < 3; ++q) {
-      r(row + q) = sr * cols[pa[q]]->dot(*cols[pb[q]]);
-      r(row + 3 + q) = sr * (cols[q]->squaredNorm() - 1.0);
-      if (J)
-        for (int d = 0; d < 3; ++d) {
-          tr.emplace_back(row + q, 12 * j + pa[q] * 3 + d, sr * (*cols[pb[q]])(d));
-          tr.emplace_back(row + q, 12 * j + pb[q] * 3 + d, sr * (*cols[pa[q]])(d));
-          tr.emplace_back(row + 3 + q, 12 * j + q * 3 + d, sr * 2.0 * (*cols[q])(d));
-        }
+      r(q) = A.col(pa[q]).dot(A.col(pb[q]));
+      r(3 + q) = A.col(q).squaredNorm() - 1.0;
+      Jr.block<1, 3>(q, 3 * pa[q]) = A.col(pb[q]).transpose();
+      Jr.block<1, 3>(q, 3 * pb[q]) = A.col(pa[q]).transpose();
+      Jr.block<1, 3>(3 + q, 3 * q) = 2.0 * A.col(q).transpose();
     }
-    row += 6;
+    E += w_rigid * r.squaredNorm();
+    if (!sys) continue;
+    g->segment<9>(12 * j) += w_rigid * Jr.transpose() * r;
+    const Eigen::Matrix<double, 9, 9> Hr = w_rigid * Jr.transpose() * Jr;
+    const auto& base = block_base[static_cast<size_t>(block_id(static_cast<int32_t>(j), static_cast<int32_t>(j)))];
+    double* val = H.valuePtr();
+    for (int c = 0; c < 9; ++c)
+      for (int rr = 0; rr < 9; ++rr) val[base[static_cast<size_t>(c)] + rr] += Hr(rr, c);
   }
-  if (J) {
-    J->resize(rows, 12 * m);
-    J->setFromTriplets(tr.begin(), tr.end());
-  }
-  return r;
+  return E;
 }
 
 DeformationGraphSolver::DeformationGraphSolver() : impl_(new Impl) {}
@@ -301,9 +391,10 @@ const DeformationGraphResult& DeformationGraphSolver::result() const { return im
 const MatrixX3d& DeformationGraphSolver::node_positions() const { return impl_->G; }
 
 Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh& source,
-                                    const DeformationGraphParams& params) {
+                                    const DeformationGraphParams& params, const Eigen::VectorXd& initial_node_params) {
   Impl& s = *impl_;
-  s = Impl{};
+  s.~Impl();
+  new (&s) Impl{};
   if (source.V.rows() < 4) return Error{"deformation graph needs at least 4 source vertices"};
   if (!source.V.allFinite()) return Error{"source has non-finite vertices"};
   for (Eigen::Index f = 0; f < source.F.rows(); ++f)
@@ -311,20 +402,26 @@ Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh
       if (source.F(f, k) < 0 || source.F(f, k) >= source.V.rows()) return Error{"source face " + std::to_string(f) + " has a bad index"};
   if (target.size() < 3 || !target.index) return Error{"target has fewer than 3 points"};
   if (!(params.node_spacing_mm > 0)) return Error{"node_spacing_mm must be positive"};
+  if (!(params.stiffness_decay > 0 && params.stiffness_decay <= 1)) return Error{"stiffness_decay must be in (0, 1]"};
   s.target = &target;
   s.p = params;
   s.V0 = source.V.cast<double>();
   s.F = source.F;
   s.build_graph(1);
-  s.x = Eigen::VectorXd::Zero(12 * s.nn());
-  for (Eigen::Index j = 0; j < s.nn(); ++j) {
-    s.x(12 * j + 0) = 1;
-    s.x(12 * j + 4) = 1;
-    s.x(12 * j + 8) = 1;
+  s.build_pattern();
+  if (initial_node_params.size() > 0) {
+    if (initial_node_params.size() != 12 * s.nn() || !initial_node_params.allFinite())
+      return Error{"initial node parameters: expected " + std::to_string(12 * s.nn()) + " finite values, got " +
+                   std::to_string(initial_node_params.size())};
+    s.x = initial_node_params;
+  } else {
+    s.x = Eigen::VectorXd::Zero(12 * s.nn());
+    for (Eigen::Index j = 0; j < s.nn(); ++j) s.x(12 * j + 0) = s.x(12 * j + 4) = s.x(12 * j + 8) = 1;
   }
-  s.w_rigid = params.w_rigid_start;
-  s.w_smooth = params.w_smooth_start;
-  s.result.V = source.V;
+  s.w_rigid = std::max(params.w_rigid_start, params.w_rigid_end);
+  s.w_smooth = std::max(params.w_smooth_start, params.w_smooth_end);
+  s.result.V = s.deform(s.x).cast<float>();
+  s.result.node_params = s.x;
   s.result.num_nodes = static_cast<int>(s.nn());
   s.done = params.max_iterations <= 0;
   return Status::Ok();
@@ -334,60 +431,68 @@ bool DeformationGraphSolver::step() {
   Impl& s = *impl_;
   if (s.done) return false;
   const auto t0 = Clock::now();
+  const std::clock_t c0 = std::clock();
   const MatrixX3d Vd = s.deform(s.x);
   MatrixX3d Nd;
   if (s.F.rows() > 0) Nd = vertex_normals(Vd.cast<float>(), s.F).cast<double>();
-  auto pairs = detail::find_pairs(*s.target, Vd, Nd, {}, s.p.correspondence);
-  ++s.result.iterations;
-  std::vector<detail::Pair> all_pairs;
-  if (s.p.max_fit_vertices > 0 && pairs.size() > static_cast<size_t>(s.p.max_fit_vertices)) {
-    // Fewer fit rows keep J^T J cheap; the graph has far fewer unknowns than vertices anyway.
-    std::mt19937_64 rng(static_cast<uint64_t>(s.result.iterations));
-    std::shuffle(pairs.begin(), pairs.end(), rng);
-    all_pairs.assign(pairs.begin() + s.p.max_fit_vertices, pairs.end());
-    pairs.resize(static_cast<size_t>(s.p.max_fit_vertices));
+  std::vector<int32_t> subset;
+  if (s.p.max_fit_vertices > 0 && Vd.rows() > s.p.max_fit_vertices) {
+    // An even stride (shifted every iteration) keeps the fit spread over the whole surface.
+    const double stride = double(Vd.rows()) / s.p.max_fit_vertices;
+    const double shift = std::fmod(0.618034 * s.result.iterations, 1.0) * stride;
+    for (int k = 0; k < s.p.max_fit_vertices; ++k)
+      subset.push_back(std::min<int32_t>(static_cast<int32_t>(Vd.rows() - 1), static_cast<int32_t>(shift + k * stride)));
   }
-  s.result.inlier_fraction = double(pairs.size()) / double(std::max<Eigen::Index>(1, Vd.rows()));
+  const auto pairs = detail::find_pairs(*s.target, Vd, Nd, subset, s.p.correspondence);
+  ++s.result.iterations;
+  ++s.stage_iterations;
+  const double queried = subset.empty() ? double(Vd.rows()) : double(subset.size());
+  s.result.inlier_fraction = double(pairs.size()) / std::max(1.0, queried);
+  auto finish_timing = [&] {
+    s.result.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    s.result.cpu_seconds += double(std::clock() - c0) / CLOCKS_PER_SEC;
+  };
   if (pairs.size() < 4) {
     s.result.message = "only " + std::to_string(pairs.size()) + " correspondences survived rejection";
     s.done = true;
+    finish_timing();
     return false;
   }
   std::vector<double> conf(pairs.size());
   double e2 = 0.0, conf_energy = 0.0;
-  for (const auto& pr : all_pairs) e2 += pr.dist2;
   for (size_t k = 0; k < pairs.size(); ++k) {
     e2 += pairs[k].dist2;
     const double c2 = std::clamp(1.0 - pairs[k].dist2 / (2.0 * std::max(1e-9, s.p.w_conf)), 0.0, 1.0);
     conf[k] = std::sqrt(c2);
     conf_energy += s.p.w_conf * (1 - c2) * (1 - c2);
   }
-  const double rms = std::sqrt(e2 / double(pairs.size() + all_pairs.size()));
-  SpMat J;
-  const Eigen::VectorXd r = s.residuals(s.x, pairs, conf, Nd, &J);
-  const double E0 = r.squaredNorm();
-  const SpMat JtJ = (J.transpose() * J).pruned();
-  const Eigen::VectorXd g = J.transpose() * r;
-  Eigen::SimplicialLDLT<SpMat> chol;
+  const double rms = std::sqrt(e2 / double(pairs.size()));
+  const double fit_scale = double(s.nn()) / double(pairs.size());
+  Eigen::VectorXd g;
+  const double E0 = s.energy(s.x, pairs, conf, fit_scale, &g);
+  // A tiny Levenberg term keeps nodes without any fit or with collinear neighbours solvable.
+  const double mu = 1e-8 * (s.H.diagonal().maxCoeff() + 1.0);
+  for (Eigen::Index d = 0; d < s.H.rows(); ++d) s.H.coeffRef(d, d) += mu;
+  if (!s.analysed) {
+    s.chol.analyzePattern(s.H);
+    s.analysed = true;
+  }
+  s.chol.factorize(s.H);
   double E = E0;
-  SpMat Id(JtJ.rows(), JtJ.cols());
-  Id.setIdentity();
-  for (int attempt = 0; attempt < 6; ++attempt) {
-    chol.compute(JtJ + s.lm_mu * Id);
-    if (chol.info() != Eigen::Success) {
-      s.lm_mu *= 10;
-      continue;
+  if (s.chol.info() == Eigen::Success) {
+    const Eigen::VectorXd dx = s.chol.solve(-g);
+    if (dx.allFinite()) {
+      // Step halving on the same pairs: E_rigid is not quadratic.
+      for (double t = 1.0; t > 0.1; t *= 0.5) {
+        const Eigen::VectorXd xn = s.x + t * dx;
+        const double En = s.energy(xn, pairs, conf, fit_scale, nullptr);
+        if (En <= E0) {
+          s.x = xn;
+          E = En;
+          break;
+        }
+      }
     }
-    const Eigen::VectorXd dx = chol.solve(-g);
-    const Eigen::VectorXd xn = s.x + dx;
-    const double En = s.residuals(xn, pairs, conf, Nd, nullptr).squaredNorm();
-    if (dx.allFinite() && En <= E0) {
-      s.x = xn;
-      E = En;
-      s.lm_mu = std::max(1e-8, s.lm_mu / 3);
-      break;
-    }
-    s.lm_mu *= 10;
   }
   const double energy = E + conf_energy;
   s.result.rms_history_mm.push_back(rms);
@@ -395,15 +500,19 @@ bool DeformationGraphSolver::step() {
   s.result.rms_mm = rms;
   const double rel = std::abs(s.prev_energy - energy) / std::max(1e-12, energy);
   s.prev_energy = energy;
-  if (rel < s.p.energy_change_tolerance) {
-    if (s.w_rigid > s.p.w_rigid_end || s.w_smooth > s.p.w_smooth_end) {
-      s.w_rigid = std::max(s.p.w_rigid_end, 0.5 * s.w_rigid);
-      s.w_smooth = std::max(s.p.w_smooth_end, 0.5 * s.w_smooth);
+  const bool at_floor = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end;
+  const int stage_cap = std::max(1, s.p.iterations_per_stage) * (at_floor ? 2 : 1);
+  if (rel < s.p.energy_change_tolerance || s.stage_iterations >= stage_cap) {
+    if (!at_floor) {
+      s.w_rigid = std::max(s.p.w_rigid_end, s.p.stiffness_decay * s.w_rigid);
+      s.w_smooth = std::max(s.p.w_smooth_end, s.p.stiffness_decay * s.w_smooth);
       s.prev_energy = std::numeric_limits<double>::infinity();
+      s.stage_iterations = 0;
     } else {
       s.done = true;
-      s.result.converged = true;
-      s.result.message = "energy settled at the final stiffness";
+      s.result.converged = rel < s.p.energy_change_tolerance;
+      s.result.message = s.result.converged ? "energy settled at the final stiffness"
+                                            : "final stiffness stage ended before the energy settled";
     }
   }
   if (!s.done && s.result.iterations >= s.p.max_iterations) {
@@ -412,14 +521,16 @@ bool DeformationGraphSolver::step() {
     s.result.message = "reached max_iterations (" + std::to_string(s.p.max_iterations) + ") before the stiffness schedule ended";
   }
   s.result.V = s.deform(s.x).cast<float>();
-  s.result.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  s.result.node_params = s.x;
+  finish_timing();
   return !s.done;
 }
 
 DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
-                                                  const DeformationGraphParams& params, const ProgressFn& progress) {
+                                                  const DeformationGraphParams& params, const ProgressFn& progress,
+                                                  const Eigen::VectorXd& initial_node_params) {
   DeformationGraphSolver s;
-  if (Status st = s.init(target, source, params); !st) {
+  if (Status st = s.init(target, source, params, initial_node_params); !st) {
     DeformationGraphResult r;
     r.V = source.V;
     r.message = st.error().message;
@@ -433,6 +544,20 @@ DeformationGraphResult deformation_graph_register(const RegistrationTarget& targ
       return r;
     }
   return s.result();
+}
+
+Eigen::VectorXd compose_rigid(const Eigen::Matrix4d& T, const MatrixX3d& node_positions, const Eigen::VectorXd& node_params) {
+  assert(node_params.size() == 12 * node_positions.rows());
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d tau = T.topRightCorner<3, 1>();
+  Eigen::VectorXd out = node_params;
+  for (Eigen::Index j = 0; j < node_positions.rows(); ++j) {
+    const Eigen::Map<const Eigen::Matrix3d> A(node_params.data() + 12 * j);
+    Eigen::Map<Eigen::Matrix3d>(out.data() + 12 * j) = R * A;
+    const Eigen::Vector3d g = node_positions.row(j).transpose();
+    out.segment<3>(12 * j + 9) = R * (g + node_params.segment<3>(12 * j + 9)) + tau - g;
+  }
+  return out;
 }
 
 }  // namespace meshreel

@@ -1,5 +1,5 @@
-// Private nearest-neighbour index over a #N x 3 float point list (nanoflann k-d tree). Kept behind this small
-// interface so that it can be swapped for the shared meshreel/kdtree.h wrapper without touching the solvers.
+// Private nearest-neighbour index over a #N x 3 float point list: a raw-pointer view of the shared
+// meshreel::KdTree (meshreel/kdtree.h), kept so that the solvers pass float pointers without copies.
 #pragma once
 
 #include <cstdint>

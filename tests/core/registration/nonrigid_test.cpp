@@ -80,6 +80,64 @@ TEST(DeformationGraph, RecoversASyntheticBend) {
   EXPECT_FALSE(r.rms_history_mm.empty());
 }
 
+TEST(DeformationGraph, UnseenPartFollowsWithoutCollapsing) {
+  // The target is only the bent left half of the strip; the right half has no data and must keep its shape
+  // (edge lengths) and stay attached, not shrink onto the seen part.
+  Mesh flat = test::height_field(0, 120, 0, 40, 2.0);
+  flat.V.col(2).setZero();
+  std::vector<Eigen::Vector3f> pts;
+  for (Eigen::Index i = 0; i < flat.V.rows(); ++i)
+    if (flat.V(i, 0) <= 60.0f) {
+      const double x = flat.V(i, 0) - 60.0;
+      pts.emplace_back(flat.V(i, 0), flat.V(i, 1), float(0.003 * x * x));
+    }
+  PointCloud pc;
+  pc.P.resize(static_cast<Eigen::Index>(pts.size()), 3);
+  for (size_t i = 0; i < pts.size(); ++i) pc.P.row(static_cast<Eigen::Index>(i)) = pts[i].transpose();
+  TargetParams tp;
+  tp.viewpoint_mm = Eigen::Vector3d(60, 20, 500);
+  auto target = make_target(pc, tp);
+  ASSERT_TRUE(target.ok());
+  const DeformationGraphResult r = deformation_graph_register(*target, flat, {});
+  ASSERT_TRUE(r.V.allFinite());
+  double worst_stretch = 0.0, seen_err = 0.0;
+  for (Eigen::Index f = 0; f < flat.F.rows(); ++f)
+    for (int e = 0; e < 3; ++e) {
+      const int a = flat.F(f, e), b = flat.F(f, (e + 1) % 3);
+      const double l0 = (flat.V.row(a) - flat.V.row(b)).norm(), l1 = (r.V.row(a) - r.V.row(b)).norm();
+      worst_stretch = std::max(worst_stretch, std::abs(l1 / l0 - 1.0));
+    }
+  for (Eigen::Index i = 0; i < r.V.rows(); ++i)
+    if (flat.V(i, 0) < 50.0f) {
+      const double x = r.V(i, 0) - 60.0;
+      seen_err = std::max(seen_err, std::abs(r.V(i, 2) - 0.003 * x * x));
+    }
+  EXPECT_LT(worst_stretch, 0.25) << r.message;
+  EXPECT_LT(seen_err, 1.0);
+  // The unseen end keeps the strip's length: its far corner is still ~60 mm from the middle.
+  const double span = r.V.col(0).maxCoeff() - r.V.col(0).minCoeff();
+  EXPECT_GT(span, 100.0);
+}
+
+TEST(DeformationGraph, WarmStartAndComposeRigidAreExact) {
+  Mesh flat = test::height_field(0, 60, 0, 40, 2.0);
+  auto target = make_target(flat);
+  ASSERT_TRUE(target.ok());
+  DeformationGraphSolver s;
+  ASSERT_TRUE(s.init(*target, flat).ok());
+  const int m = s.result().num_nodes;
+  Eigen::VectorXd x = Eigen::VectorXd::Random(12 * m) * 0.05;
+  for (int j = 0; j < m; ++j) x(12 * j) += 1, x(12 * j + 4) += 1, x(12 * j + 8) += 1;
+  DeformationGraphSolver a;
+  ASSERT_TRUE(a.init(*target, flat, {}, x).ok());
+  const Eigen::Matrix4d T = test::make_transform(10, -5, 20, Eigen::Vector3d(3, -2, 7));
+  DeformationGraphSolver b;
+  ASSERT_TRUE(b.init(*target, flat, {}, compose_rigid(T, s.node_positions(), x)).ok());
+  const MatrixX3f expect = test::transform_points(a.result().V, T);
+  EXPECT_LT((b.result().V - expect).cwiseAbs().maxCoeff(), 1e-3);
+  EXPECT_FALSE(b.init(*target, flat, {}, Eigen::VectorXd::Zero(5)).ok());
+}
+
 TEST(AffineIcp, RecoversAGlobalStretch) {
   Mesh t = test::height_field(0, 100, 0, 100, 2.0);
   Mesh s = t;
