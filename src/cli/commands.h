@@ -17,6 +17,7 @@ int cmd_decompress(const Argv& args);
 int cmd_export(const Argv& args);
 int cmd_register(const Argv& args);
 int cmd_smooth(const Argv& args);
+int cmd_track(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
 std::string sample_data_dir();

@@ -23,6 +23,7 @@ commands:
   export A.3ba --out A.glb      glTF 2.0 binary with morph targets and a weights animation
   register --source S --target T [--method rigid|affine|rbf|graph]   register a model onto a scan
   smooth IN OUT           Laplacian / Taubin smoothing, keeping the mesh layout
+  track --source S --targets DIR --out-dir D [--method graph|rigid] [--resume]   register to a sequence
 )";
 
 }  // namespace
@@ -45,7 +46,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, int (*)(const Argv&)> commands = {
       {"info", cmd_info},         {"convert", cmd_convert},       {"demo", cmd_demo},
       {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export},
-      {"register", cmd_register}, {"smooth", cmd_smooth}};
+      {"register", cmd_register}, {"smooth", cmd_smooth},         {"track", cmd_track}};
   auto it = commands.find(cmd);
   if (it == commands.end()) {
     std::fprintf(stderr, "meshreel: unknown command '%s' (see meshreel --help)\n", cmd.c_str());

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -168,6 +169,7 @@ int face(const std::string& data, int frames) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
   double scan_points = 0;
+  std::vector<double> graph_wall, graph_cpu, graph_total_cpu;
   for (int fr = 0; fr < frames; ++fr) {
     // A random blend of 3 expressions with weights in [0.3, 1].
     MatrixX3f X = src.V;
@@ -212,21 +214,29 @@ int face(const std::string& data, int frames) {
     };
     // Rigid: automatic orientation, then ICP.
     const auto t0 = Clock::now();
+    const std::clock_t c_rigid = std::clock();
     const PointCloud sp = registration_source(src);
     const AutoOrientResult o = find_initial_orientation(*target, sp);
     RigidIcpParams rp;
     const RigidIcpResult rr = align_rigid(*target, sp, o.T_target_source, rp);
     const double t_rigid = secs(t0);
+    const double cpu_rigid = double(std::clock() - c_rigid) / CLOCKS_PER_SEC;
     Mesh moved = src;
     moved.V = apply(rr.T_target_source, src.V);
     evaluate(0, moved.V, t_rigid);
+    const bool quick = std::getenv("BENCH_GRAPH_ONLY") != nullptr;
     auto t1 = Clock::now();
-    const AffineIcpResult ar = align_affine(*target, sp, rr.T_target_source);
+    // BENCH_GRAPH_ONLY=1 skips affine and RBF (their rows then repeat the rigid result): for tuning runs.
+    AffineIcpResult ar;
+    ar.V = moved.V;
+    if (!quick) ar = align_affine(*target, sp, rr.T_target_source);
     evaluate(1, ar.V, t_rigid + secs(t1));
     t1 = Clock::now();
     RbfDeformParams bp;
     bp.rbf.regularization = 1e-3;
-    const RbfDeformResult br = rbf_deform(*target, moved, bp);
+    RbfDeformResult br;
+    br.V = moved.V;
+    if (!quick) br = rbf_deform(*target, moved, bp);
     evaluate(2, br.V, t_rigid + secs(t1));
     std::fprintf(stderr, "  rbf: %d controls, %d it, %s, rms %.3f\n", br.num_control_points, br.iterations, br.message.c_str(), br.rms_mm);
     t1 = Clock::now();
@@ -235,11 +245,20 @@ int face(const std::string& data, int frames) {
     if (const char* e = std::getenv("DG_ITERS")) gp.max_iterations = std::atoi(e);
     if (const char* e = std::getenv("DG_RIGID")) gp.w_rigid_start = std::atof(e);
     if (const char* e = std::getenv("DG_SMOOTH")) gp.w_smooth_start = std::atof(e);
+    if (const char* e = std::getenv("DG_RIGID_END")) gp.w_rigid_end = std::atof(e);
+    if (const char* e = std::getenv("DG_SMOOTH_END")) gp.w_smooth_end = std::atof(e);
+    if (const char* e = std::getenv("DG_STAGE")) gp.iterations_per_stage = std::atoi(e);
+    if (const char* e = std::getenv("DG_FIT")) gp.max_fit_vertices = std::atoi(e);
+    if (const char* e = std::getenv("DG_CONF")) gp.w_conf = std::atof(e);
+    const std::clock_t c_graph = std::clock();
     const DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
+    graph_cpu.push_back(double(std::clock() - c_graph) / CLOCKS_PER_SEC);
+    graph_wall.push_back(secs(t1));
+    graph_total_cpu.push_back(cpu_rigid + graph_cpu.back());
     evaluate(3, gr.V, t_rigid + secs(t1));
-    std::fprintf(stderr, "frame %d: scan %lld pts, rigid %.2f mm (%d it), graph %.2f mm vis (%d it, %d nodes, %s) %.2fs\n", fr,
+    std::fprintf(stderr, "frame %d: scan %lld pts, rigid %.2f mm (%d it), graph %.2f mm vis (%d it, %d nodes, %s) %.2fs wall %.2fs cpu\n", fr,
                  (long long)target->size(), vis_rms[0].back(), rr.iterations, vis_rms[3].back(), gr.iterations, gr.num_nodes,
-                 gr.message.c_str(), tsec[3].back());
+                 gr.message.c_str(), graph_wall.back(), graph_cpu.back());
   }
   auto mean = [](const std::vector<double>& v) {
     double s = 0;
@@ -253,6 +272,12 @@ int face(const std::string& data, int frames) {
   for (int mi = 0; mi < 4; ++mi)
     std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.2f |\n", names[mi], mean(vis_rms[mi]), mean(vis_p95[mi]),
                 mean(all_rms[mi]), mean(all_p95[mi]), mean(tsec[mi]));
+  double worst_ratio = 0;
+  for (size_t k = 0; k < vis_rms[3].size(); ++k) worst_ratio = std::max(worst_ratio, vis_rms[3][k] / vis_rms[0][k]);
+  std::printf("\nDeformation graph per frame: wall %.2f s, CPU %.2f s (graph stage only); CPU %.2f s with the rigid "
+              "stage. Visible RMS graph / rigid: mean %.2f, worst frame %.2f.\n",
+              mean(graph_wall), mean(graph_cpu), mean(graph_total_cpu), mean(vis_rms[3]) / std::max(1e-9, mean(vis_rms[0])),
+              worst_ratio);
   return 0;
 }
 
