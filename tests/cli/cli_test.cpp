@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
+#include <iterator>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -151,4 +153,68 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
   EXPECT_TRUE(fs::exists(d / "ict_neutral.ply"));
   // Not a terminal here: no progress bar control characters in the output.
   EXPECT_EQ(r.out.find('\r'), std::string::npos);
+}
+
+namespace {
+
+// A 120 x 40 mm bumpy strip (2 mm grid) bent about the y axis by z += c (x - 60)^2.
+meshreel::Mesh bent_strip(double c) {
+  meshreel::Mesh m;
+  const int nx = 61, ny = 21;
+  m.V.resize(nx * ny, 3);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x = 2.0 * i, y = 2.0 * j;
+      const double z = 4.0 * std::sin(x / 11.0) * std::cos(y / 9.0) + 3.0 * std::exp(-((x - 30) * (x - 30) + (y - 15) * (y - 15)) / 80.0);
+      m.V.row(j * nx + i) << float(x), float(y), float(z + c * (x - 60) * (x - 60));
+    }
+  m.F.resize(2 * (nx - 1) * (ny - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < ny; ++j)
+    for (int i = 0; i + 1 < nx; ++i) {
+      const int a = j * nx + i;
+      m.F.row(f++) << a, a + 1, a + nx + 1;
+      m.F.row(f++) << a, a + nx + 1, a + nx;
+    }
+  return m;
+}
+
+}  // namespace
+
+TEST(Cli, TrackFollowsABendingStripAndResumes) {
+  const fs::path d = temp_dir("track");
+  fs::create_directories(d / "frames");
+  ASSERT_TRUE(meshreel::write_mesh((d / "base.obj").string(), bent_strip(0.0)).ok());
+  const double curv[4] = {0.0006, 0.0012, 0.0018, 0.0024};
+  for (int k = 0; k < 4; ++k)
+    ASSERT_TRUE(meshreel::write_mesh((d / "frames" / ("f" + std::to_string(k) + ".obj")).string(), bent_strip(curv[k])).ok());
+  {
+    std::ofstream t(d / "identity.txt");
+    t << "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  }
+  const std::string common = "track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
+                             " --out-dir " + (d / "out").string() + " --units mm --init " + (d / "identity.txt").string() +
+                             " --report " + (d / "report.json").string();
+  const RunResult r = run(common);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  for (int k = 0; k < 4; ++k) {
+    auto m = meshreel::read_mesh((d / "out" / ("f" + std::to_string(k) + ".obj")).string(), {meshreel::Unit::Millimetre});
+    ASSERT_TRUE(m.ok());
+    const meshreel::Mesh truth = bent_strip(curv[k]);
+    ASSERT_EQ(m->mesh.V.rows(), truth.V.rows());
+    const double rms = std::sqrt((m->mesh.V - truth.V).rowwise().squaredNorm().mean());
+    EXPECT_LT(rms, 1.5) << "frame " << k;
+  }
+  // An interrupted run: frame 2's outputs are gone; --resume redoes only that one.
+  fs::remove(d / "out" / "f2.obj");
+  fs::remove(d / "out" / "f2.status");
+  const RunResult again = run(common + " --resume");
+  ASSERT_EQ(again.exit_code, 0) << again.out;
+  EXPECT_TRUE(fs::exists(d / "out" / "f2.obj"));
+  std::ifstream rep(d / "report.json");
+  const std::string json((std::istreambuf_iterator<char>(rep)), std::istreambuf_iterator<char>());
+  EXPECT_NE(json.find("\"name\": \"f1\", \"status\": \"ok\", \"resumed\": true"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"name\": \"f2\", \"status\": \"ok\", \"resumed\": false"), std::string::npos) << json;
+  EXPECT_NE(run("track --source " + (d / "base.obj").string() + " --targets " + (d / "none").string() + " --out-dir " +
+                (d / "o2").string()).exit_code, 0);
 }
