@@ -28,6 +28,12 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+ReadMeshParams in_units(Unit u) {
+  ReadMeshParams p;
+  p.units = u;
+  return p;
+}
+
 double secs(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 Eigen::Matrix4d rot_about(const Eigen::Vector3d& axis, double deg) {
@@ -44,8 +50,8 @@ MatrixX3f apply(const Eigen::Matrix4d& T, const MatrixX3f& P) {
 
 int bunny(const std::string& data) {
   const std::string dir = data + "/stanford-bunny";
-  auto a = read_mesh(dir + "/bun045.ply", {Unit::Metre});
-  auto b = read_mesh(dir + "/bun000.ply", {Unit::Metre});
+  auto a = read_mesh(dir + "/bun045.ply", in_units(Unit::Metre));
+  auto b = read_mesh(dir + "/bun000.ply", in_units(Unit::Metre));
   auto gt = read_transform(dir + "/T_bun000_from_bun045.txt");
   if (!a || !b || !gt) {
     std::fprintf(stderr, "bunny data missing in %s\n", dir.c_str());
@@ -145,7 +151,7 @@ Stats stats(std::vector<double> e) {
 
 int face(const std::string& data, int frames) {
   const std::string dir = data + "/ict-facekit";
-  auto neutral = read_mesh(dir + "/generic_neutral_mesh.obj", {Unit::Centimetre});
+  auto neutral = read_mesh(dir + "/generic_neutral_mesh.obj", in_units(Unit::Centimetre));
   std::ifstream bin(dir + "/ict_expressions_f32.bin", std::ios::binary);
   if (!neutral || !bin) {
     std::fprintf(stderr, "ICT data missing in %s\n", dir.c_str());

@@ -198,7 +198,9 @@ TEST(Cli, TrackFollowsABendingStripAndResumes) {
   const RunResult r = run(common);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (int k = 0; k < 4; ++k) {
-    auto m = meshreel::read_mesh((d / "out" / ("f" + std::to_string(k) + ".obj")).string(), {meshreel::Unit::Millimetre});
+    meshreel::ReadMeshParams rp;
+    rp.units = meshreel::Unit::Millimetre;
+    auto m = meshreel::read_mesh((d / "out" / ("f" + std::to_string(k) + ".obj")).string(), rp);
     ASSERT_TRUE(m.ok());
     const meshreel::Mesh truth = bent_strip(curv[k]);
     ASSERT_EQ(m->mesh.V.rows(), truth.V.rows());
