@@ -19,7 +19,9 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
 endif()
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# -Wno-restrict: GCC 12 at -O3 reports impossible memcpy overlaps inside std::string concatenation
+# (GCC bug 105329); it is noise, not a finding.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-restrict)
 if(MESHREEL_WERROR)
   add_compile_options(-Werror)
 endif()
