@@ -10,6 +10,7 @@ in vec3 v_color;
 uniform int u_mode;
 uniform int u_points;   // 1: round point sprites
 uniform int u_lit;      // 0: no normals (a bare point cloud)
+uniform int u_derivative_normals;  // 1: face normals from screen-space derivatives (GPU playback)
 uniform vec3 u_base_color;
 uniform vec4 u_flat_color;
 uniform vec2 u_scalar_range;  // (min, max - min)
@@ -53,6 +54,9 @@ void main() {
     if (r2 > 1.0) discard;
     // Without normals each sprite is shaded as a small sphere facing the camera.
     n = u_lit == 1 ? normalize(v_normal_view) : normalize(vec3(d.x, -d.y, sqrt(1.0 - r2)));
+  } else if (u_derivative_normals == 1) {
+    // GPU playback moves vertices without per-vertex normals: take the face's from the position's slope.
+    n = normalize(cross(dFdx(v_position_view), dFdy(v_position_view)));
   } else {
     n = normalize(v_normal_view);
   }

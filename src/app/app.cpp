@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -137,7 +138,9 @@ int App::run() {
   }
   log_.info("MeshReel Studio on " + renderer_->gl_description());
 
-  for (const std::string& path : options_.open) open_mesh(jobs_, path);
+  for (const std::string& path : options_.open) open_file(jobs_, path);
+  // Automated runs must give the same picture every time: no playback clock unless asked for.
+  if (options_.frames > 0) view_.playback.playing = false;
   automation_start_s_ = glfwGetTime();
 
   while (!glfwWindowShouldClose(window_)) {
@@ -163,6 +166,94 @@ void App::apply_job_reports() {
     if (workspace_.assets().size() > seen_asset_count_) view_.frame_all_requested = true;
     seen_structure_ = workspace_.structure_revision();
     seen_asset_count_ = workspace_.assets().size();
+  }
+}
+
+void App::update_playback(double dt_s) {
+  Playback& pb = view_.playback;
+  // The Play tab follows the selection; otherwise the first animation plays.
+  const Asset* played = nullptr;
+  if (auto sel = workspace_.selected()) {
+    const Asset* a = workspace_.find(*sel);
+    if (a && a->animation()) played = a;
+  }
+  if (!played && pb.asset) {
+    played = workspace_.find(*pb.asset);
+    if (played && !played->animation()) played = nullptr;
+  }
+  if (!played) {
+    for (const Asset& a : workspace_.assets()) {
+      if (a.animation()) {
+        played = &a;
+        break;
+      }
+    }
+  }
+  if (!played) {
+    pb.asset.reset();
+    pb.positions_key = pb.error_key = 0;
+    pb.frame_count = 0;
+    return;
+  }
+  if (pb.asset != played->id) pb.frame = 0.0;
+  pb.asset = played->id;
+  const Animation& anim = *played->animation();
+  pb.frame_count = anim.num_frames();
+  pb.fps = anim.fps > 0 ? anim.fps : 30.0;
+  if (pb.frame_count == 0) {
+    pb.positions_key = pb.error_key = 0;
+    return;
+  }
+  if (options_.play_frame >= 0) {
+    pb.frame = static_cast<double>(options_.play_frame);
+    pb.playing = false;
+  } else if (pb.playing) {
+    pb.frame += dt_s * pb.fps * pb.speed;
+  }
+  const double n = static_cast<double>(pb.frame_count);
+  if (pb.frame >= n || pb.frame < 0.0) {
+    if (pb.loop && pb.playing) {
+      pb.frame = std::fmod(std::fmod(pb.frame, n) + n, n);
+    } else {
+      pb.frame = std::clamp(pb.frame, 0.0, n - 1.0);
+      if (pb.playing && options_.play_frame < 0) pb.playing = false;
+    }
+  }
+  pb.shown_frame = std::clamp<int64_t>(static_cast<int64_t>(pb.frame), 0, pb.frame_count - 1);
+  const int64_t f = pb.shown_frame;
+
+  const Animation* original = played->original.get();
+  const bool original_ok = original && original->num_frames() == pb.frame_count &&
+                           original->num_vertices() == anim.num_vertices();
+  if (!original_ok) pb.show_original = false;
+  // Keys change whenever what is shown changes; the renderer re-uploads only then.
+  const uint64_t base = (played->revision * 8 + (pb.show_original ? 1 : 0) + (pb.gpu ? 2 : 0)) * 1000003ull;
+  const bool cpu = pb.show_original || !pb.gpu || !played->compressed;
+  if (cpu) {
+    const uint64_t key = base + static_cast<uint64_t>(f) + 1;
+    if (key != pb.positions_key) {
+      pb.positions = pb.show_original ? original->frames[static_cast<size_t>(f)] : anim.frames[static_cast<size_t>(f)];
+      pb.positions_key = key;
+    }
+  } else {
+    pb.positions_key = 0;
+  }
+  if (pb.heatmap && original_ok) {
+    const uint64_t key = played->revision * 1000003ull + static_cast<uint64_t>(f) + 1;
+    if (key != pb.error_key) {
+      const MatrixX3f& a = anim.frames[static_cast<size_t>(f)];
+      const MatrixX3f& b = original->frames[static_cast<size_t>(f)];
+      pb.error_mm = (a - b).rowwise().norm();
+      pb.error_frame_max_mm = pb.error_mm.size() ? pb.error_mm.maxCoeff() : 0.0f;
+      // One range for the whole animation, so colours mean the same on every frame.
+      float range = played->compression && played->compression->error ? static_cast<float>(played->compression->error->max_mm)
+                                                                       : pb.error_frame_max_mm;
+      pb.error_range_mm = range > 0.0f ? range : 1.0f;
+      pb.error_key = key;
+    }
+  } else {
+    pb.heatmap = pb.heatmap && original_ok;
+    pb.error_key = 0;
   }
 }
 
@@ -237,6 +328,23 @@ void App::render_scene(int framebuffer_w, int framebuffer_h, float scale_x, floa
     if (!item.mesh && !item.cloud) continue;  // recordings have nothing to draw yet
     item.visible = a.visible;
     item.color = static_cast<render::ColorMode>(a.coloring);
+    Playback& pb = view_.playback;
+    if (pb.asset == a.id && a.animation() != nullptr) {
+      if (pb.positions_key != 0) {
+        item.positions = &pb.positions;
+        item.positions_key = pb.positions_key;
+      } else if (a.compressed) {
+        item.pca = &a.compressed->pca;
+        item.frame = pb.shown_frame;
+      }
+      if (pb.error_key != 0) {
+        item.scalar = &pb.error_mm;
+        item.scalar_min = 0.0f;
+        item.scalar_max = pb.error_range_mm;
+        item.scalar_key = pb.error_key;
+        item.color = render::ColorMode::Scalar;
+      }
+    }
     items.push_back(item);
   }
   const render::PixelRect rect{static_cast<int>(view_.rect.x * scale_x), static_cast<int>(view_.rect.y * scale_y),
@@ -251,12 +359,15 @@ void App::frame() {
   if (!dropped_.empty()) {
     for (const std::string& p : std::exchange(dropped_, {})) {
       log_.info("dropped " + p);
-      open_mesh(jobs_, p);
+      open_file(jobs_, p);
     }
     tab_ = Tab::Import;
     select_tab_ = true;
   }
   apply_job_reports();
+  const double now = glfwGetTime();
+  update_playback(last_frame_s_ > 0.0 ? std::min(now - last_frame_s_, 0.25) : 0.0);
+  last_frame_s_ = now;
 
   int window_w = 0, window_h = 0, fb_w = 0, fb_h = 0;
   glfwGetWindowSize(window_, &window_w, &window_h);

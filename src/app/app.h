@@ -43,6 +43,7 @@ class App {
   void layout(int window_w, int window_h);
   void draw_ui();
   void apply_job_reports();
+  void update_playback(double dt_s);
   void render_scene(int framebuffer_w, int framebuffer_h, float scale_x, float scale_y);
   bool automation_done();
 
@@ -75,6 +76,7 @@ class App {
   // Automation: frames rendered since every --open finished loading; -1 while still loading.
   int frames_since_idle_ = -1;
   double automation_start_s_ = 0.0;
+  double last_frame_s_ = 0.0;
 };
 
 }  // namespace meshreel::app

@@ -19,11 +19,13 @@ std::string usage_text() {
          "The MeshReel workbench: tabs Capture, Import, Register, Compress, Play over one 3D viewport.\n"
          "\n"
          "options:\n"
-         "  --open FILE        load a mesh (OBJ, PLY, glTF/GLB); repeatable; bare FILE arguments do the same\n"
+         "  --open FILE        load a mesh (OBJ, PLY, glTF/GLB), a .3ba, an animation (folder or glob of OBJ\n"
+         "                     frames, .pc2) or a 16-bit depth PNG; repeatable; bare FILE arguments too\n"
          "  --tab NAME         start on tab NAME: capture, import, register, compress or play (default import)\n"
          "  --screenshot PNG   save the whole window as PNG once loading has finished, then exit\n"
          "  --frames N         render N frames after all --open loads have finished, then exit\n"
          "                     (with --screenshot: the screenshot is of frame N; default 3)\n"
+         "  --play-frame K     show frame K of the played animation, paused (for screenshots)\n"
          "  --size WxH         window size in pixels (default 1280x800)\n"
          "  --help             show this text\n"
          "\n"
@@ -52,6 +54,10 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       if (!value(o.screenshot)) return std::string("--screenshot needs a PNG path");
     } else if (arg == "--frames") {
       if (!value(v) || !parse_int(v, o.frames) || o.frames < 1) return std::string("--frames needs a count >= 1");
+    } else if (arg == "--play-frame") {
+      if (!value(v) || !parse_int(v, o.play_frame) || o.play_frame < 0) {
+        return std::string("--play-frame needs a frame number >= 0");
+      }
     } else if (arg == "--size") {
       const size_t x = value(v) ? v.find('x') : std::string::npos;
       if (x == std::string::npos || !parse_int(std::string_view(v).substr(0, x), o.width) ||

@@ -15,6 +15,7 @@ struct Options {
   std::string screenshot;          // --screenshot PNG
   int frames = 0;                  // --frames N: frames rendered after loads finish, then exit (0: run on)
   int width = 1280, height = 800;  // --size WxH
+  int play_frame = -1;             // --play-frame K: the Play tab shows frame K, paused (-1: play)
   bool help = false;
 };
 

@@ -113,6 +113,13 @@ bool Workspace::set_coloring(uint64_t id, Coloring coloring) {
   return true;
 }
 
+bool Workspace::set_registration(uint64_t id, std::shared_ptr<const RegistrationInfo> info) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->registration = std::move(info);
+  return true;
+}
+
 bool Workspace::set_file_unit(uint64_t id, Unit unit) {
   Asset* a = find_mutable(id);
   if (!a) return false;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "meshreel/animation.h"
+#include "meshreel/compressed_animation.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/mesh.h"
 #include "meshreel/point_cloud.h"
@@ -32,6 +33,39 @@ const char* asset_kind_name(AssetKind kind);
 using AssetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>,
                                std::shared_ptr<const DepthRecording>, std::shared_ptr<const Animation>>;
 
+// One point of a rate-distortion curve: n components give this size and these errors.
+struct RatePoint {
+  int components = 0;
+  double bpfv = 0.0;
+  double max_error_mm = 0.0;
+  double kg_percent = 0.0;
+};
+
+// What a compressed animation asset knows about its encoding (from a .3ba file or a Compress run).
+struct CompressionInfo {
+  std::string codec;                   // "v1" or "legacy"
+  uint64_t file_bytes = 0;             // the .3ba size
+  int components = 0;                  // n
+  std::optional<ReconstructionError> error;  // against the original, when it is known
+  std::shared_ptr<const std::string> v1_bytes;  // the encoded file (v1 runs), saved as is
+  std::vector<RatePoint> curve;        // rate-distortion curve of the run (empty for an opened file)
+  double bpfv(int64_t frames, int64_t vertices) const {
+    return frames > 0 && vertices > 0 ? 8.0 * double(file_bytes) / double(frames * vertices) : 0.0;
+  }
+};
+
+// Diagnostics of the registration that made a mesh asset, for the Register tab's plot and heatmap.
+struct RegistrationInfo {
+  std::string method;
+  uint64_t source_id = 0, target_id = 0;
+  int iterations = 0;
+  bool converged = false;
+  bool done = false;
+  std::vector<double> rms_history_mm;
+  std::string message;
+  std::shared_ptr<const Mesh> before;  // the source as it started (the before/after toggle)
+};
+
 // How the viewport colours an asset; mirrors render::ColorMode without making the model depend on render.
 enum class Coloring { Auto, Plain, Texture, Scalar, VertexColor };
 
@@ -50,6 +84,13 @@ struct Asset {
 
   bool visible = true;
   Coloring coloring = Coloring::Auto;
+
+  // Animation assets from a .3ba or a Compress run: the PCA form the GPU plays, how it was coded, and the
+  // frames it was made from (when known: the original for the toggle and the error heatmap).
+  std::shared_ptr<const CompressedAnimation> compressed;
+  std::optional<CompressionInfo> compression;
+  std::shared_ptr<const Animation> original;
+  std::shared_ptr<const RegistrationInfo> registration;
 
   AssetKind kind() const { return static_cast<AssetKind>(data.index()); }
   const Mesh* mesh() const;              // also an animation's topology
@@ -86,6 +127,7 @@ class Workspace {
   bool set_data(uint64_t id, AssetData data);
   bool set_visible(uint64_t id, bool visible);
   bool set_coloring(uint64_t id, Coloring coloring);
+  bool set_registration(uint64_t id, std::shared_ptr<const RegistrationInfo> info);
   // Reinterprets the file's unit: geometry is rescaled by the ratio of the units (a mesh read as cm and now
   // declared mm shrinks tenfold), and the unit no longer counts as guessed.
   bool set_file_unit(uint64_t id, Unit unit);

@@ -11,7 +11,7 @@ namespace meshreel::render {
 namespace {
 
 // Attribute locations shared with shaders/surface.vert.
-constexpr unsigned kPosition = 0, kNormal = 1, kUv = 2, kScalar = 3, kColor = 4;
+constexpr unsigned kPosition = 0, kNormal = 1, kUv = 2, kScalar = 3, kColor = 4, kSourceVertex = 5;
 
 // Rows of `src` picked by `index` (identity when `index` is empty).
 template <class Matrix>
@@ -35,12 +35,13 @@ GpuMesh::~GpuMesh() { release(); }
 
 void GpuMesh::release() {
   const unsigned buffers[] = {position_buffer_, normal_buffer_, uv_buffer_, scalar_buffer_, color_buffer_,
-                              index_buffer_};
+                              index_buffer_, source_buffer_};
   for (unsigned b : buffers) {
     if (b != 0) glDeleteBuffers(1, &b);
   }
   if (vao_ != 0) glDeleteVertexArrays(1, &vao_);
   vao_ = position_buffer_ = normal_buffer_ = uv_buffer_ = scalar_buffer_ = color_buffer_ = index_buffer_ = 0;
+  source_buffer_ = 0;
 }
 
 void GpuMesh::ensure_objects() {
@@ -122,6 +123,19 @@ void GpuMesh::upload(const Mesh& mesh) {
     disable_attribute(kColor);
   }
 
+  // The source vertex of each GPU vertex: GPU playback reads that vertex's PCA coefficients.
+  std::vector<int32_t> source(static_cast<size_t>(gpu_vertices_));
+  for (int64_t k = 0; k < gpu_vertices_; ++k) {
+    source[static_cast<size_t>(k)] = source_vertex_.empty() ? static_cast<int32_t>(k) : source_vertex_[k];
+  }
+  if (source_buffer_ == 0) glGenBuffers(1, &source_buffer_);
+  glBindBuffer(GL_ARRAY_BUFFER, source_buffer_);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(source.size() * sizeof(int32_t)), source.data(),
+               GL_STATIC_DRAW);
+  glEnableVertexAttribArray(kSourceVertex);
+  glVertexAttribIPointer(kSourceVertex, 1, GL_INT, 0, nullptr);
+  own_scalar_ = has_scalar_;
+
   triangle_count_ = faces.rows();
   if (index_buffer_ == 0) glGenBuffers(1, &index_buffer_);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, index_buffer_);  // recorded in the VAO
@@ -153,6 +167,26 @@ void GpuMesh::update_positions(const MatrixX3f& V, const MatrixX3f* N) {
     glBufferSubData(GL_ARRAY_BUFFER, 0, static_cast<GLsizeiptr>(normals.size() * sizeof(float)), normals.data());
   }
   glBindBuffer(GL_ARRAY_BUFFER, 0);
+}
+
+void GpuMesh::update_scalar(const VectorXf& Q, float lo, float hi) {
+  if (vao_ == 0 || Q.size() != source_vertices_) return;
+  const VectorXf q = gather(Q, source_vertex_);
+  glBindVertexArray(vao_);
+  set_attribute(kScalar, scalar_buffer_, q.data(), gpu_vertices_, 1);
+  glBindVertexArray(0);
+  glBindBuffer(GL_ARRAY_BUFFER, 0);
+  has_scalar_ = true;
+  scalar_min_ = lo;
+  scalar_max_ = hi;
+}
+
+void GpuMesh::clear_scalar() {
+  if (vao_ == 0 || own_scalar_ || !has_scalar_) return;
+  glBindVertexArray(vao_);
+  disable_attribute(kScalar);
+  glBindVertexArray(0);
+  has_scalar_ = false;
 }
 
 void GpuMesh::draw_triangles() const {

@@ -2,6 +2,7 @@
 
 #include <stb_image_write.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <glm/gtc/matrix_inverse.hpp>
 #include <set>
@@ -17,7 +18,7 @@ namespace {
 constexpr int kModePlain = 0, kModeTexture = 1, kModeScalar = 2, kModeVertexColor = 3, kModeFlat = 4;
 
 // Texture units.
-constexpr int kUnitTexture = 0, kUnitColormap = 1;
+constexpr int kUnitTexture = 0, kUnitColormap = 1, kUnitCoefficients = 2, kUnitBasis = 3;
 
 Texture2D make_colormap_texture(Colormap map) {
   constexpr int kSize = 256;
@@ -133,11 +134,36 @@ void Renderer::draw(std::span<const SceneItem> items, const OrbitCamera& camera,
       if (item.mesh != nullptr) slot->upload(*item.mesh);
       if (item.cloud != nullptr) slot->upload(*item.cloud);
       slot->revision = item.revision;
+      slot->positions_key = 0;
+      slot->scalar_key = 0;
       texture_for(slot->texture_path(), &slot->texture_data());  // load once now so resolved_color() knows
+    }
+    if (item.positions != nullptr && item.positions_key != 0 && item.positions_key != slot->positions_key) {
+      slot->update_positions(*item.positions);
+      slot->positions_key = item.positions_key;
+    }
+    if (item.scalar_key != slot->scalar_key) {
+      if (item.scalar != nullptr) {
+        slot->update_scalar(*item.scalar, item.scalar_min, item.scalar_max);
+      } else {
+        slot->clear_scalar();
+      }
+      slot->scalar_key = item.scalar_key;
+    }
+    if (item.pca != nullptr) {
+      auto& anim = animations_[item.key];
+      if (!anim) anim = std::make_unique<GpuAnimation>();
+      if (anim->revision != item.revision || anim->empty()) {
+        anim->upload(*item.pca);
+        anim->revision = item.revision;
+      }
     }
   }
   for (auto it = meshes_.begin(); it != meshes_.end();) {
     it = listed.count(it->first) ? std::next(it) : meshes_.erase(it);
+  }
+  for (auto it = animations_.begin(); it != animations_.end();) {
+    it = listed.count(it->first) ? std::next(it) : animations_.erase(it);
   }
   if (viewport.w <= 0 || viewport.h <= 0 || !surface_.valid()) return;
 
@@ -178,6 +204,8 @@ void Renderer::draw(std::span<const SceneItem> items, const OrbitCamera& camera,
   surface_.set("u_texture", kUnitTexture);
   surface_.set("u_colormap", kUnitColormap);
   surface_.set("u_point_size", options.point_size_px);
+  surface_.set("u_coefficients", kUnitCoefficients);
+  surface_.set("u_basis", kUnitBasis);
   colormap_texture_.bind(kUnitColormap);
 
   for (const SceneItem& item : items) {
@@ -203,6 +231,21 @@ void Renderer::draw(std::span<const SceneItem> items, const OrbitCamera& camera,
     const float range = m.scalar_max() - m.scalar_min();
     surface_.set("u_scalar_range", glm::vec2(m.scalar_min(), range > 0.0f ? range : 1.0f));
     surface_.set("u_lit", m.has_normals() ? 1 : 0);
+    const GpuAnimation* anim = nullptr;
+    if (item.pca != nullptr) {
+      auto a = animations_.find(item.key);
+      if (a != animations_.end() && a->second->vertices() > 0) anim = a->second.get();
+    }
+    surface_.set("u_animated", anim ? 1 : 0);
+    surface_.set("u_derivative_normals", anim && m.has_triangles() ? 1 : 0);
+    if (anim) {
+      const int64_t f = std::clamp<int64_t>(item.frame, 0, std::max<int64_t>(anim->frames() - 1, 0));
+      const Eigen::Vector3f mean = anim->mean(f);
+      surface_.set("u_components", anim->components());
+      surface_.set("u_frame", static_cast<int>(f));
+      surface_.set("u_mean", glm::vec3(mean.x(), mean.y(), mean.z()));
+      anim->bind(kUnitCoefficients, kUnitBasis);
+    }
 
     if (m.has_triangles()) {
       surface_.set("u_points", 0);

@@ -31,6 +31,11 @@ class GpuMesh {
   // source; normals are recomputed from the last topology unless N is given (#V x 3).
   void update_positions(const MatrixX3f& V, const MatrixX3f* N = nullptr);
 
+  // Replaces the per-vertex scalar (#V, source vertices) and its colour range, e.g. a per-frame error
+  // heatmap; clear_scalar() drops a scalar the mesh itself did not have.
+  void update_scalar(const VectorXf& Q, float lo, float hi);
+  void clear_scalar();
+
   void draw_triangles() const;
   void draw_points() const;
 
@@ -49,6 +54,10 @@ class GpuMesh {
   int64_t gpu_vertex_count() const { return gpu_vertices_; }
   int64_t triangle_count() const { return triangle_count_; }
 
+  // What update_positions last showed (an app-chosen key, e.g. frame + 1); 0 after a full upload.
+  uint64_t positions_key = 0;
+  uint64_t scalar_key = 0;
+
   // The change counter of the asset this copy was made from; the renderer compares it with the asset's.
   uint64_t revision = 0;
 
@@ -60,10 +69,11 @@ class GpuMesh {
 
   unsigned vao_ = 0;
   unsigned position_buffer_ = 0, normal_buffer_ = 0, uv_buffer_ = 0, scalar_buffer_ = 0, color_buffer_ = 0;
-  unsigned index_buffer_ = 0;
+  unsigned index_buffer_ = 0, source_buffer_ = 0;
   int64_t gpu_vertices_ = 0;
   int64_t triangle_count_ = 0;
   int64_t source_vertices_ = 0;
+  bool own_scalar_ = false;  // the uploaded mesh had Q (update_scalar replaces it until the next upload)
   bool has_normals_ = false, has_uvs_ = false, has_scalar_ = false, has_colors_ = false;
   float scalar_min_ = 0.0f, scalar_max_ = 1.0f;
   std::string texture_path_;

@@ -15,6 +15,7 @@
 #include "meshreel/point_cloud.h"
 #include "meshreel/render/camera.h"
 #include "meshreel/render/colormap.h"
+#include "meshreel/render/gpu_animation.h"
 #include "meshreel/render/gpu_mesh.h"
 #include "meshreel/render/shader_program.h"
 #include "meshreel/render/texture.h"
@@ -33,6 +34,17 @@ struct SceneItem {
   const PointCloud* cloud = nullptr;
   bool visible = true;
   ColorMode color = ColorMode::Auto;
+
+  // Playback. GPU path: `pca` set (uploaded once per revision), the vertex shader reconstructs `frame`.
+  // CPU path: `positions` (#V x 3) replace the positions whenever `positions_key` changes (0: none).
+  const PcaBasis* pca = nullptr;
+  int64_t frame = 0;
+  const MatrixX3f* positions = nullptr;
+  uint64_t positions_key = 0;
+  // Per-vertex scalar shown instead of the mesh's (e.g. an error heatmap), re-uploaded when the key changes.
+  const VectorXf* scalar = nullptr;
+  float scalar_min = 0.0f, scalar_max = 1.0f;
+  uint64_t scalar_key = 0;
 };
 
 struct ViewOptions {
@@ -82,6 +94,7 @@ class Renderer {
   Texture2D colormap_texture_;
   Colormap colormap_in_texture_ = Colormap::Viridis;
   std::map<uint64_t, std::unique_ptr<GpuMesh>> meshes_;
+  std::map<uint64_t, std::unique_ptr<GpuAnimation>> animations_;
   std::map<std::string, std::unique_ptr<Texture2D>> textures_;  // null entry: failed once, do not retry
   std::vector<std::string> messages_;
 };

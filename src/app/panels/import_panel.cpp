@@ -11,7 +11,9 @@ constexpr Unit kUnits[] = {Unit::Millimetre, Unit::Centimetre, Unit::Metre};
 }
 
 void ImportPanel::Draw(PanelContext& ctx) {
-  ImGui::TextWrapped("Open a base model (OBJ with MTL and texture, PLY, glTF/GLB), or drop files onto the window.");
+  ImGui::TextWrapped(
+      "Open a base model (OBJ with MTL and texture, PLY, glTF/GLB), a .3ba, an animation (a folder or glob of "
+      "OBJ frames, .pc2) or a 16-bit depth PNG, or drop files onto the window.");
   ImGui::Spacing();
 
   ImGui::SetNextItemWidth(-70.0f);
@@ -22,10 +24,41 @@ void ImportPanel::Draw(PanelContext& ctx) {
   const char* unit_items[] = {"guess from size", "mm", "cm", "m"};
   ImGui::SetNextItemWidth(160.0f);
   ImGui::Combo("file unit when opening", &unit_choice, unit_items, IM_ARRAYSIZE(unit_items));
+  if (ImGui::TreeNode("animations and depth images")) {
+    ImGui::Checkbox("glTF as animation", &params.as_animation);
+    ImGui::SetNextItemWidth(200.0f);
+    ImGui::InputTextWithHint("PC2 topology", "<same name>.obj", &params.topology_path);
+    float fps = static_cast<float>(params.fps);
+    ImGui::SetNextItemWidth(100.0f);
+    if (ImGui::InputFloat("frame rate", &fps, 0, 0, "%.3g") && fps > 0.0f) params.fps = fps;
+    ImGui::TextDisabled("depth PNG intrinsics (pixels) and scale:");
+    ImGui::SetNextItemWidth(160.0f);
+    ImGui::InputInt2("width, height", &params.intrinsics.width);
+    double f2[2] = {params.intrinsics.fx, params.intrinsics.fy};
+    double c2[2] = {params.intrinsics.cx, params.intrinsics.cy};
+    ImGui::SetNextItemWidth(160.0f);
+    if (ImGui::InputScalarN("fx, fy", ImGuiDataType_Double, f2, 2)) {
+      params.intrinsics.fx = f2[0];
+      params.intrinsics.fy = f2[1];
+    }
+    ImGui::SetNextItemWidth(160.0f);
+    if (ImGui::InputScalarN("cx, cy", ImGuiDataType_Double, c2, 2)) {
+      params.intrinsics.cx = c2[0];
+      params.intrinsics.cy = c2[1];
+    }
+    ImGui::SetNextItemWidth(100.0f);
+    ImGui::InputDouble("units per metre", &params.depth_units_per_metre);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("1000 for millimetre PNGs (Kinect, OpenNI), 5000 for TUM");
+    ImGui::SetNextItemWidth(100.0f);
+    ImGui::SliderInt("stride", &params.depth_stride_px, 1, 8, "%d px");
+    ImGui::TreePop();
+  }
   if ((entered || clicked) && !path.empty()) {
     std::optional<Unit> unit;
     if (unit_choice > 0) unit = kUnits[unit_choice - 1];
-    open_mesh(ctx.jobs, path, unit);
+    OpenParams p = params;
+    p.unit = unit;
+    open_file(ctx.jobs, path, p);
     ctx.log.info("opening " + path);
   }
 

@@ -4,9 +4,13 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <utility>
+#include <vector>
 #include <optional>
 #include <string>
 
+#include "../commands.h"
 #include "../jobs.h"
 #include "../log.h"
 #include "../workspace.h"
@@ -20,12 +24,48 @@ struct Rect {
   float x = 0, y = 0, w = 0, h = 0;
 };
 
+// Playback of one animation asset, driven by the Play tab and advanced by the app every frame. The app
+// also keeps here what the renderer needs for the frame shown (CPU positions, the error heatmap), so the
+// scene items can point at it.
+struct Playback {
+  std::optional<uint64_t> asset;  // the animation being played (follows the selection)
+  double frame = 0.0;             // fractional frame position
+  bool playing = true;
+  bool loop = true;
+  float speed = 1.0f;
+  bool show_original = false;     // the frames the compression started from, when known
+  bool heatmap = false;           // per-vertex error of the decoded frame against the original
+  bool gpu = true;                // reconstruct in the vertex shader; else decode on the CPU and upload
+  // Filled by the app each frame.
+  int64_t shown_frame = 0;
+  int64_t frame_count = 0;
+  double fps = 30.0;
+  MatrixX3f positions;
+  uint64_t positions_key = 0;
+  VectorXf error_mm;
+  float error_range_mm = 1.0f;
+  float error_frame_max_mm = 0.0f;
+  uint64_t error_key = 0;
+};
+
+// A landmark picked by clicking in the view.
+struct Pick {
+  uint64_t asset = 0;
+  Eigen::Vector3f point = Eigen::Vector3f::Zero();
+};
+
 // The shared viewport's state: one camera and one set of display options for every tab.
 struct ViewState {
   render::OrbitCamera camera;
   render::ViewOptions options;
   Rect rect;                       // where the 3D view is, in window coordinates
   bool frame_all_requested = false;
+  Playback playback;
+  // Landmark picking: while `pick_asset` is set, a click in the view ray-casts it and appends to `picks`
+  // (the Register tab takes them). `markers` are drawn as numbered dots: (point, 0 source / 1 target).
+  std::optional<uint64_t> pick_asset;
+  std::vector<Pick> picks;
+  std::vector<std::pair<Eigen::Vector3f, int>> markers;
 };
 
 struct PanelContext {
@@ -46,15 +86,34 @@ struct CapturePanel {
 struct ImportPanel {
   std::string path;
   int unit_choice = 0;  // 0: guess from the bounding box; 1..3: mm, cm, m
+  OpenParams params;    // animation and depth-image fields
   void Draw(PanelContext& ctx);
 };
 
 struct RegisterPanel {
   std::optional<uint64_t> source, target;
+  int method = 0;  // RegisterMethod
+  RegisterSettings settings;
+  std::shared_ptr<RegisterSession> session;
+  std::optional<uint64_t> job;       // the Step or Run job on the session, while it runs
+  int picking = 0;                   // 0 off, 1 source, 2 target
+  std::vector<Eigen::Vector3f> source_landmarks, target_landmarks;
+  bool use_landmarks = true;
+  bool show_before = false;
   void Draw(PanelContext& ctx);
 };
 
 struct CompressPanel {
+  std::optional<uint64_t> input;
+  std::string input_path;            // a folder, glob or PC2 to load instead of an asset
+  int codec = 0;                     // Codec
+  int bound = 1;                     // 0 components, 1 max error, 2 KG
+  int components = 16;
+  float max_error_mm = 0.5f;
+  float kg_percent = 0.5f;
+  bool rate_distortion = true;
+  std::optional<uint64_t> job;
+  std::string save_path;
   void Draw(PanelContext& ctx);
 };
 

@@ -1,6 +1,7 @@
 #include <GLFW/glfw3.h>  // key codes only: ImGui 1.86 indexes keys by the backend's codes
 #include <imgui.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "meshreel/render/colormap.h"
@@ -37,6 +38,28 @@ void draw_mouse_input(PanelContext& ctx) {
         v.camera.pan(d.x, d.y, v.rect.h);
       } else if (io.MouseDown[ImGuiMouseButton_Left]) {
         v.camera.orbit(d.x, d.y);
+      }
+    }
+  }
+  // A click without a drag while picking: ray-cast the picked asset under the cursor.
+  if (v.pick_asset && hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !io.KeyShift &&
+      io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] < 9.0f) {
+    if (const Asset* a = ctx.workspace.find(*v.pick_asset)) {
+      const float nx = 2.0f * (io.MousePos.x - v.rect.x) / v.rect.w - 1.0f;
+      const float ny = 1.0f - 2.0f * (io.MousePos.y - v.rect.y) / v.rect.h;
+      const float th = std::tan(0.5f * v.camera.fov_y_rad);
+      const glm::vec3 eye = v.camera.eye();
+      const glm::vec3 dir =
+          v.camera.forward() + v.camera.right() * (nx * th * v.rect.w / v.rect.h) + v.camera.up() * (ny * th);
+      const Eigen::Vector3f o(eye.x, eye.y, eye.z), d(dir.x, dir.y, dir.z);
+      const float radius = 6.0f * v.camera.world_per_pixel(v.rect.h);
+      std::optional<Eigen::Vector3f> hit;
+      if (const Mesh* m = a->mesh()) hit = pick_point(m->V, m->F, o, d, radius);
+      if (const PointCloud* c = a->point_cloud()) hit = pick_point(c->P, MatrixX3i(), o, d, radius);
+      if (hit) {
+        v.picks.push_back(Pick{a->id, *hit});
+      } else {
+        ctx.log.warning("pick: nothing of " + a->name + " under the cursor");
       }
     }
   }
@@ -103,6 +126,26 @@ void draw_colour_bar(PanelContext& ctx, ImDrawList* dl) {
   dl->AddText(ImVec2(top.x + bar_w + 6.0f, top.y + bar_h - 7.0f), IM_COL32(240, 240, 240, 255), text);
   const ImVec2 name_size = ImGui::CalcTextSize(shown->name.c_str());
   dl->AddText(ImVec2(top.x + bar_w - name_size.x, top.y - 26.0f), IM_COL32(240, 240, 240, 255), shown->name.c_str());
+}
+
+// Landmarks as numbered dots: source orange, target cyan, the n-th of each list labelled n.
+void draw_markers(PanelContext& ctx, ImDrawList* dl) {
+  const ViewState& v = ctx.view;
+  if (v.markers.empty() || v.rect.w <= 0 || v.rect.h <= 0) return;
+  const glm::mat4 pv = v.camera.projection(v.rect.w / v.rect.h) * v.camera.view();
+  int counts[2] = {0, 0};
+  for (const auto& [p, side] : v.markers) {
+    const int k = ++counts[side != 0 ? 1 : 0];
+    const glm::vec4 c = pv * glm::vec4(p.x(), p.y(), p.z(), 1.0f);
+    if (c.w <= 0.0f) continue;
+    const ImVec2 s(v.rect.x + (0.5f + 0.5f * c.x / c.w) * v.rect.w, v.rect.y + (0.5f - 0.5f * c.y / c.w) * v.rect.h);
+    const ImU32 col = side == 0 ? IM_COL32(250, 150, 40, 255) : IM_COL32(60, 220, 240, 255);
+    dl->AddCircleFilled(s, 5.0f, col);
+    dl->AddCircle(s, 5.0f, IM_COL32(0, 0, 0, 255));
+    char n[8];
+    std::snprintf(n, sizeof n, "%d", k);
+    dl->AddText(ImVec2(s.x + 6.0f, s.y - 8.0f), col, n);
+  }
 }
 
 // World axes in the bottom-left corner, turning with the camera, so the user always knows which way is up.
@@ -191,6 +234,7 @@ void ViewportPanel::Draw(PanelContext& ctx) {
     ImDrawList* dl = ImGui::GetWindowDrawList();
     draw_colour_bar(ctx, dl);
     draw_axes(ctx, dl);
+    draw_markers(ctx, dl);
     if (ctx.workspace.empty() && ctx.jobs.idle()) {
       const char* hint = "Drop a mesh here, or open one in the Import tab";
       const ImVec2 size = ImGui::CalcTextSize(hint);
