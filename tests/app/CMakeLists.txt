@@ -4,7 +4,8 @@
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
 
-add_executable(meshreel_app_tests camera_test.cpp jobs_test.cpp options_test.cpp workspace_test.cpp)
+add_executable(meshreel_app_tests camera_test.cpp commands_test.cpp gpu_animation_test.cpp jobs_test.cpp
+  options_test.cpp workspace_test.cpp)
 target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_render GTest::gtest_main)
 target_compile_definitions(meshreel_app_tests PRIVATE
   MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -12,7 +13,7 @@ gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOU
 
 add_executable(meshreel_gui_tests gui_test.cpp)
 target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
-target_link_libraries(meshreel_gui_tests PRIVATE GTest::gtest_main ${STB_LIBRARY})
+target_link_libraries(meshreel_gui_tests PRIVATE meshreel_core GTest::gtest_main ${STB_LIBRARY})
 target_compile_definitions(meshreel_gui_tests PRIVATE
   MESHREEL_STUDIO_EXE="$<TARGET_FILE:meshreel-studio>"
   MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"

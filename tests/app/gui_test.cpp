@@ -3,11 +3,16 @@
 #include <gtest/gtest.h>
 #include <stb_image.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <string>
+
+#include "meshreel/compressed_animation.h"
+#include "meshreel/legacy_3ba.h"
+#include "meshreel/pca_codec.h"
 
 namespace {
 
@@ -197,3 +202,86 @@ TEST(StudioGui, ScalarMeshShowsTheColormapAndLegend) {
 }
 
 }  // namespace
+
+// ---- Playback of a .3ba ------------------------------------------------------------------------------
+
+namespace {
+
+// A 30 x 30 grid, 200 mm wide, with a travelling wave and a sideways drift: frames look clearly different.
+std::string write_wave_3ba(const std::string& name) {
+  meshreel::Animation anim;
+  const int n = 30, frames = 12;
+  meshreel::Mesh& t = anim.topology;
+  t.V.resize(n * n, 3);
+  t.F.resize(2 * (n - 1) * (n - 1), 3);
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) t.V.row(y * n + x) << x * 200.0f / (n - 1) - 100.0f, y * 200.0f / (n - 1) - 100.0f, 0.0f;
+  }
+  int k = 0;
+  for (int y = 0; y + 1 < n; ++y) {
+    for (int x = 0; x + 1 < n; ++x) {
+      const int a = y * n + x;
+      t.F.row(k++) << a, a + 1, a + n;
+      t.F.row(k++) << a + 1, a + n + 1, a + n;
+    }
+  }
+  for (int f = 0; f < frames; ++f) {
+    meshreel::MatrixX3f V = t.V;
+    for (int i = 0; i < V.rows(); ++i) {
+      V(i, 2) = 40.0f * std::sin(0.04f * V(i, 0) + 0.5f * f);
+      V(i, 0) += 6.0f * f;
+    }
+    anim.frames.push_back(V);
+  }
+  meshreel::PcaParams p;
+  p.components = 6;
+  auto pca = meshreel::pca_compress(anim, p);
+  EXPECT_TRUE(pca.ok());
+  const meshreel::CompressedAnimation c = meshreel::make_compressed(anim, pca->pca);
+  const std::string path = out_path(name);
+  EXPECT_TRUE(meshreel::write_legacy_3ba(path, c).ok());
+  return path;
+}
+
+double share_differing(const Image& a, const Image& b, Region r) {
+  if (a.w != b.w || a.h != b.h || a.rgb.empty()) return 0.0;
+  size_t differing = 0, total = 0;
+  for (int y = r.y0; y < r.y1; ++y) {
+    for (int x = r.x0; x < r.x1; ++x) {
+      const unsigned char* p = a.at(x, y);
+      const unsigned char* q = b.at(x, y);
+      ++total;
+      if (std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 24) ++differing;
+    }
+  }
+  return static_cast<double>(differing) / static_cast<double>(total);
+}
+
+}  // namespace
+
+TEST(StudioGui, PlayTabDrawsTheGpuAnimationAndFramesDiffer) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const std::string ba = write_wave_3ba("wave.3ba");
+  RunResult r0;
+  const Image empty = load_png(shot("play_empty.png", "--tab Play"));
+  const Image f0 = load_png(shot("play_frame0.png", "--open '" + ba + "' --tab Play --play-frame 0", &r0));
+  const Image f7 = load_png(shot("play_frame7.png", "--open '" + ba + "' --tab Play --play-frame 7"));
+  ASSERT_FALSE(f0.rgb.empty()) << r0.output;
+  EXPECT_NE(r0.output.find("legacy .3ba"), std::string::npos) << r0.output;
+  const double drawn = share_differing(empty, f0, Region{});
+  const double moved = share_differing(f0, f7, Region{});
+  std::printf("animated mesh covers %.1f%% of the view; frames 0 and 7 differ in %.1f%%\n", 100 * drawn, 100 * moved);
+  EXPECT_GT(drawn, 0.05);
+  EXPECT_GT(moved, 0.02);
+}
+
+TEST(StudioGui, CompressAndRegisterTabsRenderWithAnAnimation) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const std::string ba = write_wave_3ba("wave_tabs.3ba");
+  for (const char* tab : {"Compress", "Register"}) {
+    RunResult r;
+    const Image img = load_png(shot(std::string("tab_anim_") + tab + ".png", "--open '" + ba + "' --tab " + tab, &r));
+    EXPECT_FALSE(img.rgb.empty()) << tab << ": " << r.output;
+    EXPECT_EQ(r.output.find("error"), std::string::npos) << tab << ": " << r.output;
+  }
+}
