@@ -8,6 +8,8 @@
 #include <fstream>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include "meshreel/animation_io.h"
 #include "meshreel/codec_v1.h"
 #include "meshreel/gltf_export.h"
@@ -543,9 +545,11 @@ JobFn make_register_job(std::shared_ptr<RegisterSession> session, int max_steps)
     auto mesh = session->result_mesh();
     auto info = session->info();
     JobOutput out;
-    out.summary = format_summary("%.0f iterations, RMS %.4g mm%s", info->iterations,
-                                 info->rms_history_mm.empty() ? 0.0 : info->rms_history_mm.back(), 0) +
-                  (info->done ? (info->converged ? ", converged" : ", stopped: " + info->message) : "");
+    char text[128];
+    std::snprintf(text, sizeof text, "%d iterations, RMS %.4g mm", info->iterations,
+                  info->rms_history_mm.empty() ? 0.0 : info->rms_history_mm.back());
+    out.summary = text;
+    if (info->done) out.summary += info->converged ? ", converged" : ", stopped: " + info->message;
     out.apply = [session, mesh, info](Workspace& ws) {
       if (session->result_asset_id != 0 && ws.find(session->result_asset_id)) {
         ws.set_data(session->result_asset_id, mesh);

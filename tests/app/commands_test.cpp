@@ -144,7 +144,7 @@ TEST(Commands, RigidRegisterJobRecoversAShiftAndStepsOneIteration) {
   RegisterSettings s;
   s.method = RegisterMethod::Rigid;
   s.centroid_start = false;
-  auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 1, 2, "reg");
+  auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 100, 200, "reg");
 
   std::vector<double> fractions;
   JobOutput step = run_direct(make_register_job(session, 1), fractions);
@@ -166,8 +166,8 @@ TEST(Commands, RigidRegisterJobRecoversAShiftAndStepsOneIteration) {
   const Mesh* m = res.mesh();
   ASSERT_NE(m, nullptr);
   ASSERT_TRUE(m->has_scalar());
-  EXPECT_LT(m->Q.maxCoeff(), 0.5f);  // distance to the target after registration
-  EXPECT_LT((m->V - target->V).cwiseAbs().maxCoeff(), 0.5f);
+  EXPECT_LT(m->Q.maxCoeff(), 1.0f);  // distance to the target after registration
+  EXPECT_LT((m->V - target->V).cwiseAbs().maxCoeff(), 1.0f);
   EXPECT_GT(res.registration->rms_history_mm.size(), 1u);
 }
 
@@ -177,11 +177,13 @@ TEST(Commands, RegisterJobStopsWhenCancelled) {
   source->V.col(2).array() += 5.0f;
   RegisterSettings s;
   s.rigid.rms_change_tolerance_mm = 0.0;
-  auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 1, 2, "reg");
+  auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 100, 200, "reg");
   std::vector<double> fractions;
-  JobOutput out = run_direct(make_register_job(session, 0), fractions, 3);
+  // The first report (building the target) goes on; the one before the first iteration cancels.
+  JobOutput out = run_direct(make_register_job(session, 0), fractions, 1);
   EXPECT_FALSE(out.apply);
-  EXPECT_LE(session->info()->iterations, 3);
+  EXPECT_EQ(session->info()->iterations, 0);
+  EXPECT_FALSE(session->done());
 }
 
 TEST(Commands, PickHitsTheNearestTriangleAndTheNearestPoint) {

@@ -142,7 +142,7 @@ void draw_markers(PanelContext& ctx, ImDrawList* dl) {
     const ImU32 col = side == 0 ? IM_COL32(250, 150, 40, 255) : IM_COL32(60, 220, 240, 255);
     dl->AddCircleFilled(s, 5.0f, col);
     dl->AddCircle(s, 5.0f, IM_COL32(0, 0, 0, 255));
-    char n[8];
+    char n[16];
     std::snprintf(n, sizeof n, "%d", k);
     dl->AddText(ImVec2(s.x + 6.0f, s.y - 8.0f), col, n);
   }
