@@ -285,3 +285,37 @@ TEST(StudioGui, CompressAndRegisterTabsRenderWithAnAnimation) {
     EXPECT_EQ(r.output.find("error"), std::string::npos) << tab << ": " << r.output;
   }
 }
+
+TEST(StudioGui, ObjFrameFolderPlaysOnTheCpuPath) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  // A folder of OBJ frames: a square whose far corner lifts frame by frame.
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "obj_frames";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const int n = 20;
+  for (int f = 0; f < 8; ++f) {
+    FILE* file = std::fopen((dir / ("frame_" + std::to_string(f) + ".obj")).c_str(), "w");
+    ASSERT_NE(file, nullptr);
+    for (int y = 0; y < n; ++y) {
+      for (int x = 0; x < n; ++x) {
+        const float px = x * 10.0f - 95.0f, py = y * 10.0f - 95.0f;
+        std::fprintf(file, "v %g %g %g\n", px, py + 15.0f * f * (x * y) / (n * n), 12.0f * f * x / n);
+      }
+    }
+    for (int y = 0; y + 1 < n; ++y) {
+      for (int x = 0; x + 1 < n; ++x) {
+        const int a = y * n + x + 1;
+        std::fprintf(file, "f %d %d %d\nf %d %d %d\n", a, a + 1, a + n, a + 1, a + n + 1, a + n);
+      }
+    }
+    std::fclose(file);
+  }
+  RunResult r;
+  const Image f0 = load_png(shot("objframes_0.png", "--open '" + dir.string() + "' --tab Play --play-frame 0", &r));
+  const Image f7 = load_png(shot("objframes_7.png", "--open '" + dir.string() + "' --tab Play --play-frame 7"));
+  ASSERT_FALSE(f0.rgb.empty()) << r.output;
+  EXPECT_NE(r.output.find("8 frames"), std::string::npos) << r.output;
+  const double moved = share_differing(f0, f7, Region{});
+  std::printf("OBJ frames 0 and 7 differ in %.1f%% of the view\n", 100 * moved);
+  EXPECT_GT(moved, 0.02);
+}
