@@ -186,6 +186,31 @@ TEST(Commands, RegisterJobStopsWhenCancelled) {
   EXPECT_FALSE(session->done());
 }
 
+TEST(Commands, DepthPngOpensAsAPointCloud) {
+  DepthFrame frame;
+  frame.intrinsics.width = 64;
+  frame.intrinsics.height = 48;
+  frame.intrinsics.cx = 31.5;
+  frame.intrinsics.cy = 23.5;
+  frame.depth.assign(64 * 48, 800);  // a wall 800 mm away
+  const std::string path = (std::filesystem::temp_directory_path() / "meshreel_commands_depth.png").string();
+  ASSERT_TRUE(write_depth_png(path, frame).ok());
+  OpenParams p;
+  p.intrinsics = frame.intrinsics;
+  p.depth_stride_px = 1;
+  EXPECT_EQ(classify_open_path(path, p), OpenKind::DepthImage);
+  Jobs jobs;
+  Workspace ws;
+  open_file(jobs, path, p);
+  const auto reports = drain(jobs, ws);
+  ASSERT_EQ(reports.at(0).state, JobState::Done) << reports[0].message;
+  const PointCloud* cloud = ws.assets().at(0).point_cloud();
+  ASSERT_NE(cloud, nullptr);
+  EXPECT_GT(cloud->size(), 64 * 48 / 2);
+  EXPECT_NEAR(cloud->P.col(2).mean(), 800.0f, 1.0f);
+  std::filesystem::remove(path);
+}
+
 TEST(Commands, PickHitsTheNearestTriangleAndTheNearestPoint) {
   MatrixX3f V(4, 3);
   V << 0, 0, 0, 10, 0, 0, 0, 10, 0, 10, 10, 0;
