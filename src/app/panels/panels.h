@@ -95,6 +95,7 @@ struct RegisterPanel {
   int method = 0;  // RegisterMethod
   RegisterSettings settings;
   std::shared_ptr<RegisterSession> session;
+  uint64_t session_source = 0, session_target = 0;  // what the session was made for
   std::optional<uint64_t> job;       // the Step or Run job on the session, while it runs
   int picking = 0;                   // 0 off, 1 source, 2 target
   std::vector<Eigen::Vector3f> source_landmarks, target_landmarks;

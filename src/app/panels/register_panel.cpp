@@ -165,6 +165,8 @@ void RegisterPanel::Draw(PanelContext& ctx) {
   const Asset* src = source ? ws.find(*source) : nullptr;
   const Asset* tgt = target ? ws.find(*target) : nullptr;
   const bool ready = src && tgt && src != tgt && !busy;
+  // Another source or target means another solve.
+  if (session && !busy && (!src || !tgt || src->id != session_source || tgt->id != session_target)) session.reset();
   auto start_session = [&]() -> bool {
     RegisterSettings s = settings;
     s.T_target_source_init.reset();
@@ -178,6 +180,8 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     }
     auto t = target_data(*tgt);
     if (!t) return false;
+    session_source = src->id;
+    session_target = tgt->id;
     session = std::make_shared<RegisterSession>(source_mesh(*src), *t, s, src->id, tgt->id,
                                                 src->name + " on " + tgt->name + " (" +
                                                     register_method_name(s.method) + ")");
