@@ -56,6 +56,8 @@ struct OrganizedPointCloud {
 };
 
 OrganizedPointCloud back_project(const DepthFrame& frame, const BackProjectParams& params = {});
+// The same into `out`, reusing its buffers: what a capture loop calls every frame.
+void back_project(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out);
 
 // Reads a single-channel 16-bit PNG or TIFF. 8-bit, colour or float images are an error naming the file and
 // what was found.

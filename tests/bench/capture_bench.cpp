@@ -65,13 +65,18 @@ int main(int argc, char** argv) {
     frame = vs->frame(0).value();
   }
   int64_t npts = 0;
-  const double bp = median_ms(50, [&] { npts = back_project(frame).cloud.size(); });
+  const double bp_fresh = median_ms(50, [&] { npts = back_project(frame).cloud.size(); });
+  // A capture loop passes the same output every frame, so its buffers are reused (no page faults).
+  OrganizedPointCloud reused;
+  const double bp = median_ms(50, [&] { back_project(frame, {}, reused); });
   BackProjectParams nonorm;
   nonorm.estimate_normals = false;
-  const double bp_nn = median_ms(50, [&] { (void)back_project(frame, nonorm); });
-  std::printf("| back_project (%s, %lld points), with normals | %.2f ms | <= 2 ms |\n", what.c_str(),
+  OrganizedPointCloud reused_nn;
+  const double bp_nn = median_ms(50, [&] { back_project(frame, nonorm, reused_nn); });
+  std::printf("| back_project (%s, %lld points), with normals, reused output | %.2f ms | <= 2 ms |\n", what.c_str(),
               static_cast<long long>(npts), bp);
-  std::printf("| back_project, without normals | %.2f ms | |\n", bp_nn);
+  std::printf("| back_project, without normals, reused output | %.2f ms | |\n", bp_nn);
+  std::printf("| back_project, with normals, fresh output each call | %.2f ms | |\n", bp_fresh);
 
   std::vector<DepthFrame> frames;
   for (int i = 0; i < 30; ++i) frames.push_back(vs->frame(i).value());

@@ -11,65 +11,91 @@ namespace meshreel {
 
 OrganizedPointCloud back_project(const DepthFrame& frame, const BackProjectParams& params) {
   OrganizedPointCloud out;
+  back_project(frame, params, out);
+  return out;
+}
+
+void back_project(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out) {
   out.intrinsics = frame.intrinsics;
+  // Every element of these is overwritten below, so resizing (not clearing) keeps last frame's pages.
+  out.cloud.C.resize(0, 3);
+  out.cloud.confidence.resize(0);
   const int W = frame.width(), H = frame.height();
   const CameraIntrinsics& K = frame.intrinsics;
-  if (W <= 0 || H <= 0 || frame.depth.size() != static_cast<size_t>(W) * static_cast<size_t>(H)) return out;
+  if (W <= 0 || H <= 0 || frame.depth.size() != static_cast<size_t>(W) * static_cast<size_t>(H)) {
+    out.cloud = PointCloud{};
+    return;
+  }
   const int s = std::max(1, params.stride_px);
-  const double mm_per_unit = 1000.0 / frame.depth_units_per_metre;
-  auto z_at = [&](int u, int v) -> double {
-    if (u < 0 || v < 0 || u >= W || v >= H) return 0.0;
-    const double z = frame.raw(u, v) * mm_per_unit;
-    return (z >= params.min_depth_mm && z <= params.max_depth_mm) ? z : 0.0;
+  const size_t npix = static_cast<size_t>(W) * static_cast<size_t>(H);
+  // Two passes over the image with per-column and per-row ray tables, so the inner loop is a handful of
+  // float multiplies per pixel: the ≤ 2 ms per 640x480 frame that live capture needs. Pass 1 counts the
+  // valid samples, pass 2 writes points, boundary flags and normals straight into their final arrays. No
+  // scratch image: on this class of machine page faults on fresh megabytes cost more than the arithmetic,
+  // which is also why a capture loop should pass the same `out` every frame (its buffers are reused).
+  const float mm_per_unit = static_cast<float>(1000.0 / frame.depth_units_per_metre);
+  const float zmin = static_cast<float>(params.min_depth_mm), zmax = static_cast<float>(params.max_depth_mm);
+  std::vector<float> ray_x(static_cast<size_t>(W)), ray_y(static_cast<size_t>(H));
+  for (int u = 0; u < W; ++u) ray_x[size_t(u)] = static_cast<float>((u - K.cx) / K.fx);
+  for (int v = 0; v < H; ++v) ray_y[size_t(v)] = static_cast<float>((v - K.cy) / K.fy);
+  auto depth_of = [&](uint16_t raw) -> float {
+    const float d = raw * mm_per_unit;
+    return (raw != 0 && d >= zmin && d <= zmax) ? d : 0.0f;
   };
-  auto point = [&](int u, int v, double z) {
-    return Eigen::Vector3d((u - K.cx) * z / K.fx, (v - K.cy) * z / K.fy, z);
+  size_t count = 0;
+  for (int v = 0; v < H; v += s) {
+    const uint16_t* row = frame.depth.data() + static_cast<size_t>(v) * W;
+    for (int u = 0; u < W; u += s) count += depth_of(row[u]) > 0.0f;
+  }
+  out.point_at_pixel.assign(npix, -1);
+  out.pixel_of_point.resize(count);
+  out.boundary.resize(count);
+  out.cloud.P.resize(static_cast<Eigen::Index>(count), 3);
+  out.cloud.N.resize(params.estimate_normals ? static_cast<Eigen::Index>(count) : 0, 3);
+  const float disc = static_cast<float>(params.discontinuity_fraction);
+  auto z_at = [&](int u, int v) -> float {
+    return (u < 0 || v < 0 || u >= W || v >= H) ? 0.0f : depth_of(frame.depth[static_cast<size_t>(v) * W + u]);
   };
-  out.point_at_pixel.assign(static_cast<size_t>(W) * H, -1);
-  std::vector<Eigen::Vector3f> P, N;
-  for (int v = 0; v < H; v += s)
+  int32_t k = 0;
+  for (int v = 0; v < H; v += s) {
     for (int u = 0; u < W; u += s) {
-      const double z = z_at(u, v);
-      if (z <= 0.0) continue;
-      out.point_at_pixel[static_cast<size_t>(v) * W + u] = static_cast<int32_t>(P.size());
-      out.pixel_of_point.push_back(v * W + u);
-      P.push_back(point(u, v, z).cast<float>());
+      const float zc = depth_of(frame.depth[static_cast<size_t>(v) * W + u]);
+      if (zc <= 0.0f) continue;
+      out.point_at_pixel[static_cast<size_t>(v) * W + u] = k;
+      out.pixel_of_point[size_t(k)] = v * W + u;
+      const Eigen::Vector3f c(ray_x[size_t(u)] * zc, ray_y[size_t(v)] * zc, zc);
+      out.cloud.P.row(k) = c.transpose();
       // Boundary: a missing or discontinuous neighbour at the sampling stride, or the image border.
       bool boundary = (u < s || v < s || u + s >= W || v + s >= H);
-      const int du[4] = {s, -s, 0, 0}, dv[4] = {0, 0, s, -s};
-      double zn[4];
-      for (int k = 0; k < 4; ++k) {
-        zn[k] = z_at(u + du[k], v + dv[k]);
-        if (zn[k] <= 0.0 || std::abs(zn[k] - z) > params.discontinuity_fraction * z) {
-          zn[k] = 0.0;
+      float zn[4] = {z_at(u + s, v), z_at(u - s, v), z_at(u, v + s), z_at(u, v - s)};
+      for (float& n : zn) {
+        if (n <= 0.0f || std::abs(n - zc) > disc * zc) {
+          n = 0.0f;
           boundary = true;
         }
       }
-      out.boundary.push_back(boundary ? 1 : 0);
+      out.boundary[size_t(k)] = boundary ? 1 : 0;
       if (params.estimate_normals) {
-        const Eigen::Vector3d c = point(u, v, z);
+        auto pt = [&](int uu, int vv, float zz) {
+          return Eigen::Vector3f(ray_x[size_t(uu)] * zz, ray_y[size_t(vv)] * zz, zz);
+        };
         // Central differences where possible, one-sided otherwise.
-        Eigen::Vector3d dx = Eigen::Vector3d::Zero(), dy = Eigen::Vector3d::Zero();
-        if (zn[0] > 0 && zn[1] > 0) dx = point(u + s, v, zn[0]) - point(u - s, v, zn[1]);
-        else if (zn[0] > 0) dx = point(u + s, v, zn[0]) - c;
-        else if (zn[1] > 0) dx = c - point(u - s, v, zn[1]);
-        if (zn[2] > 0 && zn[3] > 0) dy = point(u, v + s, zn[2]) - point(u, v - s, zn[3]);
-        else if (zn[2] > 0) dy = point(u, v + s, zn[2]) - c;
-        else if (zn[3] > 0) dy = c - point(u, v - s, zn[3]);
-        Eigen::Vector3d n = dy.cross(dx);
-        if (n.norm() < 1e-12) n = -c;  // no neighbours: face the camera
-        n.normalize();
+        Eigen::Vector3f dx = Eigen::Vector3f::Zero(), dy = Eigen::Vector3f::Zero();
+        if (zn[0] > 0 && zn[1] > 0) dx = pt(u + s, v, zn[0]) - pt(u - s, v, zn[1]);
+        else if (zn[0] > 0) dx = pt(u + s, v, zn[0]) - c;
+        else if (zn[1] > 0) dx = c - pt(u - s, v, zn[1]);
+        if (zn[2] > 0 && zn[3] > 0) dy = pt(u, v + s, zn[2]) - pt(u, v - s, zn[3]);
+        else if (zn[2] > 0) dy = pt(u, v + s, zn[2]) - c;
+        else if (zn[3] > 0) dy = c - pt(u, v - s, zn[3]);
+        Eigen::Vector3f n = dy.cross(dx);
+        const float len = n.norm();
+        n = len > 1e-12f ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-c.normalized());  // no neighbours: face the camera
         if (n.dot(c) > 0) n = -n;  // towards the camera
-        N.push_back(n.cast<float>());
+        out.cloud.N.row(k) = n.transpose();
       }
+      ++k;
     }
-  out.cloud.P.resize(static_cast<Eigen::Index>(P.size()), 3);
-  for (size_t i = 0; i < P.size(); ++i) out.cloud.P.row(static_cast<Eigen::Index>(i)) = P[i].transpose();
-  if (params.estimate_normals) {
-    out.cloud.N.resize(static_cast<Eigen::Index>(N.size()), 3);
-    for (size_t i = 0; i < N.size(); ++i) out.cloud.N.row(static_cast<Eigen::Index>(i)) = N[i].transpose();
   }
-  return out;
 }
 
 Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntrinsics& intrinsics,
