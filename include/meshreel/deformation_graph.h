@@ -5,13 +5,13 @@
 //   v' = sum_j w_j(v) [A_j (v - g_j) + g_j + t_j]    over its k nearest nodes (along the mesh).
 // Minimised energy (Gauss-Newton on the normal equations J^T J dx = -J^T r, assembled directly in 12 x 12 blocks
 // per node pair with a fixed sparsity pattern, sparse LDL^T: the pattern is analysed once, factorised per step):
-//   E = w_rigid E_rigid + w_smooth E_smooth + (w_point E_point + w_plane E_plane) / #pairs * #nodes + E_conf
+//   E = w_rigid E_rigid + w_smooth E_smooth + w_fit (w_point E_point + w_plane E_plane) / #pairs * #nodes + E_conf
 //   E_rigid  = sum_j (c1.c2)^2 + (c1.c3)^2 + (c2.c3)^2 + (1-c1.c1)^2 + (1-c2.c2)^2 + (1-c3.c3)^2, c = columns of A_j
 //   E_smooth = sum_j sum_{k~j} |A_j (g_k - g_j) + g_j + t_j - (g_k + t_k)|^2
 //   E_point  = sum_i c_i^2 |v_i' - q_i|^2,  E_plane = sum_i c_i^2 (n_i . (v_i' - q_i))^2  (closest target points,
 //              re-found every iteration, from the source vertices)
 //   E_conf   = w_conf sum_i (1 - c_i^2)^2  (Li 2008: per-correspondence confidence, optimised in closed form)
-// The fit term is scaled by #nodes / #pairs so that the stiffness weights mean the same for any mesh density.
+// The fit term is scaled by w_fit * #nodes / #pairs so that the stiffness weights mean the same for any mesh density.
 // Stiffness schedule: (w_rigid, w_smooth) start at *_start and are multiplied by stiffness_decay after every
 // stage of iterations_per_stage Gauss-Newton steps (or earlier when the energy settles), down to *_end.
 // Unreliable pairs (far, normals apart, target boundary) are dropped; unseen parts follow by E_smooth/E_rigid.
@@ -39,6 +39,10 @@ struct DeformationGraphParams {
   double w_smooth_end = 1.0;
   double stiffness_decay = 0.1;        // factor applied to both stiffness weights after each stage
   int iterations_per_stage = 3;        // Gauss-Newton steps per stiffness stage (the last stage: up to twice)
+  // Fit weight per node: E_fit is scaled by w_fit * #nodes / #pairs, so about w_fit per node and mm^2 of residual
+  // whatever the mesh density. At 1 the final stiffness (10, 1) outweighs the fit and a bend is left ~0.5 mm
+  // short (rms) with 1.5 mm worst; 15 .. 50 meet the bend, partial-view and track tests, 30 is in the middle.
+  double w_fit = 30.0;
   double w_point = 0.1;                // point-to-point share of the fit
   double w_plane = 1.0;                // point-to-plane share of the fit
   double w_conf = 4.0;                 // mm^2: a pair with residual r gets confidence^2 = 1 - r^2 / (2 w_conf)

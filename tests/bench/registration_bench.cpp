@@ -256,6 +256,9 @@ int face(const std::string& data, int frames) {
     if (const char* e = std::getenv("DG_STAGE")) gp.iterations_per_stage = std::atoi(e);
     if (const char* e = std::getenv("DG_FIT")) gp.max_fit_vertices = std::atoi(e);
     if (const char* e = std::getenv("DG_CONF")) gp.w_conf = std::atof(e);
+    if (const char* e = std::getenv("DG_WFIT")) gp.w_fit = std::atof(e);
+    if (const char* e = std::getenv("DG_TOL")) gp.energy_change_tolerance = std::atof(e);
+    if (const char* e = std::getenv("DG_DECAY")) gp.stiffness_decay = std::atof(e);
     const std::clock_t c_graph = std::clock();
     const DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
     graph_cpu.push_back(double(std::clock() - c_graph) / CLOCKS_PER_SEC);

@@ -467,7 +467,7 @@ bool DeformationGraphSolver::step() {
     conf_energy += s.p.w_conf * (1 - c2) * (1 - c2);
   }
   const double rms = std::sqrt(e2 / double(pairs.size()));
-  const double fit_scale = double(s.nn()) / double(pairs.size());
+  const double fit_scale = s.p.w_fit * double(s.nn()) / double(pairs.size());
   Eigen::VectorXd g;
   const double E0 = s.energy(s.x, pairs, conf, fit_scale, &g);
   // A tiny Levenberg term keeps nodes without any fit or with collinear neighbours solvable.
