@@ -31,7 +31,7 @@ namespace meshreel {
 
 struct DeformationGraphParams {
   CorrespondenceParams correspondence;
-  double node_spacing_mm = 12.0;       // nodes are at least this far apart, sampled evenly over the surface
+  double node_spacing_mm = 18.0;       // nodes are at least this far apart, sampled evenly over the surface
   int nodes_per_vertex = 4;            // k nearest nodes (among the owner node's one ring) influence a vertex
   double w_rigid_start = 1000.0;       // stiffness schedule: start ... (dimensionless, per node)
   double w_smooth_start = 100.0;       // (per mm^2 of node-to-node residual)
