@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "meshreel/io/mesh_io.h"
+#include "meshreel/poisson.h"
 
 namespace meshreel::capture {
 
@@ -26,13 +27,22 @@ Expected<ScanMesh> parse_scan_mesh(const std::string& text) {
   return Error{"mesh type '" + text + "': expected none, grid or poisson"};
 }
 
-Expected<Mesh> poisson_mesh(const PointCloud& cloud) {
-  (void)cloud;
-  return Error{"poisson meshing arrives with the repair module"};
+Expected<Mesh> poisson_mesh(const PointCloud& cloud, int depth) {
+  if (cloud.size() == 0) return Error{"poisson meshing: no points in range (check --min-depth-mm / --max-depth-mm)"};
+  if (!cloud.has_normals()) return Error{"poisson meshing: the points have no normals"};
+  PoissonParams params;
+  params.depth = depth;
+  // One view of a face: trim much harder than the library default so the surface stops near the scan's
+  // rim instead of closing a balloon behind the head (on the bundled recording at depth 6: 492 mm wide
+  // at 5%, 450 mm at 20%, for 247 mm of points; docs/repair.md).
+  params.density_trim_quantile = 0.2;
+  auto r = reconstruct_poisson(cloud, params);
+  if (!r) return r.error();
+  return std::move(r->mesh);
 }
 
 Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
-                                const GridMeshParams& grid) {
+                                const GridMeshParams& grid, int poisson_depth) {
   BackProjectParams bp;
   if (min_depth_mm > 0) bp.min_depth_mm = min_depth_mm;
   if (max_depth_mm > 0) bp.max_depth_mm = max_depth_mm;
@@ -44,17 +54,13 @@ Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double m
     case ScanMesh::Grid:
       return grid_mesh(pc, grid);
     case ScanMesh::Poisson:
-      return poisson_mesh(pc.cloud);
+      return poisson_mesh(pc.cloud, poisson_depth);
   }
   return Error{"unknown mesh type"};
 }
 
 Expected<StaticScanResult> static_scan(DepthSource& source, const StaticScanParams& params, const ProgressFn& progress) {
   if (params.frames < 1) return Error{"static scan: --frames must be at least 1"};
-  // Fail before reading anything when the mesh type cannot be made.
-  if (params.mesh == ScanMesh::Poisson) {
-    if (auto probe = poisson_mesh(PointCloud{}); !probe) return probe.error();
-  }
   StaticScanResult r;
   std::vector<DepthFrame> frames;
   frames.reserve(static_cast<size_t>(params.frames));
@@ -87,7 +93,8 @@ Expected<StaticScanResult> static_scan(DepthSource& source, const StaticScanPara
   report(progress, 0.9, "meshing");
 
   t0 = std::chrono::steady_clock::now();
-  auto m = mesh_depth_frame(combined, params.mesh, params.min_depth_mm, params.max_depth_mm, params.grid);
+  auto m = mesh_depth_frame(combined, params.mesh, params.min_depth_mm, params.max_depth_mm, params.grid,
+                            params.poisson_depth);
   if (!m) return m.error();
   r.mesh = std::move(m.value());
   r.points = r.mesh.V.rows();

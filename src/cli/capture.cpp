@@ -32,6 +32,7 @@ Options:
   --depth-scale U            depth units per metre of images (default 1000 = mm; TUM: 5000)
   --min-depth-mm A, --max-depth-mm B   keep readings in [A, B]
   --mesh none|grid|poisson   static output: points with normals, organized grid mesh (default), Poisson
+  --poisson-depth D          octree depth of the Poisson mesh (default 8; 6 is quick, 9-10 for detail)
   --combine mean|median      per-pixel combination: mean of the samples near the median (default) or median
   --min-samples K            valid readings a pixel needs (default 3)
   --smooth                   edge-preserving bilateral smoothing of the combined depth
@@ -46,7 +47,7 @@ void on_sigint(int) { g_stop = true; }
 
 int cmd_capture(const Argv& argv) {
   Args args(argv,
-            {"source", "intrinsics", "depth-scale", "mode", "frames", "min-depth-mm", "max-depth-mm", "mesh", "out",
+            {"source", "intrinsics", "depth-scale", "mode", "frames", "min-depth-mm", "max-depth-mm", "mesh", "poisson-depth", "out",
              "combine", "min-samples", "timeout-ms"},
             {"help", "smooth", "list-devices"});
   if (args.flag("help")) {
@@ -140,11 +141,10 @@ int cmd_capture(const Argv& argv) {
   if (combine == "median") sp.fusion.method = DepthFusionMethod::Median;
   else if (combine != "mean") throw UsageError("--combine must be mean or median");
   sp.fusion.min_valid_samples = args.get_int("min-samples", 3);
+  sp.poisson_depth = args.get_int("poisson-depth", 8);
+  if (sp.poisson_depth < 2 || sp.poisson_depth > 12) throw UsageError("--poisson-depth must be 2..12");
   sp.smooth = args.flag("smooth");
   sp.frame_timeout_ms = timeout_ms;
-  if (sp.mesh == capture::ScanMesh::Poisson) {
-    if (auto probe = capture::poisson_mesh(PointCloud{}); !probe) throw UsageError(probe.error().message);
-  }
 
   capture::OpenParams op;
   op.timeout_ms = timeout_ms;

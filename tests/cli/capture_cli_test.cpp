@@ -13,6 +13,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 
+#include "meshreel/io/mesh_io.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -79,11 +81,28 @@ TEST(CaptureCli, CorruptRecordingAndEightBitImagesAndMissingIntrinsics) {
   EXPECT_NE(r.out.find("expected 4 numbers"), std::string::npos) << r.out;
 }
 
-TEST(CaptureCli, PoissonSaysItArrivesWithRepair) {
-  const CliRun r = run("capture --source images:/nonexistent --intrinsics 1,1,1,1 --mesh poisson --out " +
-                    (temp_dir() / "p.ply").string());
-  EXPECT_EQ(r.rc, 1);
-  EXPECT_NE(r.out.find("poisson meshing arrives with the repair module"), std::string::npos) << r.out;
+TEST(CaptureCli, StaticScanMeshedByPoissonFromTheBundledRecording) {
+  const fs::path out = temp_dir() / "poisson.ply";
+  const std::string oni = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  const CliRun r = run("capture --source oni:" + oni + " --mode static --frames 10 --max-depth-mm 800 --mesh poisson --poisson-depth 6 --out " +
+                       out.string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  auto mesh = meshreel::read_mesh(out.string(), {meshreel::Unit::Millimetre, {}});
+  ASSERT_TRUE(mesh.ok()) << mesh.error().message;
+  EXPECT_GT(mesh->mesh.num_faces(), 2000);
+  // The face in front of the camera, not a balloon around it: compared with the points of the same scan,
+  // the surface stays in their depth range and at most twice as wide.
+  const CliRun pts = run("capture --source oni:" + oni + " --mode static --frames 10 --max-depth-mm 800 --mesh none --out " +
+                         (temp_dir() / "points.ply").string());
+  ASSERT_EQ(pts.rc, 0) << pts.out;
+  auto points = meshreel::read_mesh((temp_dir() / "points.ply").string(), {meshreel::Unit::Millimetre, {}});
+  ASSERT_TRUE(points.ok());
+  const meshreel::AlignedBox3 box = meshreel::bounding_box(mesh->mesh.V);
+  const meshreel::AlignedBox3 pbox = meshreel::bounding_box(points->mesh.V);
+  EXPECT_LT(box.largest_extent(), 2.0f * pbox.largest_extent());
+  EXPECT_GT(box.largest_extent(), 0.8f * pbox.largest_extent());
+  EXPECT_GT(box.min.z(), pbox.min.z() - 20.0f);
+  EXPECT_LT(box.max.z(), pbox.max.z() + 60.0f);
 }
 
 // Virtual sensor serving images: 3 good frames, then one that cannot be read, so the sensor stops sending.

@@ -25,6 +25,7 @@ struct StaticScanParams {
   bool smooth = false;          // bilateral filter on the combined depth
   DepthBilateralParams bilateral;
   GridMeshParams grid;
+  int poisson_depth = 8;        // octree depth when mesh is Poisson (2..12; 8 resolves ~1.5 mm on a head)
   int frame_timeout_ms = 2000;
 };
 
@@ -42,11 +43,11 @@ Expected<StaticScanResult> static_scan(DepthSource& source, const StaticScanPara
 
 // Points, grid or Poisson mesh of one (possibly combined) frame.
 Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
-                                const GridMeshParams& grid = {});
+                                const GridMeshParams& grid = {}, int poisson_depth = 8);
 
-// Poisson surface reconstruction arrives with the repair module; until it is wired in, this returns the
-// error "poisson meshing arrives with the repair module".
-Expected<Mesh> poisson_mesh(const PointCloud& cloud);
+// Screened Poisson surface of one scan's oriented points (meshreel_reconstruct, Open3D), trimmed at 20% lowest
+// sample density so the surface ends at the scan's rim.
+Expected<Mesh> poisson_mesh(const PointCloud& cloud, int depth = 8);
 
 struct ConvertFramesParams {
   std::string format = "ply";   // ply | obj
