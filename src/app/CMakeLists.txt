@@ -31,6 +31,8 @@ add_executable(meshreel-studio
   panels/play_panel.cpp
   panels/register_panel.cpp
   panels/viewport_panel.cpp)
-target_link_libraries(meshreel-studio PRIVATE meshreel_app_model meshreel_render meshreel_imgui)
+target_link_libraries(meshreel-studio PRIVATE meshreel_app_model meshreel_render meshreel_imgui meshreel_capture)
+# The Capture tab's defaults point at the bundled sensor spec and recording in the source tree.
+target_compile_definitions(meshreel-studio PRIVATE MESHREEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 install(TARGETS meshreel-studio RUNTIME DESTINATION bin)

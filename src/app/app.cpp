@@ -139,6 +139,10 @@ int App::run() {
   log_.info("MeshReel Studio on " + renderer_->gl_description());
 
   for (const std::string& path : options_.open) open_file(jobs_, path);
+  if (!options_.capture_source.empty()) {
+    PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
+    capture_.open_spec(ctx, options_.capture_source);
+  }
   // Automated runs must give the same picture every time: no playback clock unless asked for.
   if (options_.frames > 0) view_.playback.playing = false;
   automation_start_s_ = glfwGetTime();
@@ -148,6 +152,10 @@ int App::run() {
     if (automation_done()) break;
   }
   jobs_.cancel_all();
+  {
+    PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
+    capture_.close(ctx);  // stops the reader thread and frees its texture while GL is still there
+  }
   return 0;
 }
 
@@ -271,6 +279,7 @@ void App::layout(int window_w, int window_h) {
 
 void App::draw_ui() {
   PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
+  capture_.update(ctx);
   if (view_.frame_all_requested) {
     frame_all(ctx);
     view_.frame_all_requested = false;
@@ -388,7 +397,7 @@ void App::frame() {
   }
 
   // Counting starts on the first frame drawn with every load applied.
-  if (frames_since_idle_ < 0 && jobs_.idle()) frames_since_idle_ = 0;
+  if (frames_since_idle_ < 0 && jobs_.idle() && !capture_.opening()) frames_since_idle_ = 0;
   if (frames_since_idle_ >= 0) ++frames_since_idle_;
   if (options_.frames > 0 && !options_.screenshot.empty() && frames_since_idle_ == options_.frames) {
     // The back buffer holds the finished frame until the swap.

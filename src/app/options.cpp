@@ -26,6 +26,9 @@ std::string usage_text() {
          "  --frames N         render N frames after all --open loads have finished, then exit\n"
          "                     (with --screenshot: the screenshot is of frame N; default 3)\n"
          "  --play-frame K     show frame K of the played animation, paused (for screenshots)\n"
+         "  --capture-source SPEC\n"
+         "                     open a depth source in the Capture tab at start: device[:URI], oni:FILE,\n"
+         "                     images:DIR or virtual:SPEC (with --frames: counted from its first frame)\n"
          "  --size WxH         window size in pixels (default 1280x800)\n"
          "  --help             show this text\n"
          "\n"
@@ -58,6 +61,8 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       if (!value(v) || !parse_int(v, o.play_frame) || o.play_frame < 0) {
         return std::string("--play-frame needs a frame number >= 0");
       }
+    } else if (arg == "--capture-source") {
+      if (!value(o.capture_source)) return std::string("--capture-source needs a SPEC");
     } else if (arg == "--size") {
       const size_t x = value(v) ? v.find('x') : std::string::npos;
       if (x == std::string::npos || !parse_int(std::string_view(v).substr(0, x), o.width) ||

@@ -16,6 +16,7 @@ struct Options {
   int frames = 0;                  // --frames N: frames rendered after loads finish, then exit (0: run on)
   int width = 1280, height = 800;  // --size WxH
   int play_frame = -1;             // --play-frame K: the Play tab shows frame K, paused (-1: play)
+  std::string capture_source;      // --capture-source SPEC: the Capture tab opens this depth source at start
   bool help = false;
 };
 

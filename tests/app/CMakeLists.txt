@@ -16,6 +16,7 @@ target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
 target_link_libraries(meshreel_gui_tests PRIVATE meshreel_core GTest::gtest_main ${STB_LIBRARY})
 target_compile_definitions(meshreel_gui_tests PRIVATE
   MESHREEL_STUDIO_EXE="$<TARGET_FILE:meshreel-studio>"
+  MESHREEL_REPO_DIR="${PROJECT_SOURCE_DIR}"
   MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
   MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHREEL_GUI_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gui_out")

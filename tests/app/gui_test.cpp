@@ -319,3 +319,28 @@ TEST(StudioGui, ObjFrameFolderPlaysOnTheCpuPath) {
   std::printf("OBJ frames 0 and 7 differ in %.1f%% of the view\n", 100 * moved);
   EXPECT_GT(moved, 0.02);
 }
+
+// ---- Capture tab ----------------------------------------------------------------------------------------
+
+TEST(StudioGui, CaptureSourceShowsTheLiveDepthView) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const std::string oni = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  if (!fs::exists(oni)) GTEST_SKIP() << "bundled recording absent: " << oni;
+  const Image without = load_png(shot("capture_none.png", "--tab Capture"));
+  const std::string png = out_path("capture_oni.png");
+  const RunResult r =
+      run_studio("--tab Capture --capture-source 'oni:" + oni + "' --frames 30 --screenshot '" + png + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("capture: opened"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("error"), std::string::npos) << r.output;
+  const Image with = load_png(png);
+  ASSERT_EQ(with.w, kWidth) << r.output;
+  // The Capture tab's column (left, above the asset list): the colour-mapped depth image sits there.
+  const Region tab{8, 40, 370, 360};
+  const double image = share_differing(without, with, tab);
+  // The live point cloud lands in the shared viewport too.
+  const double cloud = share_differing(without, with, Region{});
+  std::printf("capture tab differs in %.1f%% of its column and %.1f%% of the view\n", 100 * image, 100 * cloud);
+  EXPECT_GT(image, 0.15);
+  EXPECT_GT(cloud, 0.02);
+}

@@ -31,6 +31,13 @@ TEST(Options, ScreenshotDefaultsToAFewFrames) {
   EXPECT_GT(std::get<Options>(r).frames, 0);
 }
 
+TEST(Options, CaptureSource) {
+  auto r = parse({"--capture-source", "oni:face.oni", "--tab", "capture"});
+  ASSERT_TRUE(std::holds_alternative<Options>(r));
+  EXPECT_EQ(std::get<Options>(r).capture_source, "oni:face.oni");
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--capture-source"})));
+}
+
 TEST(Options, UsageErrorsAreMessages) {
   EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--frames", "zero"})));
   EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--open"})));

@@ -1,23 +1,612 @@
+// The Capture tab: pick a depth source, watch it live (a colour-mapped depth image here and a point cloud in
+// the shared viewport), scan a still subject, record a device to .oni and turn a recording into meshes.
+//
+// Threads: a LiveCapture owns the open DepthSource and reads it on its own thread (next_frame waits, so the UI
+// thread never calls it); the UI takes only the newest frame. Scans read frames from the same LiveCapture
+// (through a DepthSource adapter) on the Jobs worker; recording and mesh generation are Jobs too.
 #include <imgui.h>
+#include <imgui_stdlib.h>
 
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "meshreel/capture/depth_scan.h"
+#include "meshreel/capture/depth_source.h"
+#include "meshreel/depth_frame.h"
+#include "meshreel/render/colormap.h"
 #include "panels.h"
 
 namespace meshreel::app {
 
-void CapturePanel::Draw(PanelContext& ctx) {
-  ImGui::TextWrapped(
-      "Recording from a depth camera (OpenNI2 device, .oni file or image sequence) arrives with the capture "
-      "issue (src/capture). Until then, point clouds and scans can be opened in the Import tab.");
-  ImGui::Separator();
-  int recordings = 0;
-  for (const Asset& a : ctx.workspace.assets()) {
-    if (a.kind() != AssetKind::DepthRecording) continue;
-    ++recordings;
-    const DepthRecording* r = a.depth_recording();
-    ImGui::BulletText("%s: %lld frames, %dx%d", a.name.c_str(), static_cast<long long>(r ? r->frame_count : 0),
-                      r ? r->width : 0, r ? r->height : 0);
+// Reads a DepthSource on its own thread; opening happens there too (it can take seconds or time out).
+class LiveCapture {
+ public:
+  explicit LiveCapture(capture::SourceSpec spec) : spec_(std::move(spec)) {
+    thread_ = std::thread([this] { loop(); });
   }
-  if (recordings == 0) ImGui::TextDisabled("No depth recordings in the workspace.");
+  ~LiveCapture() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stopping_ = true;
+    }
+    changed_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+  LiveCapture(const LiveCapture&) = delete;
+  LiveCapture& operator=(const LiveCapture&) = delete;
+
+  // The newest frame when its number is above `seen` (numbers start at 1).
+  bool newest(uint64_t seen, DepthFrame& out, uint64_t& number) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (frame_number_ <= seen || !frame_) return false;
+    out = *frame_;
+    number = frame_number_;
+    return true;
+  }
+  // Waits up to timeout_ms for a frame newer than `seen`; nullopt on timeout, stop or failure.
+  std::optional<DepthFrame> wait_newer(uint64_t& seen, int timeout_ms) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
+                      [&] { return stopping_ || failed_ || frame_number_ > seen; });
+    if (frame_number_ <= seen || !frame_) return std::nullopt;
+    seen = frame_number_;
+    return *frame_;
+  }
+  uint64_t frame_number() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return frame_number_;
+  }
+  // Messages for the log (taken once), and the state for the panel.
+  std::vector<std::pair<bool, std::string>> take_messages() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return std::exchange(messages_, {});
+  }
+  bool opened() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return opened_;
+  }
+  bool failed() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return failed_;
+  }
+  capture::SourceInfo info() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return info_;
+  }
+  const capture::SourceSpec& spec() const { return spec_; }
+
+ private:
+  void message(bool error, std::string text) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    messages_.emplace_back(error, std::move(text));
+  }
+  bool stopping() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return stopping_;
+  }
+  void fail(std::string text) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      failed_ = true;
+      messages_.emplace_back(true, std::move(text));
+    }
+    changed_.notify_all();
+  }
+
+  void loop() {
+    auto opened = capture::open_depth_source(spec_);
+    if (!opened) return fail(opened.error().message);
+    std::unique_ptr<capture::DepthSource> source = std::move(opened.value());
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      info_ = source->info();
+      opened_ = true;
+      messages_.emplace_back(false, "capture: opened " + info_.description);
+    }
+    const bool recording = spec_.kind == capture::SourceKind::OniFile || spec_.kind == capture::SourceKind::Images;
+    const auto period = std::chrono::duration<double>(1.0 / std::max(1.0, info_.fps));
+    auto next_due = std::chrono::steady_clock::now();
+    while (!stopping()) {
+      auto got = source->next_frame(250);
+      if (!got) {
+        // Live sources may stall for a moment; a recording that fails is over.
+        if (recording) {
+          source->close();
+          return fail(got.error().message);
+        }
+        message(false, "capture: " + got.error().message);
+        continue;
+      }
+      if (!got.value()) {
+        // End of a recording or folder: start again from the first frame, so the view keeps playing.
+        source->close();
+        auto again = capture::open_depth_source(spec_);
+        if (!again) return fail(again.error().message);
+        source = std::move(again.value());
+        continue;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        frame_ = std::make_shared<DepthFrame>(std::move(*got.value()));
+        ++frame_number_;
+      }
+      changed_.notify_all();
+      // Files are read as fast as they decode: pace them at the recorded rate.
+      if (recording) {
+        next_due += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+        std::unique_lock<std::mutex> lock(mutex_);
+        changed_.wait_until(lock, next_due, [&] { return stopping_; });
+      }
+    }
+    source->close();
+  }
+
+  capture::SourceSpec spec_;
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  std::shared_ptr<DepthFrame> frame_;
+  uint64_t frame_number_ = 0;
+  capture::SourceInfo info_;
+  bool opened_ = false, failed_ = false, stopping_ = false;
+  std::vector<std::pair<bool, std::string>> messages_;
+  std::thread thread_;
+};
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A DepthSource over a LiveCapture: static_scan reads the frames the live view is showing.
+class LiveFrames : public capture::DepthSource {
+ public:
+  explicit LiveFrames(std::shared_ptr<LiveCapture> live) : live_(std::move(live)), info_(live_->info()) {
+    seen_ = live_->frame_number();
+  }
+  const capture::SourceInfo& info() const override { return info_; }
+  Expected<std::optional<DepthFrame>> next_frame(int timeout_ms) override {
+    auto f = live_->wait_newer(seen_, timeout_ms);
+    if (!f) return Error{"capture: no new frame within " + std::to_string(timeout_ms) + " ms from " + info_.description};
+    return std::optional<DepthFrame>(std::move(*f));
+  }
+  void close() override {}
+
+ private:
+  std::shared_ptr<LiveCapture> live_;
+  capture::SourceInfo info_;
+  uint64_t seen_ = 0;
+};
+
+// A mesh without faces is a point cloud in the store (the Register tab takes either as a target).
+AssetData mesh_or_cloud(Mesh mesh) {
+  if (mesh.F.rows() > 0) return std::make_shared<const Mesh>(std::move(mesh));
+  auto cloud = std::make_shared<PointCloud>();
+  cloud->P = std::move(mesh.V);
+  if (mesh.N.rows() == cloud->P.rows()) cloud->N = std::move(mesh.N);
+  if (mesh.C.rows() == cloud->P.rows()) cloud->C = std::move(mesh.C);
+  return std::shared_ptr<const PointCloud>(std::move(cloud));
+}
+
+std::string repo_data(const std::string& name) {
+#ifdef MESHREEL_SOURCE_DIR
+  const fs::path p = fs::path(MESHREEL_SOURCE_DIR) / "data" / "ict-face" / name;
+  if (fs::exists(p)) return p.string();
+#endif
+  return "data/ict-face/" + name;
+}
+
+const std::vector<std::array<uint8_t, 3>>& turbo_lut() {
+  static const std::vector<std::array<uint8_t, 3>> lut = [] {
+    std::vector<std::array<uint8_t, 3>> l(256);
+    for (int i = 0; i < 256; ++i) {
+      const glm::vec3 c = render::sample_colormap(render::Colormap::Turbo, static_cast<float>(i) / 255.0f);
+      l[static_cast<size_t>(i)] = {static_cast<uint8_t>(std::clamp(c.r, 0.0f, 1.0f) * 255.0f + 0.5f),
+                                   static_cast<uint8_t>(std::clamp(c.g, 0.0f, 1.0f) * 255.0f + 0.5f),
+                                   static_cast<uint8_t>(std::clamp(c.b, 0.0f, 1.0f) * 255.0f + 0.5f)};
+    }
+    return l;
+  }();
+  return lut;
+}
+
+bool job_active(PanelContext& ctx, const std::optional<uint64_t>& id) {
+  if (!id) return false;
+  for (const JobStatus& s : ctx.jobs.active()) {
+    if (s.id == *id) return true;
+  }
+  return false;
+}
+
+void draw_progress(PanelContext& ctx, std::optional<uint64_t>& id) {
+  for (const JobStatus& s : ctx.jobs.active()) {
+    if (s.id != *id) continue;
+    ImGui::ProgressBar(static_cast<float>(s.fraction), ImVec2(-80.0f, 0.0f), s.stage.c_str());
+    ImGui::SameLine();
+    ImGui::PushID(static_cast<int>(s.id));
+    if (ImGui::Button("Cancel")) ctx.jobs.cancel(s.id);
+    ImGui::PopID();
+  }
+}
+
+}  // namespace
+
+CapturePanel::CapturePanel()
+    : virtual_spec(repo_data("ict_face_sensor.vsensor")), cloud_scratch(std::make_shared<OrganizedPointCloud>()) {
+  oni_path = repo_data("ict_face_expressions.oni");
+}
+CapturePanel::~CapturePanel() = default;
+
+bool CapturePanel::opening() const {
+  return live && !live->failed() && seen_frame == 0;
+}
+
+void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
+  close(ctx);
+  auto spec = capture::parse_source_spec(text);
+  if (!spec) {
+    ctx.log.error("capture: " + spec.error().message);
+    return;
+  }
+  if (spec->kind == capture::SourceKind::Images && !spec->intrinsics) {
+    CameraIntrinsics k;
+    k.fx = intrinsics[0];
+    k.fy = intrinsics[1];
+    k.cx = intrinsics[2];
+    k.cy = intrinsics[3];
+    spec->intrinsics = k;
+    spec->depth_units_per_metre = units_per_metre;
+  }
+  // The picker follows what was opened (--capture-source too).
+  switch (spec->kind) {
+    case capture::SourceKind::Device: source_kind = 0; break;
+    case capture::SourceKind::OniFile: source_kind = 1; oni_path = spec->location; break;
+    case capture::SourceKind::Images: source_kind = 2; image_dir = spec->location; break;
+    case capture::SourceKind::Virtual: source_kind = 3; virtual_spec = spec->location; break;
+  }
+  source_text = text;
+  ctx.log.info("capture: opening " + text);
+  live = std::make_shared<LiveCapture>(std::move(*spec));
+}
+
+void CapturePanel::close(PanelContext& ctx) {
+  if (live) ctx.log.info("capture: closed " + source_text);
+  live.reset();  // joins the reader (it waits at most one next_frame timeout)
+  seen_frame = 0;
+  depth_texture.reset();
+  if (live_asset) ctx.workspace.remove(*live_asset);
+  live_asset.reset();
+}
+
+void CapturePanel::update(PanelContext& ctx) {
+  if (live) {
+    for (auto& [error, text] : live->take_messages()) {
+      if (error) {
+        ctx.log.error("capture: " + text);
+      } else {
+        ctx.log.info(text);
+      }
+    }
+    DepthFrame frame;
+    uint64_t number = 0;
+    if (live->newest(seen_frame, frame, number)) {
+      seen_frame = number;
+      // Colour map: near is warm. The range is the scan limits when set, else the frame's own.
+      float lo = min_depth_mm, hi = max_depth_mm;
+      const double to_mm = 1000.0 / frame.depth_units_per_metre;
+      if (hi <= lo) {
+        lo = 1e9f;
+        hi = 0;
+        for (uint16_t d : frame.depth) {
+          if (d == 0) continue;
+          lo = std::min(lo, static_cast<float>(d * to_mm));
+          hi = std::max(hi, static_cast<float>(d * to_mm));
+        }
+        if (hi <= lo) hi = lo + 1.0f;
+      }
+      shown_min_mm = lo;
+      shown_max_mm = hi;
+      const auto& lut = turbo_lut();
+      std::vector<uint8_t> rgba(frame.depth.size() * 4);
+      for (size_t i = 0; i < frame.depth.size(); ++i) {
+        const double mm = frame.depth[i] * to_mm;
+        uint8_t* p = &rgba[i * 4];
+        if (frame.depth[i] == 0 || mm < lo || mm > hi) {
+          p[0] = p[1] = p[2] = 0;
+        } else {
+          const int k = std::clamp(static_cast<int>(255.0 * (1.0 - (mm - lo) / (hi - lo))), 0, 255);
+          p[0] = lut[static_cast<size_t>(k)][0];
+          p[1] = lut[static_cast<size_t>(k)][1];
+          p[2] = lut[static_cast<size_t>(k)][2];
+        }
+        p[3] = 255;
+      }
+      depth_texture = std::make_unique<render::Texture2D>(
+          render::Texture2D::from_rgba(frame.width(), frame.height(), rgba, false));
+      // The live point cloud, every other pixel, into the reused organized cloud.
+      auto& organized = *std::static_pointer_cast<OrganizedPointCloud>(cloud_scratch);
+      BackProjectParams bp;
+      bp.stride_px = 2;
+      if (min_depth_mm > 0) bp.min_depth_mm = min_depth_mm;
+      if (max_depth_mm > min_depth_mm) bp.max_depth_mm = max_depth_mm;
+      back_project(frame, bp, organized);
+      auto cloud = std::make_shared<const PointCloud>(organized.cloud);
+      if (live_asset && ctx.workspace.find(*live_asset)) {
+        ctx.workspace.set_data(*live_asset, cloud);
+      } else {
+        Asset a;
+        a.name = "live depth";
+        a.source_path = source_text;
+        a.data = cloud;
+        live_asset = ctx.workspace.add(std::move(a));
+      }
+    }
+  }
+
+}
+
+void CapturePanel::Draw(PanelContext& ctx) {
+  // ---- source picker ----
+  if (ImGui::CollapsingHeader("Source", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::RadioButton("device", &source_kind, 0);
+    ImGui::SameLine();
+    ImGui::RadioButton(".oni", &source_kind, 1);
+    ImGui::SameLine();
+    ImGui::RadioButton("images", &source_kind, 2);
+    ImGui::SameLine();
+    ImGui::RadioButton("virtual", &source_kind, 3);
+    std::string spec;
+    switch (source_kind) {
+      case 0: {
+        if (!devices_listed || ImGui::SmallButton("Refresh devices")) {
+          devices_listed = true;
+          device_uris.clear();
+          device_labels.clear();
+          auto list = capture::list_openni_devices();
+          if (!list) {
+            ctx.log.error("capture: " + list.error().message);
+          } else {
+            for (const auto& d : *list) {
+              device_uris.push_back(d.uri);
+              device_labels.push_back(d.vendor + " " + d.name + " (" + d.uri + ")");
+            }
+          }
+        }
+        if (device_uris.empty()) {
+          ImGui::TextDisabled("No OpenNI2 devices found.");
+        } else {
+          device_index = std::clamp(device_index, 0, static_cast<int>(device_uris.size()) - 1);
+          if (ImGui::BeginCombo("device", device_labels[static_cast<size_t>(device_index)].c_str())) {
+            for (size_t i = 0; i < device_labels.size(); ++i) {
+              if (ImGui::Selectable(device_labels[i].c_str(), static_cast<int>(i) == device_index)) {
+                device_index = static_cast<int>(i);
+              }
+            }
+            ImGui::EndCombo();
+          }
+          spec = "device:" + device_uris[static_cast<size_t>(device_index)];
+        }
+        break;
+      }
+      case 1:
+        ImGui::InputTextWithHint("file", "/path/to/recording.oni", &oni_path);
+        if (ImGui::SmallButton("bundled recording")) oni_path = repo_data("ict_face_expressions.oni");
+        spec = "oni:" + oni_path;
+        break;
+      case 2:
+        ImGui::InputTextWithHint("folder", "/path/to/depth_pngs", &image_dir);
+        ImGui::InputFloat4("fx fy cx cy", intrinsics, "%.1f");
+        ImGui::InputFloat("units per metre", &units_per_metre, 0, 0, "%.0f");
+        spec = "images:" + image_dir;
+        break;
+      default:
+        ImGui::InputTextWithHint("spec", "mesh, animation, image folder or .vsensor", &virtual_spec);
+        if (ImGui::SmallButton("bundled sensor")) virtual_spec = repo_data("ict_face_sensor.vsensor");
+        spec = "virtual:" + virtual_spec;
+        break;
+    }
+    ImGui::BeginDisabled(spec.empty() || spec.back() == ':');
+    if (ImGui::Button("Open")) open_spec(ctx, spec);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!live);
+    if (ImGui::Button("Close")) close(ctx);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    if (!live) {
+      ImGui::TextDisabled("no source open");
+    } else if (live->failed()) {
+      ImGui::TextColored(ImVec4(1.0f, 0.4f, 0.4f, 1.0f), "failed (see the log)");
+    } else if (!live->opened()) {
+      ImGui::TextDisabled("opening...");
+    } else {
+      ImGui::Text("frame %llu", static_cast<unsigned long long>(seen_frame));
+    }
+  }
+
+  // ---- the live depth image ----
+  if (depth_texture && depth_texture->valid()) {
+    const float w = std::min(ImGui::GetContentRegionAvail().x, 360.0f);
+    const float h = w * static_cast<float>(depth_texture->height()) / static_cast<float>(std::max(1, depth_texture->width()));
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<uintptr_t>(depth_texture->id())), ImVec2(w, h));
+    ImGui::TextDisabled("%s  %.0f..%.0f mm (turbo, near is red)", live ? live->info().description.c_str() : "",
+                        shown_min_mm, shown_max_mm);
+  }
+
+  const bool have_frames = live && live->opened() && !live->failed();
+  // ---- static scan ----
+  if (ImGui::CollapsingHeader("Static scan", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::InputFloat("min depth mm", &min_depth_mm, 10, 100, "%.0f");
+    ImGui::InputFloat("max depth mm", &max_depth_mm, 10, 100, "%.0f");
+    ImGui::InputInt("frames to combine", &scan_frames);
+    scan_frames = std::clamp(scan_frames, 1, 1000);
+    ImGui::Combo("combine", &combine_method, "median\0mean near median\0");
+    ImGui::InputInt("min samples", &min_samples);
+    min_samples = std::clamp(min_samples, 1, scan_frames);
+    ImGui::Combo("mesh", &scan_mesh, "points\0grid\0");
+    if (job_active(ctx, scan_job)) {
+      draw_progress(ctx, scan_job);
+    } else {
+      scan_job.reset();
+      ImGui::BeginDisabled(!have_frames);
+      if (ImGui::Button("Scan")) {
+        capture::StaticScanParams p;
+        p.frames = scan_frames;
+        p.min_depth_mm = min_depth_mm;
+        p.max_depth_mm = max_depth_mm;
+        p.mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
+        p.fusion.method = combine_method == 0 ? DepthFusionMethod::Median : DepthFusionMethod::MeanNearMedian;
+        p.fusion.min_valid_samples = min_samples;
+        std::shared_ptr<LiveCapture> source = live;
+        const std::string name = "scan of " + source_text;
+        scan_job = ctx.jobs.submit("Static scan", [source, p, name](const ProgressFn& progress) -> JobOutput {
+          LiveFrames frames(source);
+          auto r = capture::static_scan(frames, p, progress);
+          if (!r) return {nullptr, r.error(), ""};
+          char summary[128];
+          std::snprintf(summary, sizeof summary, "%lld points from %d frames", static_cast<long long>(r->points),
+                        r->frames_read);
+          auto data = std::make_shared<AssetData>(mesh_or_cloud(std::move(r->mesh)));
+          return {[data, name](Workspace& ws) {
+                    Asset a;
+                    a.name = name;
+                    a.data = *data;
+                    ws.select(ws.add(std::move(a)));
+                  },
+                  std::nullopt, summary};
+        });
+      }
+      ImGui::EndDisabled();
+      if (!have_frames) {
+        ImGui::SameLine();
+        ImGui::TextDisabled("open a source first");
+      }
+    }
+  }
+
+  // ---- recording ----
+  if (ImGui::CollapsingHeader("Record")) {
+    ImGui::InputInt("frames", &record_frames);
+    record_frames = std::max(record_frames, 0);
+    ImGui::InputText("to .oni", &record_path);
+    if (job_active(ctx, record_job)) {
+      if (ImGui::Button("Stop") && record_stop) record_stop->store(true);
+      ImGui::SameLine();
+      ImGui::TextDisabled("recording...");
+    } else {
+      record_job.reset();
+      if (ImGui::Button("Record")) {
+        // record_oni opens the device itself: devices and the virtual sensor only.
+        std::string uri;
+        bool ok = true;
+        if (source_kind == 0 && !device_uris.empty()) {
+          uri = device_uris[static_cast<size_t>(std::clamp(device_index, 0, static_cast<int>(device_uris.size()) - 1))];
+        } else if (source_kind == 3) {
+          auto prepared = capture::prepare_virtual_sensor(virtual_spec, std::nullopt, std::nullopt);
+          if (!prepared) {
+            ctx.log.error("capture: " + prepared.error().message);
+            ok = false;
+          }
+          uri = capture::kVirtualSensorUri;
+        } else {
+          ctx.log.error("capture: recording needs a device or the virtual sensor (a file is already a recording)");
+          ok = false;
+        }
+        if (ok) {
+          close(ctx);  // the device is opened once, by the recorder
+          record_stop = std::make_shared<std::atomic<bool>>(false);
+          capture::RecordParams rp;
+          rp.frames = record_frames;
+          auto stop = record_stop;
+          const std::string out = record_path;
+          record_job = ctx.jobs.submit("Record", [uri, out, rp, stop](const ProgressFn&) mutable -> JobOutput {
+            rp.stop = stop.get();
+            auto r = capture::record_oni(uri, out, rp);
+            if (!r) return {nullptr, r.error(), ""};
+            return {[](Workspace&) {}, std::nullopt,
+                    std::to_string(r->frames_in_file) + " frames to " + out + " at " + std::to_string(int(r->fps)) + " fps"};
+          });
+        }
+      }
+    }
+    ImGui::InputInt("max frames", &generate_max_frames);
+    generate_max_frames = std::max(generate_max_frames, 0);
+    if (job_active(ctx, generate_job)) {
+      draw_progress(ctx, generate_job);
+    } else {
+      generate_job.reset();
+      if (ImGui::Button("Generate meshes")) {
+        // From the recording just made, or the open .oni / image folder.
+        std::string text = source_kind == 1 ? "oni:" + oni_path : source_kind == 2 ? "images:" + image_dir : "oni:" + record_path;
+        auto spec = capture::parse_source_spec(text);
+        if (!spec) {
+          ctx.log.error("capture: " + spec.error().message);
+        } else {
+          if (spec->kind == capture::SourceKind::Images) {
+            CameraIntrinsics k;
+            k.fx = intrinsics[0];
+            k.fy = intrinsics[1];
+            k.cx = intrinsics[2];
+            k.cy = intrinsics[3];
+            spec->intrinsics = k;
+            spec->depth_units_per_metre = units_per_metre;
+          }
+          const capture::ScanMesh mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
+          const double lo = min_depth_mm, hi = max_depth_mm;
+          const int max_frames = generate_max_frames;
+          const std::string stem = fs::path(spec->location).stem().string();
+          generate_job = ctx.jobs.submit("Generate meshes", [spec = *spec, mesh, lo, hi, max_frames, stem](
+                                                                 const ProgressFn& progress) -> JobOutput {
+            auto src = capture::open_depth_source(spec);
+            if (!src) return {nullptr, src.error(), ""};
+            const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
+            auto meshes = std::make_shared<std::vector<AssetData>>();
+            while (max_frames == 0 || static_cast<int>(meshes->size()) < max_frames) {
+              auto f = (*src)->next_frame(2000);
+              if (!f) return {nullptr, f.error(), ""};
+              if (!f.value()) break;
+              auto m = capture::mesh_depth_frame(*f.value(), mesh, lo, hi);
+              if (!m) return {nullptr, m.error(), ""};
+              meshes->push_back(mesh_or_cloud(std::move(m.value())));
+              const double denom = max_frames > 0 ? (total > 0 ? std::min<double>(total, max_frames) : max_frames) : total;
+              if (!report(progress, denom > 0 ? static_cast<double>(meshes->size()) / denom : 0.5,
+                          "frame " + std::to_string(meshes->size()))) {
+                return {nullptr, Error{"cancelled"}, ""};
+              }
+            }
+            (*src)->close();
+            const size_t n = meshes->size();
+            return {[meshes, stem](Workspace& ws) {
+                      for (size_t i = 0; i < meshes->size(); ++i) {
+                        Asset a;
+                        a.name = stem + " frame " + std::to_string(i);
+                        a.data = (*meshes)[i];
+                        a.visible = false;  // one at a time: show the ones wanted in the asset list
+                        ws.add(std::move(a));
+                      }
+                    },
+                    std::nullopt, std::to_string(n) + " frame meshes"};
+          });
+        }
+      }
+    }
+  }
+
+  // ---- photographing the base model (docs/capture.md) ----
+  if (ImGui::CollapsingHeader("Photographing the base model")) {
+    auto item = [](const char* text) {
+      ImGui::Bullet();
+      ImGui::TextWrapped("%s", text);
+    };
+    item("ISO 100, f/8 or smaller, 1/100 s, fixed 50 mm lens (no zoom), studio flash.");
+    item("At least 15 photos ~10 degrees apart, in three rings at 45, 90 and 135 degrees.");
+    item("A textured background or coded targets, so photos can be aligned.");
+    item("Head resting against a wall (it must not move), eyes closed.");
+  }
 }
 
 }  // namespace meshreel::app

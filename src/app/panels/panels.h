@@ -3,6 +3,7 @@
 // jobs; none of them owns geometry.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <utility>
@@ -16,6 +17,7 @@
 #include "../workspace.h"
 #include "meshreel/render/camera.h"
 #include "meshreel/render/renderer.h"
+#include "meshreel/render/texture.h"
 
 namespace meshreel::app {
 
@@ -79,7 +81,42 @@ struct PanelContext {
 // Fits the camera to everything visible (the F key, the Frame button, and each load).
 void frame_all(PanelContext& ctx);
 
+// The Capture tab. A live source is read on its own thread (LiveCapture, in capture_panel.cpp): the UI takes
+// the newest frame each draw, colour-maps it into a texture and back-projects it into a point-cloud asset.
+class LiveCapture;
 struct CapturePanel {
+  CapturePanel();
+  ~CapturePanel();
+  int source_kind = 3;               // 0 device, 1 .oni file, 2 image folder, 3 virtual sensor
+  int device_index = 0;
+  std::vector<std::string> device_uris, device_labels;
+  bool devices_listed = false;
+  std::string oni_path, image_dir, virtual_spec;
+  float intrinsics[4] = {525.0f, 525.0f, 319.5f, 239.5f};  // fx, fy, cx, cy
+  float units_per_metre = 1000.0f;
+  std::string source_text;           // the spec being shown (device:URI, oni:FILE, ...)
+  std::shared_ptr<LiveCapture> live;
+  uint64_t seen_frame = 0;
+  std::optional<uint64_t> live_asset;
+  std::shared_ptr<void> cloud_scratch;  // the reused OrganizedPointCloud
+  std::unique_ptr<render::Texture2D> depth_texture;
+  float shown_min_mm = 0, shown_max_mm = 0;
+  // Static scan.
+  float min_depth_mm = 300.0f, max_depth_mm = 1500.0f;
+  int scan_frames = 30, combine_method = 1, min_samples = 3, scan_mesh = 0;  // mesh 0 points, 1 grid
+  std::optional<uint64_t> scan_job, record_job, generate_job;
+  // Recording.
+  int record_frames = 60;
+  std::string record_path = "/tmp/meshreel_capture.oni";
+  std::shared_ptr<std::atomic<bool>> record_stop;
+  int generate_max_frames = 30;
+  void open_spec(PanelContext& ctx, const std::string& spec);
+  void close(PanelContext& ctx);
+  // True while a source is opening (no frame and no error yet): automated screenshots wait for it.
+  bool opening() const;
+  // Every frame, whichever tab shows: takes the reader's newest frame (depth image, live cloud asset) and
+  // its messages.
+  void update(PanelContext& ctx);
   void Draw(PanelContext& ctx);
 };
 
