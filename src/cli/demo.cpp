@@ -14,6 +14,8 @@
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/mesh_report.h"
+#include "meshreel/registration_target.h"
+#include "meshreel/rigid_icp.h"
 #include "progress_bar.h"
 
 namespace meshreel::cli {
@@ -120,10 +122,25 @@ int cmd_demo(const Argv& argv) {
                     static_cast<long long>(scan->mesh.F.rows()), box.size().x(), box.size().y(), box.size().z(),
                     seconds_since(tc));
         capture_ok = scan->points > 1000 && scan->mesh.F.rows() > 1000;
+        // Register the base model onto the scan as `meshreel register --method rigid` does: the model faces
+        // another way than the camera-frame scan, so the automatic start orientation search comes first.
+        const auto tr = std::chrono::steady_clock::now();
+        auto target = make_target(scan->mesh);
+        if (!target) {
+          std::printf("   register     FAILED: %s\n", target.error().message.c_str());
+        } else {
+          const PointCloud source = registration_source(imported->mesh);
+          const AutoOrientResult start = find_initial_orientation(*target, source);
+          const RigidIcpResult fit = align_rigid(*target, source, start.T_target_source);
+          std::printf("   register     base model onto the scan, rigid ICP from the best of %zu start orientations: "
+                      "%d iterations, RMS %.2f mm over %.0f%% of the model, %s, %.2f s\n",
+                      start.scores.size(), fit.iterations, fit.rms_mm, 100.0 * fit.inlier_fraction,
+                      fit.converged ? "converged" : "not converged", seconds_since(tr));
+        }
       }
     }
   }
-  std::printf("   register, compress: arrive with their issues (see docs/)\n");
+  std::printf("   non-rigid tracking and compression: `meshreel track`, `meshreel compress` (docs/cli.md)\n");
   std::printf("3. converted copy  %s (PLY, %s): %s\n", copy.string().c_str(), unit_name(wp.units),
               same ? "read back identical" : "MISMATCH on read-back");
   std::printf("\ndemo finished in %.2f s\n", seconds_since(t0));
