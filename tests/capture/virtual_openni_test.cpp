@@ -75,8 +75,11 @@ TEST(VirtualOpenNI, OpensAndStreamsFramesInOrder) {
     ASSERT_TRUE(f->has_value());
     const int64_t i = match(**f, prev + 1);
     ASSERT_GE(i, 0) << "live frame " << k << " matches no rendered frame";
+    // In order, never repeated or going back. A live stream keeps only its newest frame for a reader that
+    // falls behind (under sanitizers on a loaded machine this one does), so gaps are not a fault here;
+    // that nothing is lost on the way to a file is RecordsToOniAndPlaysBackEveryFrame's check.
     if (prev >= 0) {
-      EXPECT_EQ(i, prev + 1) << "frame dropped between live frames";
+      EXPECT_GT(i, prev) << "live frames out of order";
     }
     prev = i;
     // The sphere (radius 100, centre at 600 mm) is in the middle, not mirrored: the wall at 900 mm around it.
