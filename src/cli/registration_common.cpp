@@ -91,6 +91,17 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   return lt;
 }
 
+// Every stage's Result has these fields; the report keeps the last stage's outcome and the total time.
+template <class StageResult>
+void take_outcome(StageReport& rep, const StageResult& r) {
+  rep.converged = r.converged;
+  rep.iterations = r.iterations;
+  rep.rms_mm = r.rms_mm;
+  rep.inlier_fraction = r.inlier_fraction;
+  rep.seconds += r.seconds;
+  rep.message = r.message;
+}
+
 StageReport run_registration(const RegistrationTarget& target, const Mesh& source, Method method,
                              const std::optional<Eigen::Matrix4d>& init_mm, const Args& args, const ProgressFn& progress,
                              bool skip_rigid_refine) {
@@ -123,12 +134,8 @@ StageReport run_registration(const RegistrationTarget& target, const Mesh& sourc
   if (skip_rigid_refine) rp.max_iterations = std::min(rp.max_iterations, 30);
   rep.rigid = align_rigid(target, sp, T0, rp, progress);
   rep.T_target_source = rep.rigid.T_target_source;
-  rep.converged = rep.rigid.converged;
-  rep.iterations = rep.rigid.iterations;
-  rep.rms_mm = rep.rigid.rms_mm;
-  rep.inlier_fraction = rep.rigid.inlier_fraction;
-  rep.seconds = rep.rigid.seconds;
-  rep.message = rep.rigid.message;
+  rep.seconds = 0.0;  // the stages' own times add up from here
+  take_outcome(rep, rep.rigid);
   Mesh moved = source;
   const Eigen::Matrix4d& T = rep.T_target_source;
   moved.V = ((source.V.cast<double>() * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose()).cast<float>();
@@ -139,34 +146,19 @@ StageReport run_registration(const RegistrationTarget& target, const Mesh& sourc
     const AffineIcpResult r = align_affine(target, sp, T, ap, progress);
     rep.T_target_source = r.T_target_source;
     rep.V = r.V;
-    rep.converged = r.converged;
-    rep.iterations = r.iterations;
-    rep.rms_mm = r.rms_mm;
-    rep.inlier_fraction = r.inlier_fraction;
-    rep.seconds += r.seconds;
-    rep.message = r.message;
+    take_outcome(rep, r);
   } else if (method == Method::Rbf) {
     RbfDeformParams bp;
     bp.rbf.regularization = 1e-3;
     const RbfDeformResult r = rbf_deform(target, moved, bp, progress);
     rep.V = r.V;
-    rep.converged = r.converged;
-    rep.iterations = r.iterations;
-    rep.rms_mm = r.rms_mm;
-    rep.inlier_fraction = r.inlier_fraction;
-    rep.seconds += r.seconds;
-    rep.message = r.message;
+    take_outcome(rep, r);
   } else {
     DeformationGraphParams gp;
     gp.node_spacing_mm = args.get_double("node-spacing-mm", gp.node_spacing_mm);
     const DeformationGraphResult r = deformation_graph_register(target, moved, gp, progress);
     rep.V = r.V;
-    rep.converged = r.converged;
-    rep.iterations = r.iterations;
-    rep.rms_mm = r.rms_mm;
-    rep.inlier_fraction = r.inlier_fraction;
-    rep.seconds += r.seconds;
-    rep.message = r.message;
+    take_outcome(rep, r);
   }
   return rep;
 }

@@ -9,36 +9,16 @@
 #include <fstream>
 #include <string>
 
+#include "cli_support.h"
 #include "meshreel/io/mesh_io.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr together
-};
-
-RunResult run(const std::string& args) {
-  RunResult r;
-  const std::string cmd = std::string(MESHREEL_CLI_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("meshreel_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using RunResult = meshreel::cli_test::CliRun;
+RunResult run(const std::string& args) { return meshreel::cli_test::run_cli(args); }
+fs::path temp_dir(const std::string& name) { return meshreel::cli_test::fresh_temp_dir("meshreel_cli_", name); }
 
 const std::string kSample = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
 

@@ -10,25 +10,14 @@
 
 #include "meshreel/animation_io.h"
 #include "meshreel/io/obj.h"
+#include "cli_support.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Ran {
-  int code;
-  std::string out;
-};
-
-Ran run(const std::string& cmd) {
-  std::string out;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return {-1, ""};
-  std::array<char, 4096> buf;
-  while (size_t n = std::fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = ::pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Ran = meshreel::cli_test::CliRun;
+Ran run(const std::string& cmd) { return meshreel::cli_test::run_shell(cmd); }
 
 std::string exe() { return std::string("\"") + MESHREEL_CLI_EXE + "\""; }
 
@@ -68,17 +57,17 @@ TEST(CompressionCli, CompressInfoDecompressRoundTrip) {
   const fs::path out = fs::temp_directory_path() / "meshreel_cli.3ba";
   const fs::path report = fs::temp_directory_path() / "meshreel_cli_report.json";
   Ran r = run(exe() + " compress --in " + d.string() + " --units mm --out " + out.string() + " --max-error-mm 0.05 --report " + report.string());
-  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("bpfv"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(report));
   Ran info = run(exe() + " info " + out.string());
-  ASSERT_EQ(info.code, 0) << info.out;
+  ASSERT_EQ(info.exit_code, 0) << info.out;
   EXPECT_NE(info.out.find("version 1"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("frames      12"), std::string::npos) << info.out;
   const fs::path back = fs::temp_directory_path() / "meshreel_cli_back";
   fs::remove_all(back);
   Ran dec = run(exe() + " decompress " + out.string() + " --out-dir " + back.string());
-  ASSERT_EQ(dec.code, 0) << dec.out;
+  ASSERT_EQ(dec.exit_code, 0) << dec.out;
   meshreel::AnimationLoadParams lp;
   lp.units = meshreel::Unit::Millimetre;
   auto a = meshreel::load_animation(d.string(), lp);
@@ -90,7 +79,7 @@ TEST(CompressionCli, CompressInfoDecompressRoundTrip) {
     EXPECT_LE(diff, 0.05 + 1e-5) << "frame " << f;
   }
   Ran pc2 = run(exe() + " decompress " + out.string() + " --out-dir " + back.string() + " --format pc2");
-  ASSERT_EQ(pc2.code, 0) << pc2.out;
+  ASSERT_EQ(pc2.exit_code, 0) << pc2.out;
   EXPECT_TRUE(fs::exists(back / "animation.pc2"));
 }
 
@@ -98,14 +87,14 @@ TEST(CompressionCli, LegacyFormatAndErrors) {
   const fs::path d = make_frames();
   const fs::path out = fs::temp_directory_path() / "meshreel_cli_legacy.3ba";
   Ran r = run(exe() + " compress --in " + d.string() + " --units mm --out " + out.string() + " --format legacy --components 4");
-  ASSERT_EQ(r.code, 0) << r.out;
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   Ran info = run(exe() + " info " + out.string());
   EXPECT_NE(info.out.find("legacy"), std::string::npos) << info.out;
-  EXPECT_NE(run(exe() + " compress --in " + d.string() + " --out x.3ba").code, 0);  // no bound
+  EXPECT_NE(run(exe() + " compress --in " + d.string() + " --out x.3ba").exit_code, 0);  // no bound
   const fs::path bad = fs::temp_directory_path() / "meshreel_cli_bad.3ba";
   { FILE* f = std::fopen(bad.string().c_str(), "wb"); std::fputs("garbage", f); std::fclose(f); }
   Ran e = run(exe() + " decompress " + bad.string() + " --out-dir " + (fs::temp_directory_path() / "x").string());
-  EXPECT_EQ(e.code, 1);
+  EXPECT_EQ(e.exit_code, 1);
   EXPECT_NE(e.out.find("meshreel_cli_bad.3ba"), std::string::npos) << e.out;
 }
 
@@ -113,16 +102,16 @@ TEST(CompressionCli, ExportPassesTheKhronosValidator) {
   const fs::path d = make_frames();
   const fs::path a3 = fs::temp_directory_path() / "meshreel_cli_export.3ba";
   const fs::path glb = fs::temp_directory_path() / "meshreel_cli_export.glb";
-  ASSERT_EQ(run(exe() + " compress --in " + d.string() + " --units mm --out " + a3.string() + " --components 4").code, 0);
+  ASSERT_EQ(run(exe() + " compress --in " + d.string() + " --units mm --out " + a3.string() + " --components 4").exit_code, 0);
   Ran ex = run(exe() + " export " + a3.string() + " --out " + glb.string());
-  ASSERT_EQ(ex.code, 0) << ex.out;
-  if (run("command -v node").code != 0) GTEST_SKIP() << "node is not installed: glTF-Validator not run";
+  ASSERT_EQ(ex.exit_code, 0) << ex.out;
+  if (run("command -v node").exit_code != 0) GTEST_SKIP() << "node is not installed: glTF-Validator not run";
   const std::string tools = std::string(MESHREEL_SOURCE_DIR) + "/tests/tools";
   if (!fs::exists(tools + "/node_modules/gltf-validator")) {
     GTEST_SKIP() << "gltf-validator is not installed (scripts/setup runs npm ci --prefix tests/tools)";
   }
   Ran v = run("node " + tools + "/validate_gltf.js " + glb.string());
-  ASSERT_EQ(v.code, 0) << v.out;
+  ASSERT_EQ(v.exit_code, 0) << v.out;
   EXPECT_NE(v.out.find("errors 0 "), std::string::npos) << v.out;
   // The exported animation reads back through MeshReel's own glTF sampler with the right frame count.
   meshreel::AnimationLoadParams lp;

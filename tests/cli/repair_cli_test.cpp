@@ -10,35 +10,16 @@
 #include "meshreel/boundary_loops.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/point_file.h"
+#include "cli_support.h"
 
 namespace fs = std::filesystem;
 using namespace meshreel;
 
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;
-};
-
-CliRun run_cli(const std::string& args) {
-  CliRun r;
-  FILE* p = popen((std::string(MESHREEL_CLI_EXE) + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("meshreel_repair_cli_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using meshreel::cli_test::CliRun;
+using meshreel::cli_test::run_cli;
+fs::path temp_dir(const std::string& name) { return meshreel::cli_test::fresh_temp_dir("meshreel_repair_cli_", name); }
 
 }  // namespace
 
