@@ -45,6 +45,9 @@ struct DeformationGraphParams {
   double w_fit = 30.0;
   double w_point = 0.1;                // point-to-point share of the fit
   double w_plane = 1.0;                // point-to-plane share of the fit
+  // Target-to-source pairs (each scan point pulls its closest deformed vertex; none on the source's open
+  // border) weigh this much relative to the source-to-target pairs in all; 0: source-to-target only.
+  double w_reverse = 1.0;
   double w_conf = 4.0;                 // mm^2: a pair with residual r gets confidence^2 = 1 - r^2 / (2 w_conf)
   int max_fit_vertices = 0;            // E_fit uses at most this many paired vertices (evenly strided); 0: all
   int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)

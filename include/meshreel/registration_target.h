@@ -42,6 +42,13 @@ struct TargetParams {
   // Normals of an unorganized cloud are oriented towards this point (a scan's viewpoint); NaN: away from the
   // centroid.
   Eigen::Vector3d viewpoint_mm = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  // Depth noise removal before registration (moving least squares: each point is projected onto a quadric
+  // fitted to its neighbours within the radius, and takes the quadric's normal). A raw Kinect-class frame has
+  // ~1.5 mm of axial noise at 0.8 m and normals from neighbouring pixels that scatter by tens of degrees;
+  // fitting a deformation to that fits the noise. Negative: automatic, which for a depth-image target means a
+  // disc of denoise_radius_px pixels at the median depth and for other targets means off; 0: off.
+  double denoise_radius_mm = -1.0;
+  double denoise_radius_px = 5.0;  // 3: 1.07 mm, 5: 0.98 mm, 7: 1.06 mm graph RMS in the face benchmark
 };
 
 // Points with a non-finite coordinate are dropped. Fewer than 3 finite points is an error.
@@ -51,6 +58,11 @@ Expected<RegistrationTarget> make_target(const Mesh& mesh, const TargetParams& p
 // Keeps the depth image layout for projective association; boundary from holes and depth jumps.
 Expected<RegistrationTarget> make_target(const OrganizedPointCloud& organized, const TargetParams& params = {});
 
+// Moving-least-squares projection of every point with >= 10 neighbours within radius_mm onto a weighted quadric
+// height field (Gaussian weights, sigma = radius / 2; after Alexa et al., "Computing and rendering point set
+// surfaces", 2003, with the polynomial fit of Levin 2003). N (#P x 3, or empty) gives the orientation and
+// receives the fitted normals. Returns how many points moved.
+int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm);
 // PCA normals from the k nearest neighbours, oriented away from the centroid (or towards `viewpoint_mm`).
 MatrixX3f estimate_normals(const MatrixX3f& P, int k,
                            const Eigen::Vector3d& viewpoint_mm = Eigen::Vector3d::Constant(

@@ -415,9 +415,9 @@ Status RegisterSession::init() {
   if (s.initialised) return Status::Ok();
   if (!s.source || s.source->num_vertices() == 0) return Error{"the source has no vertices"};
   Expected<RegistrationTarget> target = std::visit(
-      [](const auto& t) -> Expected<RegistrationTarget> {
+      [this](const auto& t) -> Expected<RegistrationTarget> {
         if (!t) return Error{"no target"};
-        return make_target(*t);
+        return make_target(*t, settings_.target);
       },
       s.target_data);
   if (!target) return target.error();

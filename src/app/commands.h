@@ -71,6 +71,7 @@ struct RegisterSettings {
   AffineIcpParams affine;
   RbfDeformParams rbf;
   DeformationGraphParams graph;
+  TargetParams target;                        // denoise_radius_mm < 0 means off here: store targets are not depth images
   bool centroid_start = true;                 // rigid/affine without landmarks: centroid onto centroid
   std::optional<Eigen::Matrix4d> T_target_source_init;  // from landmarks (wins over centroid_start)
 };

@@ -54,6 +54,16 @@ std::vector<double> parse_list(const std::string& s, const std::string& name) {
   return out;
 }
 
+// --denoise-mm R: MLS denoising radius for any target (0: off); default: automatic (depth images only).
+TargetParams target_params(const Args& args) {
+  TargetParams tp;
+  if (args.get("denoise-mm")) {
+    tp.denoise_radius_mm = args.get_double("denoise-mm", 0.0);
+    if (!(tp.denoise_radius_mm >= 0)) throw UsageError("--denoise-mm must be >= 0 (0: off)");
+  }
+  return tp;
+}
+
 }  // namespace
 
 LoadedTarget load_target(const std::string& path, const Args& args) {
@@ -74,7 +84,7 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
     const double scale = args.get_double("depth-scale", 1000.0);
     auto frame = read_depth_image(path, K, scale);
     if (!frame) throw UsageError(frame.error().message);
-    auto t = make_target(back_project(*frame));
+    auto t = make_target(back_project(*frame), target_params(args));
     if (!t) throw UsageError(path + ": " + t.error().message);
     lt.target = std::move(*t);
     return lt;
@@ -84,7 +94,7 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   if (!rp.units) rp.units = unit_option(args, "units");
   auto m = read_mesh(path, rp);
   if (!m) throw UsageError(m.error().message);
-  auto t = make_target(m->mesh);
+  auto t = make_target(m->mesh, target_params(args));
   if (!t) throw UsageError(path + ": " + t.error().message);
   lt.target = std::move(*t);
   lt.mm_per_unit = mm_per_unit(m->file_unit);

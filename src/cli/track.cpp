@@ -42,7 +42,9 @@ and DIR/<frame>.status for every frame.
   --min-inliers F       a frame with fewer paired source vertices than this fraction fails (default 0.2)
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
-  --node-spacing-mm D   deformation graph node spacing (default 12)
+  --node-spacing-mm D   deformation graph node spacing (default 18)
+  --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
+                        default: on for depth images (a 5-pixel disc at the median depth), off for meshes
   --units U             unit of the mesh files (mm, cm, m); --source-units/--target-units
 Exit code 0 when every frame registered, 2 when some frames failed (see the report), 1 on errors.
 )";
@@ -161,7 +163,7 @@ std::string esc(const std::string& s) {
 int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
-             "depth-scale", "init", "node-spacing-mm", "units", "source-units", "target-units", "max-iterations",
+             "depth-scale", "init", "node-spacing-mm", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm"},
             {"help", "resume"});
   if (args.flag("help")) {

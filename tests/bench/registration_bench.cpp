@@ -18,6 +18,7 @@
 #include "meshreel/affine_icp.h"
 #include "meshreel/deformation_graph.h"
 #include "meshreel/io/mesh_io.h"
+#include "meshreel/kdtree.h"
 #include "meshreel/rbf_deform.h"
 #include "meshreel/registration_io.h"
 #include "meshreel/rigid_icp.h"
@@ -182,6 +183,7 @@ int face(const std::string& data, int frames) {
     for (int k = 0; k < 3; ++k) {
       const int s = static_cast<int>(u(rng) * nshape) % nshape;
       const double w = 0.3 + 0.7 * u(rng);
+      if (std::getenv("DG_DIAG")) std::fprintf(stderr, "frame %d: expression %d weight %.2f\n", fr, s, w);
       for (int i = 0; i < nface; ++i)
         for (int d = 0; d < 3; ++d)
           X(i, d) += float(w * 10.0 * (ex[(static_cast<size_t>(s) * nv_all + i) * 3 + d] - neutral->mesh.V(i, d) / 10.0));
@@ -197,7 +199,9 @@ int face(const std::string& data, int frames) {
     VirtualDepthCameraParams cp;
     cp.seed = 100 + fr;
     const VirtualDepthResult scan = render_depth(X, src.F, Eigen::Isometry3d(T_cam_model), cp);
-    auto target = make_target(back_project(scan.frame));
+    TargetParams tp;
+    if (const char* e = std::getenv("DG_DENOISE_PX")) tp.denoise_radius_px = std::atof(e);
+    auto target = make_target(back_project(scan.frame), tp);
     if (!target) {
       std::fprintf(stderr, "frame %d: %s\n", fr, target.error().message.c_str());
       continue;
@@ -259,12 +263,93 @@ int face(const std::string& data, int frames) {
     if (const char* e = std::getenv("DG_WFIT")) gp.w_fit = std::atof(e);
     if (const char* e = std::getenv("DG_TOL")) gp.energy_change_tolerance = std::atof(e);
     if (const char* e = std::getenv("DG_DECAY")) gp.stiffness_decay = std::atof(e);
+    if (const char* e = std::getenv("DG_SIGMA")) gp.correspondence.adaptive_rejection_sigma = std::atof(e);
+    if (const char* e = std::getenv("DG_MAXD")) gp.correspondence.max_correspondence_dist_mm = std::atof(e);
+    if (const char* e = std::getenv("DG_ANGLE")) gp.correspondence.max_normal_angle_deg = std::atof(e);
+    if (const char* e = std::getenv("DG_WPOINT")) gp.w_point = std::atof(e);
+    if (const char* e = std::getenv("DG_K")) gp.nodes_per_vertex = std::atoi(e);
+    if (const char* e = std::getenv("DG_REV")) gp.w_reverse = std::atof(e);
     const std::clock_t c_graph = std::clock();
-    const DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
+    DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
+    if (std::getenv("DG_ORACLE")) {
+      // Capacity check: the same graph onto a noise-free target, the true visible vertices (a perfect scan).
+      Mesh tm;
+      tm.V = truth;
+      tm.F = src.F;
+      std::vector<Eigen::Vector3i> vt;
+      for (Eigen::Index f = 0; f < src.F.rows(); ++f)
+        if (scan.vertex_visible[src.F(f, 0)] && scan.vertex_visible[src.F(f, 1)] && scan.vertex_visible[src.F(f, 2)])
+          vt.emplace_back(src.F.row(f).transpose());
+      tm.F.resize(static_cast<Eigen::Index>(vt.size()), 3);
+      for (size_t k = 0; k < vt.size(); ++k) tm.F.row(static_cast<Eigen::Index>(k)) = vt[k].transpose();
+      auto ot = make_target(tm);
+      if (ot) gr = deformation_graph_register(*ot, moved, gp);
+    }
     graph_cpu.push_back(double(std::clock() - c_graph) / CLOCKS_PER_SEC);
     graph_wall.push_back(secs(t1));
     graph_total_cpu.push_back(cpu_rigid + graph_cpu.back());
     evaluate(3, gr.V, t_rigid + secs(t1));
+    if (std::getenv("DG_DIAG")) {
+      // Where the graph's error lies: along the true normal or across it, and by how far the vertex moved.
+      const MatrixX3f Nt = vertex_normals(truth, src.F);
+      const KdTree scan_tree(target->cloud.P);
+      const MatrixX3f neutral_cam = apply(T_cam_model, src.V);
+      double sn[2] = {0, 0}, st[2] = {0, 0};
+      double bin_e[4] = {0, 0, 0, 0}, bin_r[4] = {0, 0, 0, 0};
+      double bin_nn[4] = {0, 0, 0, 0}, bin_fit[4] = {0, 0, 0, 0}, bin_rec[4] = {0, 0, 0, 0};
+      int bin_n[4] = {0, 0, 0, 0}, nvis = 0;
+      for (int i = 0; i < nface; ++i) {
+        if (!scan.vertex_visible[static_cast<size_t>(i)]) continue;
+        ++nvis;
+        const MatrixX3f* res[2] = {&moved.V, &gr.V};
+        for (int m = 0; m < 2; ++m) {
+          const Eigen::Vector3f e = (res[m]->row(i) - truth.row(i)).transpose();
+          const float en = e.dot(Nt.row(i).transpose());
+          sn[m] += en * en;
+          st[m] += e.squaredNorm() - en * en;
+        }
+        const double mv = (truth.row(i) - neutral_cam.row(i)).norm();
+        const int b = mv < 1 ? 0 : mv < 3 ? 1 : mv < 6 ? 2 : 3;
+        bin_n[b]++;
+        bin_e[b] += (gr.V.row(i) - truth.row(i)).squaredNorm();
+        bin_r[b] += (moved.V.row(i) - truth.row(i)).squaredNorm();
+        const Eigen::Vector3f e = (gr.V.row(i) - truth.row(i)).transpose();
+        const float en = e.dot(Nt.row(i).transpose());
+        bin_nn[b] += en * en;
+        const Eigen::Vector3f want = (truth.row(i) - moved.V.row(i)).transpose(), got = (gr.V.row(i) - moved.V.row(i)).transpose();
+        bin_rec[b] += want.squaredNorm() > 1e-6 ? got.dot(want) / want.squaredNorm() : 0.0;
+        const int32_t tj = scan_tree.nearest(gr.V.row(i).transpose()).index;
+        if (tj >= 0) {
+          const float pn = (gr.V.row(i) - target->cloud.P.row(tj)).dot(target->cloud.N.row(tj));
+          bin_fit[b] += pn * pn;
+        }
+      }
+      std::fprintf(stderr, "  diag: rigid normal %.3f tangential %.3f | graph normal %.3f tangential %.3f (RMS mm)\n",
+                   std::sqrt(sn[0] / nvis), std::sqrt(st[0] / nvis), std::sqrt(sn[1] / nvis), std::sqrt(st[1] / nvis));
+      {
+        // How far the (denoised) scan lies from the true surface: point-to-plane to the nearest true vertex.
+        const KdTree truth_tree(truth);
+        double s2 = 0, a2 = 0, sm = 0;
+        std::vector<double> ad;
+        for (Eigen::Index k = 0; k < target->cloud.P.rows(); ++k) {
+          const int32_t j = truth_tree.nearest(target->cloud.P.row(k).transpose()).index;
+          const float dn = (target->cloud.P.row(k) - truth.row(j)).dot(Nt.row(j));
+          s2 += dn * dn;
+          sm += dn;
+          ad.push_back(std::abs(dn));
+          const float ca = std::abs(target->cloud.N.row(k).dot(Nt.row(j)));
+          a2 += std::acos(std::min(1.0f, ca)) * 180 / M_PI;
+        }
+        std::sort(ad.begin(), ad.end());
+        std::fprintf(stderr, "  diag: scan to true surface %.3f mm RMS (mean signed %.3f, median |d| %.3f, p90 %.3f, p99 %.3f), normal error %.1f deg mean\n",
+                     std::sqrt(s2 / target->cloud.P.rows()), sm / ad.size(), ad[ad.size() / 2], ad[ad.size() * 9 / 10], ad[ad.size() * 99 / 100], a2 / target->cloud.P.rows());
+      }
+      const char* bn[4] = {"<1", "1-3", "3-6", ">6"};
+      for (int b = 0; b < 4; ++b)
+        if (bin_n[b])
+          std::fprintf(stderr, "  diag: moved %s mm: %d vis vertices, rigid %.3f graph %.3f (normal %.3f, p2plane to scan %.3f, recovered %.2f)\n", bn[b], bin_n[b],
+                       std::sqrt(bin_r[b] / bin_n[b]), std::sqrt(bin_e[b] / bin_n[b]), std::sqrt(bin_nn[b] / bin_n[b]), std::sqrt(bin_fit[b] / bin_n[b]), bin_rec[b] / bin_n[b]);
+    }
     std::fprintf(stderr, "frame %d: scan %lld pts, rigid %.2f mm (%d it), graph %.2f mm vis (%d it, %d nodes, %s) %.2fs wall %.2fs cpu\n", fr,
                  (long long)target->size(), vis_rms[0].back(), rr.iterations, vis_rms[3].back(), gr.iterations, gr.num_nodes,
                  gr.message.c_str(), graph_wall.back(), graph_cpu.back());

@@ -113,13 +113,17 @@ void RegisterPanel::Draw(PanelContext& ctx) {
         break;
       case RegisterMethod::Graph:
         ImGui::SetNextItemWidth(140.0f);
+        ImGui::InputDouble("denoise target mm", &settings.target.denoise_radius_mm, 0, 0, "%.1f");
+        tip("MLS-smooth a raw scan's depth noise before fitting (radius in mm, 0 or less: off); about 5 pixels' "
+            "footprint suits a raw Kinect frame (~7 mm at 0.8 m)");
+        ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("node spacing mm", &settings.graph.node_spacing_mm, 0, 0, "%.1f");
         tip("graph nodes are at least this far apart on the surface");
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputInt("max iterations", &settings.graph.max_iterations);
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("w rigid start", &settings.graph.w_rigid_start, 0, 0, "%.3g");
-        tip("stiffness starts high and is halved whenever the energy settles");
+        tip("stiffness starts high and is divided by 10 after each stage, down to its floor");
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("w smooth start", &settings.graph.w_smooth_start, 0, 0, "%.3g");
         break;

@@ -47,6 +47,7 @@ struct DeformationGraphSolver::Impl {
   MatrixX3d G;
   std::vector<std::vector<int32_t>> edges;       // node -> neighbour nodes
   std::vector<std::vector<Influence>> influence; // vertex -> nodes
+  std::vector<uint8_t> source_boundary;          // vertex on an open edge (or unused): no reverse pairs land here
   Eigen::VectorXd x;                             // 12 per node: A column-major, then t
   double w_rigid = 0, w_smooth = 0;
   int stage_iterations = 0;
@@ -76,7 +77,40 @@ struct DeformationGraphSolver::Impl {
   double energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs, const std::vector<double>& conf,
                 double fit_scale, Eigen::VectorXd* g);
   void add_block(int32_t blk, const Eigen::Vector4d& aa, const Eigen::Vector4d& ab, const Eigen::Matrix3d& M);
+  // Appends target-to-source pairs after the source-to-target ones.
+  void add_reverse_pairs(const MatrixX3d& Vd, const MatrixX3d& Nd, std::vector<detail::Pair>& pairs) const;
 };
+
+// Target-to-source pairs (Li et al. 2008 use closest points both ways): every scan point pulls its closest
+// deformed vertex. Source-to-target pairs alone cannot pull a vertex towards scan surface it is not already
+// closest to, e.g. a chin that moved down along its own surface or lips parting; the scan points there find
+// the vertices that should follow. Pairs landing on the source's open boundary are dropped (every scan point
+// beyond the model's extent would otherwise drag the border), as are target boundary points, pairs whose
+// normals disagree, and pairs beyond the distance cap the source-to-target pairs settled on.
+void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const MatrixX3d& Nd,
+                                                     std::vector<detail::Pair>& pairs) const {
+  float cap2 = 0;
+  for (const auto& pr : pairs) cap2 = std::max(cap2, pr.dist2);
+  if (p.correspondence.max_correspondence_dist_mm > 0)
+    cap2 = std::min(cap2, float(p.correspondence.max_correspondence_dist_mm * p.correspondence.max_correspondence_dist_mm));
+  const MatrixX3f Vf = Vd.cast<float>();
+  const detail::NnIndex vindex(Vf);
+  const MatrixX3f& TP = target->cloud.P;
+  const MatrixX3f& TN = target->cloud.N;
+  const bool use_boundary = target->boundary.size() == static_cast<size_t>(TP.rows());
+  const bool have_normals = Nd.rows() == Vd.rows() && p.correspondence.max_normal_angle_deg < 180.0;
+  const double cos_max = std::cos(p.correspondence.max_normal_angle_deg * M_PI / 180.0);
+  const size_t forward = pairs.size();
+  for (Eigen::Index k = 0; k < TP.rows(); ++k) {
+    if (use_boundary && target->boundary[static_cast<size_t>(k)]) continue;
+    float d2 = 0;
+    const int32_t i = vindex.nearest(TP.row(k).data(), &d2);
+    if (i < 0 || d2 > cap2 || source_boundary[static_cast<size_t>(i)]) continue;
+    if (have_normals && Nd.row(i).dot(TN.row(k).cast<double>()) < cos_max) continue;
+    pairs.push_back({i, static_cast<int32_t>(k), d2});
+  }
+  (void)forward;
+}
 
 void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
   const Eigen::Index n = V0.rows();
@@ -407,6 +441,14 @@ Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh
   s.p = params;
   s.V0 = source.V.cast<double>();
   s.F = source.F;
+  // Open-border vertices, and vertices no face uses, take no target-to-source pairs.
+  s.source_boundary = mesh_boundary_vertices(source.F, source.V.rows());
+  if (source.F.rows() > 0) {
+    std::vector<uint8_t> used(s.source_boundary.size(), 0);
+    for (Eigen::Index f = 0; f < source.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) used[static_cast<size_t>(source.F(f, k))] = 1;
+    for (size_t i = 0; i < used.size(); ++i) s.source_boundary[i] |= static_cast<uint8_t>(!used[i]);
+  }
   s.build_graph(1);
   s.build_pattern();
   if (initial_node_params.size() > 0) {
@@ -443,7 +485,9 @@ bool DeformationGraphSolver::step() {
     for (int k = 0; k < s.p.max_fit_vertices; ++k)
       subset.push_back(std::min<int32_t>(static_cast<int32_t>(Vd.rows() - 1), static_cast<int32_t>(shift + k * stride)));
   }
-  const auto pairs = detail::find_pairs(*s.target, Vd, Nd, subset, s.p.correspondence);
+  auto pairs = detail::find_pairs(*s.target, Vd, Nd, subset, s.p.correspondence);
+  const size_t forward_pairs = pairs.size();
+  if (s.p.w_reverse > 0 && !pairs.empty()) s.add_reverse_pairs(Vd, Nd, pairs);
   ++s.result.iterations;
   ++s.stage_iterations;
   const double queried = subset.empty() ? double(Vd.rows()) : double(subset.size());
@@ -465,6 +509,12 @@ bool DeformationGraphSolver::step() {
     const double c2 = std::clamp(1.0 - pairs[k].dist2 / (2.0 * std::max(1e-9, s.p.w_conf)), 0.0, 1.0);
     conf[k] = std::sqrt(c2);
     conf_energy += s.p.w_conf * (1 - c2) * (1 - c2);
+  }
+  // The reverse pairs together weigh w_reverse times the forward ones, whatever the scan's density.
+  const size_t reverse_pairs = pairs.size() - forward_pairs;
+  if (reverse_pairs > 0) {
+    const double scale = std::sqrt(s.p.w_reverse * double(forward_pairs) / double(reverse_pairs));
+    for (size_t k = forward_pairs; k < pairs.size(); ++k) conf[k] *= scale;
   }
   const double rms = std::sqrt(e2 / double(pairs.size()));
   const double fit_scale = s.p.w_fit * double(s.nn()) / double(pairs.size());

@@ -67,6 +67,66 @@ std::vector<uint8_t> cloud_boundary(const MatrixX3f& P, const MatrixX3f& N, cons
 
 }  // namespace
 
+int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm) {
+  if (!(radius_mm > 0) || P.rows() < 10) return 0;
+  const detail::NnIndex index(P);
+  const MatrixX3f P0 = P;
+  const double sigma2 = 0.25 * radius_mm * radius_mm;  // Gaussian weight, sigma = radius / 2
+  const bool have_normals = N.rows() == P.rows();
+  std::vector<int32_t> nb;
+  int64_t moved = 0;
+  for (Eigen::Index i = 0; i < P0.rows(); ++i) {
+    index.radius(P0.row(i).data(), static_cast<float>(radius_mm), nb);
+    if (nb.size() < 10) continue;  // too sparse to fit a quadric: leave the point as measured
+    const Eigen::Vector3d p = P0.row(i).cast<double>().transpose();
+    // Weighted plane (centroid and smallest principal direction).
+    double ws = 0;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    thread_local std::vector<double> w;
+    w.resize(nb.size());
+    for (size_t k = 0; k < nb.size(); ++k) {
+      const Eigen::Vector3d q = P0.row(nb[k]).cast<double>().transpose();
+      w[k] = std::exp(-(q - p).squaredNorm() / (2 * sigma2));
+      ws += w[k];
+      c += w[k] * q;
+    }
+    c /= ws;
+    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+    for (size_t k = 0; k < nb.size(); ++k) {
+      const Eigen::Vector3d d = P0.row(nb[k]).cast<double>().transpose() - c;
+      C += w[k] * d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+    Eigen::Vector3d n = es.eigenvectors().col(0);
+    if (have_normals && n.dot(N.row(i).cast<double>()) < 0) n = -n;
+    const Eigen::Vector3d t1 = es.eigenvectors().col(2), t2 = n.cross(t1);
+    // Height field over the plane, h = a0 + a1 u + a2 v + a3 u^2 + a4 uv + a5 v^2, by weighted least squares.
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    for (size_t k = 0; k < nb.size(); ++k) {
+      const Eigen::Vector3d d = P0.row(nb[k]).cast<double>().transpose() - c;
+      const double u = d.dot(t1), v = d.dot(t2), h = d.dot(n);
+      Eigen::Matrix<double, 6, 1> m;
+      m << 1, u, v, u * u, u * v, v * v;
+      A += w[k] * m * m.transpose();
+      b += w[k] * h * m;
+    }
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
+    Eigen::Matrix<double, 6, 1> a = ldlt.solve(b);
+    if (ldlt.info() != Eigen::Success || !a.allFinite() || ldlt.rcond() < 1e-9) a.setZero();  // plane only
+    const Eigen::Vector3d d = p - c;
+    const double u = d.dot(t1), v = d.dot(t2);
+    const double h = a(0) + a(1) * u + a(2) * v + a(3) * u * u + a(4) * u * v + a(5) * v * v;
+    const Eigen::Vector3d q = c + u * t1 + v * t2 + h * n;
+    Eigen::Vector3d nq = n - (a(1) + 2 * a(3) * u + a(4) * v) * t1 - (a(2) + a(4) * u + 2 * a(5) * v) * t2;
+    if (!q.allFinite() || !(nq.squaredNorm() > 0) || (q - p).norm() > radius_mm) continue;
+    P.row(i) = q.cast<float>().transpose();
+    if (have_normals) N.row(i) = nq.normalized().cast<float>().transpose();
+    ++moved;
+  }
+  return moved;
+}
+
 MatrixX3f estimate_normals(const MatrixX3f& P, int k, const Eigen::Vector3d& viewpoint_mm) {
   MatrixX3f N(P.rows(), 3);
   if (P.rows() == 0) return N;
@@ -129,6 +189,7 @@ Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetPa
     return Error{"target has " + std::to_string(keep.size()) + " finite points; registration needs at least 3"};
   RegistrationTarget t;
   t.cloud.P = take_rows(cloud.P, keep);
+
   if (cloud.has_normals()) t.cloud.N = take_rows(cloud.N, keep);
   if (cloud.has_confidence()) {
     t.cloud.confidence.resize(static_cast<Eigen::Index>(keep.size()));
@@ -140,6 +201,8 @@ Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetPa
       if (t.cloud.N.row(i).squaredNorm() < 0.25f) normals_ok = false;
   if (!normals_ok) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, params.viewpoint_mm);
   else t.cloud.N.rowwise().normalize();
+  // The given (or estimated) normals orient the fit, whose normals then replace them.
+  if (params.denoise_radius_mm > 0) denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm);
   finish(t);
   if (params.detect_boundary)
     t.boundary = cloud_boundary(t.cloud.P, t.cloud.N, *t.index, params.boundary_neighbours, params.boundary_gap_deg);
@@ -156,6 +219,10 @@ Expected<RegistrationTarget> make_target(const Mesh& mesh, const TargetParams& p
   RegistrationTarget t;
   t.cloud.P = mesh.V;
   t.cloud.N = vertex_normals(mesh.V, mesh.F);
+  if (params.denoise_radius_mm > 0) {
+    // A raw per-frame grid mesh is as noisy as its depth image; the faces' normals orient the fit.
+    denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm);
+  }
   if (mesh.has_scalar()) t.cloud.confidence = mesh.Q;
   t.boundary = mesh_boundary_vertices(mesh.F, mesh.V.rows());
   finish(t);
@@ -168,6 +235,16 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& org, const T
   RegistrationTarget t;
   t.cloud = org.cloud;
   if (!t.cloud.has_normals()) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, Eigen::Vector3d::Zero());
+  double radius = params.denoise_radius_mm;
+  if (radius < 0 && org.intrinsics.fx > 0) {
+    // Automatic: a disc of denoise_radius_px pixels at the median depth.
+    std::vector<float> z(static_cast<size_t>(t.cloud.P.rows()));
+    for (Eigen::Index i = 0; i < t.cloud.P.rows(); ++i) z[static_cast<size_t>(i)] = t.cloud.P(i, 2);
+    auto mid = z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2);
+    std::nth_element(z.begin(), mid, z.end());
+    radius = params.denoise_radius_px * std::abs(*mid) / org.intrinsics.fx;
+  }
+  if (radius > 0) denoise_surface_points(t.cloud.P, t.cloud.N, radius);
   t.boundary = org.boundary;
   t.organized = true;
   t.intrinsics = org.intrinsics;
