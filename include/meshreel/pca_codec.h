@@ -43,6 +43,9 @@ struct PcaParams {
   // max(components, randomized_rank) replaces the full eigendecomposition.
   int max_gram_size = 2400;
   int randomized_rank = 160;
+  // Subspace iterations of the randomized SVD, each two passes over S: 1 finds the same component counts as
+  // 2 on the 1,000-frame bench (docs/benchmarks.md) for a fifth less time; the bound is checked either way.
+  int randomized_power_iterations = 1;
 };
 
 struct PcaResult {
@@ -65,11 +68,18 @@ Expected<PcaResult> pca_compress(const Animation& animation, const PcaParams& pa
 Expected<PcaResult> pca_compress_matrix(const MatrixXfR& D, const PcaParams& params = {},
                                         const ProgressFn& progress = {});
 
+// The smallest n <= pca.num_components() for which the first n components reproduce D (3F x V) within
+// max_error_mm at every vertex of every frame; -1 when all of them do not.
+int64_t components_for_max_error(const MatrixXfR& D, const PcaBasis& pca, double max_error_mm);
+
 // EVn * C + m (3F x V).
 MatrixXfR pca_reconstruct(const PcaBasis& pca);
 
 // Errors of `approx` (3F x V) against `D` (3F x V).
 ReconstructionError reconstruction_error(const MatrixXfR& D, const MatrixXfR& approx);
+// Errors of the decode EVn * C + m against `D` (3F x V), a few frames at a time: without pca_reconstruct's
+// 3F x V temporary.
+ReconstructionError reconstruction_error(const MatrixXfR& D, const PcaBasis& pca);
 
 // Frame f of a 3F x V matrix as #V x 3 positions.
 MatrixX3f frame_of(const MatrixXfR& D, int64_t f);

@@ -8,11 +8,15 @@
 //  - N. Halko, P.-G. Martinsson, J. Tropp, "Finding structure with randomness", SIAM Review 53, 2011: the
 //    randomized range finder used when both dimensions are large.
 // Speed: the eigenproblem is solved on the smaller Gram matrix (3F x 3F or V x V), so 240 frames of 27k
-// vertices decompose in about a second on one core; the rest is matrix products.
+// vertices decompose in about a second on one core. Above 2,400 on both sides (1,000 frames of 30k
+// vertices) the randomized SVD's products with S dominate; the coefficients then come from its small
+// projected matrix, and the search for the smallest component count meeting a max-error bound costs about
+// two reconstructions (components_for_bound), not one per bisection step.
 #include "meshreel/pca_codec.h"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -25,25 +29,62 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-// Largest vertex error of EV[:, :n] * C[:n] + m against D, frame by frame (no 3F x V temporary).
-double max_error_mm(const MatrixXfR& D, const MatrixXfR& EV, const MatrixXfR& C, const VectorXf& m, int n) {
-  // 32 frames per product: a 96-row GEMM runs near peak where a 3-row one does not.
-  const Eigen::Index F = D.rows() / 3, V = D.cols();
-  double worst = 0.0;
-  MatrixXfR block;
-  for (Eigen::Index f0 = 0; f0 < F; f0 += 32) {
-    const Eigen::Index nf = std::min<Eigen::Index>(32, F - f0);
-    if (n > 0) block.noalias() = EV.block(3 * f0, 0, 3 * nf, n) * C.topRows(n);
-    else block.setZero(3 * nf, V);
-    block -= D.middleRows(3 * f0, 3 * nf);
-    block.colwise() += m.segment(3 * f0, 3 * nf);
-    for (Eigen::Index f = 0; f < nf; ++f) {
-      const float e = (block.row(3 * f).array().square() + block.row(3 * f + 1).array().square() +
-                       block.row(3 * f + 2).array().square()).maxCoeff();
-      worst = std::max(worst, double(e));
+// Largest squared vertex error in the first `frames` frames of a residual block (3 rows per frame).
+float max_squared_vertex_error(const MatrixXfR& E, Eigen::Index frames) {
+  float worst = 0.0f;
+  for (Eigen::Index f = 0; f < frames; ++f) {
+    worst = std::max(worst, (E.row(3 * f).array().square() + E.row(3 * f + 1).array().square() +
+                             E.row(3 * f + 2).array().square()).maxCoeff());
+  }
+  return worst;
+}
+
+// The first rows of C = EV^T * S on demand, grown geometrically (most searches stop at tens of components);
+// the randomized SVD fills all of them at once from its small projected matrix.
+struct LazyCoefficients {
+  const MatrixXfR& EV;
+  const MatrixXfR& S;
+  MatrixXfR C;
+  const MatrixXfR& rows(Eigen::Index k) {
+    if (k > C.rows()) {
+      const Eigen::Index have = C.rows(), want = std::min<Eigen::Index>(EV.cols(), std::max<Eigen::Index>(2 * k, 64));
+      C.conservativeResize(want, S.cols());
+      C.bottomRows(want - have).noalias() = EV.middleCols(have, want - have).transpose() * S;
+    }
+    return C;
+  }
+};
+
+// The smallest n <= kmax whose truncation meets the bound in every frame, or -1. Frames go in blocks of 32
+// (a 96-row GEMM runs near peak where a 3-row one does not); a block starts from the largest n needed so far
+// and adds components one at a time to its residual, so the whole search costs about two reconstructions
+// rather than one per bisection step. A block is re-checked whenever n grew after it last met the bound, so
+// the answer meets it in every frame even where a frame's error is not monotone in n.
+Eigen::Index components_for_bound(const MatrixXfR& D, const MatrixXfR& EV, LazyCoefficients& coeffs, const VectorXf& m,
+                                  Eigen::Index kmax, double bound_mm) {
+  const Eigen::Index F = D.rows() / 3, blocks = (F + 31) / 32;
+  const float bound2 = float(bound_mm * bound_mm);
+  std::vector<Eigen::Index> met_at(size_t(blocks), -1);
+  Eigen::Index n = 0;
+  MatrixXfR E;
+  auto pending = [&] { return std::any_of(met_at.begin(), met_at.end(), [&](Eigen::Index k) { return k != n; }); };
+  while (pending()) {
+    for (Eigen::Index b = 0; b < blocks; ++b) {
+      if (met_at[size_t(b)] == n) continue;
+      const Eigen::Index f0 = 32 * b, nf = std::min<Eigen::Index>(32, F - f0);
+      if (n > 0) E.noalias() = EV.block(3 * f0, 0, 3 * nf, n) * coeffs.rows(n).topRows(n);
+      else E.setZero(3 * nf, D.cols());
+      E -= D.middleRows(3 * f0, 3 * nf);
+      E.colwise() += m.segment(3 * f0, 3 * nf);
+      while (max_squared_vertex_error(E, nf) > bound2) {
+        if (n == kmax) return -1;
+        E.noalias() += EV.block(3 * f0, n, 3 * nf, 1) * coeffs.rows(n + 1).row(n);
+        ++n;
+      }
+      met_at[size_t(b)] = n;
     }
   }
-  return std::sqrt(worst);
+  return n;
 }
 
 }  // namespace
@@ -59,6 +100,13 @@ MatrixXfR trajectory_matrix(const Animation& animation) {
   return D;
 }
 
+int64_t components_for_max_error(const MatrixXfR& D, const PcaBasis& pca, double max_error_mm) {
+  assert(D.rows() == pca.mean.size() && D.cols() == pca.num_vertices());
+  // Every coefficient row is there already, so S is never read.
+  LazyCoefficients coeffs{pca.basis, D, pca.coeffs};
+  return components_for_bound(D, pca.basis, coeffs, pca.mean, pca.num_components(), max_error_mm);
+}
+
 MatrixX3f frame_of(const MatrixXfR& D, int64_t f) { return D.middleRows(3 * f, 3).transpose(); }
 
 MatrixXfR pca_reconstruct(const PcaBasis& pca) {
@@ -67,28 +115,64 @@ MatrixXfR pca_reconstruct(const PcaBasis& pca) {
   return D;
 }
 
-ReconstructionError reconstruction_error(const MatrixXfR& D, const MatrixXfR& approx) {
-  assert(D.rows() == approx.rows() && D.cols() == approx.cols());
-  ReconstructionError e;
-  const Eigen::Index F = D.rows() / 3, V = D.cols();
-  e.max_mm_per_frame.resize(size_t(F));
-  e.rms_mm_per_frame.resize(size_t(F));
-  double sum_err = 0.0, sum_ref = 0.0;
-  for (Eigen::Index f = 0; f < F; ++f) {
-    const Eigen::ArrayXXd diff = (D.middleRows(3 * f, 3) - approx.middleRows(3 * f, 3)).cast<double>().array();
+namespace {
+
+// ReconstructionError summed frame by frame, so a PCA decode can be measured block by block.
+class ErrorSum {
+ public:
+  explicit ErrorSum(Eigen::Index frames, Eigen::Index vertices) : V_(vertices) {
+    e_.max_mm_per_frame.reserve(size_t(frames));
+    e_.rms_mm_per_frame.reserve(size_t(frames));
+  }
+  // One frame: 3 x V rows of the reference and of the approximation.
+  template <class A, class B>
+  void add(const A& ref3, const B& approx3) {
+    const Eigen::ArrayXXd diff = (ref3 - approx3).template cast<double>().array();
     const Eigen::ArrayXd d2 = diff.square().colwise().sum().transpose();
     const double frame_sum = d2.sum();
-    sum_err += frame_sum;
-    e.max_mm_per_frame[size_t(f)] = float(std::sqrt(d2.maxCoeff()));
-    e.rms_mm_per_frame[size_t(f)] = float(std::sqrt(frame_sum / double(std::max<Eigen::Index>(1, V))));
-    e.max_mm = std::max(e.max_mm, double(e.max_mm_per_frame[size_t(f)]));
-    const Eigen::MatrixXd ref = D.middleRows(3 * f, 3).cast<double>();
-    const Eigen::Vector3d centroid = ref.rowwise().mean();
-    sum_ref += (ref.colwise() - centroid).squaredNorm();
+    sum_err_ += frame_sum;
+    e_.max_mm_per_frame.push_back(float(std::sqrt(d2.maxCoeff())));
+    e_.rms_mm_per_frame.push_back(float(std::sqrt(frame_sum / double(std::max<Eigen::Index>(1, V_)))));
+    e_.max_mm = std::max(e_.max_mm, double(e_.max_mm_per_frame.back()));
+    const Eigen::MatrixXd r = ref3.template cast<double>();
+    const Eigen::Vector3d centroid = r.rowwise().mean();
+    sum_ref_ += (r.colwise() - centroid).squaredNorm();
   }
-  e.rms_mm = std::sqrt(sum_err / double(std::max<Eigen::Index>(1, F * V)));
-  e.kg_percent = sum_ref > 0 ? 100.0 * std::sqrt(sum_err / sum_ref) : (sum_err > 0 ? 100.0 : 0.0);
-  return e;
+  ReconstructionError finish() {
+    const double n = double(std::max<Eigen::Index>(1, Eigen::Index(e_.max_mm_per_frame.size()) * V_));
+    e_.rms_mm = std::sqrt(sum_err_ / n);
+    e_.kg_percent = sum_ref_ > 0 ? 100.0 * std::sqrt(sum_err_ / sum_ref_) : (sum_err_ > 0 ? 100.0 : 0.0);
+    return std::move(e_);
+  }
+
+ private:
+  Eigen::Index V_;
+  ReconstructionError e_;
+  double sum_err_ = 0.0, sum_ref_ = 0.0;
+};
+
+}  // namespace
+
+ReconstructionError reconstruction_error(const MatrixXfR& D, const MatrixXfR& approx) {
+  assert(D.rows() == approx.rows() && D.cols() == approx.cols());
+  const Eigen::Index F = D.rows() / 3;
+  ErrorSum sum(F, D.cols());
+  for (Eigen::Index f = 0; f < F; ++f) sum.add(D.middleRows(3 * f, 3), approx.middleRows(3 * f, 3));
+  return sum.finish();
+}
+
+ReconstructionError reconstruction_error(const MatrixXfR& D, const PcaBasis& pca) {
+  assert(D.rows() == pca.mean.size() && D.cols() == pca.num_vertices());
+  const Eigen::Index F = D.rows() / 3;
+  ErrorSum sum(F, D.cols());
+  MatrixXfR block;
+  for (Eigen::Index f0 = 0; f0 < F; f0 += 32) {
+    const Eigen::Index nf = std::min<Eigen::Index>(32, F - f0);
+    block.noalias() = pca.basis.middleRows(3 * f0, 3 * nf) * pca.coeffs;
+    block.colwise() += pca.mean.segment(3 * f0, 3 * nf);
+    for (Eigen::Index f = 0; f < nf; ++f) sum.add(D.middleRows(3 * (f0 + f), 3), block.middleRows(3 * f, 3));
+  }
+  return sum.finish();
 }
 
 Expected<PcaResult> pca_compress(const Animation& animation, const PcaParams& params, const ProgressFn& progress) {
@@ -124,6 +208,7 @@ Expected<PcaResult> pca_compress_matrix(const MatrixXfR& D, const PcaParams& par
 
   const Eigen::Index small = std::min(R, V);
   MatrixXfR EV;  // R x k, columns by descending eigenvalue
+  LazyCoefficients coeffs{EV, S, MatrixXfR()};
   std::vector<double> lambda;
   if (small <= params.max_gram_size) {
     const bool temporal = R <= V;
@@ -166,24 +251,25 @@ Expected<PcaResult> pca_compress_matrix(const MatrixXfR& D, const PcaParams& par
     Eigen::MatrixXf Omega(V, r);
     for (Eigen::Index i = 0; i < Omega.size(); ++i) Omega.data()[i] = nd(rng);
     Eigen::MatrixXf Y = S * Omega;
-    for (int it = 0; it < 2; ++it) {
+    const int iterations = std::max(0, params.randomized_power_iterations);
+    for (int it = 0; it < iterations; ++it) {
       Eigen::HouseholderQR<Eigen::MatrixXf> qr(Y);
       Eigen::MatrixXf Q = qr.householderQ() * Eigen::MatrixXf::Identity(R, r);
       Eigen::MatrixXf Z = S.transpose() * Q;
       Y = S * Z;
-      if (!report(progress, 0.1 + 0.15 * (it + 1), "randomized SVD")) return Error{"PCA: cancelled"};
+      if (!report(progress, 0.1 + 0.3 * (it + 1) / iterations, "randomized SVD")) return Error{"PCA: cancelled"};
     }
     Eigen::HouseholderQR<Eigen::MatrixXf> qr(Y);
     Eigen::MatrixXd Q = (qr.householderQ() * Eigen::MatrixXf::Identity(R, r)).cast<double>();
     Eigen::MatrixXf B = Q.cast<float>().transpose() * S;  // r x V
     Eigen::MatrixXf Gb = B * B.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Gb.cast<double>());
-    EV.resize(R, r);
-    for (Eigen::Index j = 0; j < r; ++j) {
-      const Eigen::Index i = r - 1 - j;
-      lambda.push_back(std::max(0.0, es.eigenvalues()(i)));
-      EV.col(j) = (Q * es.eigenvectors().col(i)).cast<float>();
-    }
+    const Eigen::MatrixXd W = es.eigenvectors().rowwise().reverse();  // r x r, by descending eigenvalue
+    for (Eigen::Index j = 0; j < r; ++j) lambda.push_back(std::max(0.0, es.eigenvalues()(r - 1 - j)));
+    EV = (Q * W).cast<float>();
+    // C = EV^T * S = W^T * Q^T * S = W^T * B: all coefficients for an r x r by r x V product, instead of
+    // another pass over S.
+    coeffs.C = W.transpose().cast<float>() * B;
   }
   if (!report(progress, 0.6, "choose components")) return Error{"PCA: cancelled"};
 
@@ -210,49 +296,19 @@ Expected<PcaResult> pca_compress_matrix(const MatrixXfR& D, const PcaParams& par
       }
     }
     if (params.max_error_mm > 0) {
-      // Coefficients only for as many components as the search has reached (most answers are small).
-      MatrixXfR Cfull;
-      auto ok = [&](Eigen::Index k) {
-        if (k > Cfull.rows()) {
-          const Eigen::Index rows = std::min<Eigen::Index>(kmax, std::max<Eigen::Index>(2 * k, 64));
-          Cfull = EV.leftCols(rows).transpose() * S;
-        }
-        return max_error_mm(D, EV, Cfull, m, int(k)) <= params.max_error_mm;
-      };
-      // Gallop up from small counts (the usual answer is tens of components), then bisect.
-      Eigen::Index lo = 0, hi = std::min<Eigen::Index>(8, kmax);
-      bool met = ok(lo);
-      if (met) hi = 0;
-      while (!met) {
-        if (ok(hi)) {
-          met = true;
-          break;
-        }
-        if (hi == kmax) break;
-        lo = hi;
-        hi = std::min<Eigen::Index>(hi * 2, kmax);
-        if (!report(progress, 0.6 + 0.3 * double(hi) / double(kmax), "search components")) return Error{"PCA: cancelled"};
-      }
-      if (!met) {
-        n_max = kmax;
-        result.bound_met = false;
-      } else {
-        while (hi - lo > 1) {
-          const Eigen::Index mid = (lo + hi) / 2;
-          if (ok(mid)) hi = mid;
-          else lo = mid;
-        }
-        n_max = hi;
-      }
+      const Eigen::Index k = components_for_bound(D, EV, coeffs, m, kmax, params.max_error_mm);
+      if (!report(progress, 0.9, "search components")) return Error{"PCA: cancelled"};
+      n_max = k >= 0 ? k : kmax;
+      if (k < 0) result.bound_met = false;
     }
     n = std::max(n_kg, n_max);
   }
   result.pca.mean = m;
   result.pca.basis = EV.leftCols(n);
-  result.pca.coeffs = result.pca.basis.transpose() * S;
+  result.pca.coeffs = n > 0 ? MatrixXfR(coeffs.rows(n).topRows(n)) : MatrixXfR(0, V);
   result.eigenvalues = lambda;
   if (!report(progress, 0.95, "measure error")) return Error{"PCA: cancelled"};
-  result.error = reconstruction_error(D, pca_reconstruct(result.pca));
+  result.error = reconstruction_error(D, result.pca);
   result.seconds = seconds_since(t0);
   report(progress, 1.0, "done");
   return result;

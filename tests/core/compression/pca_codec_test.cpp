@@ -57,6 +57,26 @@ TEST(PcaCodec, RandomizedPathMatchesOnLowRank) {
   EXPECT_LT(r->error.max_mm, 1e-3);
 }
 
+TEST(PcaCodec, ComponentsForMaxErrorIsTheSmallestCountMeetingTheBound) {
+  const Animation a = test::rank_k_animation(20, 60, 6);
+  PcaParams p;
+  p.components = 6;
+  auto all = pca_compress(a, p);
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  std::vector<double> max_mm = {0.0};  // index k: the error with k components (k >= 1)
+  for (int k = 1; k <= 6; ++k) {
+    p.components = k;
+    auto r = pca_compress(a, p);
+    ASSERT_TRUE(r.ok());
+    max_mm.push_back(r->error.max_mm);
+  }
+  ASSERT_GT(max_mm[2], max_mm[3]);
+  const MatrixXfR D = trajectory_matrix(a);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 0.5 * (max_mm[2] + max_mm[3])), 3);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 1e9), 0);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 1e-9), -1);  // float noise stays above it
+}
+
 TEST(PcaCodec, KgBoundIsMet) {
   const Animation a = test::rank_k_animation(16, 40, 8);
   PcaParams p;
