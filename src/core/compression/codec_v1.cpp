@@ -14,7 +14,9 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <map>
+#include <numeric>
 
 #include "compression/entropy.h"
 #include "meshreel/io/atomic_file.h"
@@ -494,37 +496,52 @@ MatrixXfR dequantise_basis(const MatrixXiR& B, const std::vector<float>& step) {
   return EV;
 }
 
-// Largest vertex error (or the KG error's squared numerator) of EVq * (step * C) + m against D.
+// Largest vertex error (or the KG error) of EVq * (step * C) + m against D. With `stop_above`, returns as soon
+// as the error is known to exceed it (a value above it, not the error): a failing trial of the step search
+// then costs a block or two, because the blocks worst in the previous call go first.
 struct Measure {
   const MatrixXfR& D;
   const VectorXf& m;
   bool kg = false;
   double ref = 1.0;  // ||S||^2 for KG
-  double operator()(const MatrixXfR& EVq, const MatrixXfR& Cq) const {
+  mutable std::vector<double> last;  // per 32-frame block, from the previous call
+  double operator()(const MatrixXfR& EVq, const MatrixXfR& Cq,
+                    double stop_above = std::numeric_limits<double>::infinity()) const {
     // 32 frames per product: a 96-row GEMM runs near peak where a 3-row one does not.
-    const Eigen::Index F = D.rows() / 3, V = D.cols(), n = EVq.cols();
+    const Eigen::Index F = D.rows() / 3, V = D.cols(), n = EVq.cols(), blocks = (F + 31) / 32;
+    std::vector<Eigen::Index> order(static_cast<size_t>(blocks));
+    std::iota(order.begin(), order.end(), 0);
+    if (last.size() == size_t(blocks)) {
+      std::stable_sort(order.begin(), order.end(), [&](Eigen::Index a, Eigen::Index b) { return last[size_t(a)] > last[size_t(b)]; });
+    } else {
+      last.assign(size_t(blocks), 0.0);
+    }
+    auto value = [&](double worst, double sum) { return kg ? 100.0 * std::sqrt(sum / std::max(ref, 1e-300)) : std::sqrt(worst); };
     double worst = 0.0, sum = 0.0;
     MatrixXfR block;
-    for (Eigen::Index f0 = 0; f0 < F; f0 += 32) {
-      const Eigen::Index nf = std::min<Eigen::Index>(32, F - f0);
+    for (const Eigen::Index b : order) {
+      const Eigen::Index f0 = 32 * b, nf = std::min<Eigen::Index>(32, F - f0);
       if (n > 0) block.noalias() = EVq.middleRows(3 * f0, 3 * nf) * Cq;
       else block.setZero(3 * nf, V);
       block -= D.middleRows(3 * f0, 3 * nf);
       block.colwise() += m.segment(3 * f0, 3 * nf);
       if (kg) {
-        sum += block.cast<double>().squaredNorm();
+        last[size_t(b)] = block.cast<double>().squaredNorm();
+        sum += last[size_t(b)];
       } else {
+        double e = 0.0;
         for (Eigen::Index f = 0; f < nf; ++f) {
-          const float e = (block.row(3 * f).array().square() + block.row(3 * f + 1).array().square() +
-                           block.row(3 * f + 2).array().square()).maxCoeff();
-          worst = std::max(worst, double(e));
+          e = std::max(e, double((block.row(3 * f).array().square() + block.row(3 * f + 1).array().square() +
+                                  block.row(3 * f + 2).array().square()).maxCoeff()));
         }
+        last[size_t(b)] = e;
+        worst = std::max(worst, e);
       }
+      if (value(worst, sum) > stop_above) break;
     }
-    return kg ? 100.0 * std::sqrt(sum / std::max(ref, 1e-300)) : std::sqrt(worst);
+    return value(worst, sum);
   }
 };
-
 }  // namespace
 
 bool is_v1(const std::string& bytes) { return bytes.size() >= 8 && std::memcmp(bytes.data(), kMagic, 8) == 0; }
@@ -565,7 +582,7 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
   const double ref = S.cast<double>().squaredNorm();
   const MatrixXfR& EV = pca->pca.basis;
   const MatrixXfR& Cfull = pca->pca.coeffs;
-  Measure measure{D, m, use_kg, ref};
+  Measure measure{D, m, use_kg, ref, {}};
   const int nmax = int(EV.cols());
 
   // Candidate component counts: with a bound, the smallest n meeting shares of it by truncation alone.
@@ -575,11 +592,17 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
   } else {
     candidates.push_back(nmax);  // the PCA already met 0.45 of the bound by truncation alone
     for (double share : {0.65, 0.8}) {
-      int lo = -1, hi = nmax;  // truncation at hi meets share*target (nmax does by construction)
-      while (hi - lo > 1) {
-        const int mid = (lo + hi) / 2;
-        if (measure(EV.leftCols(mid), Cfull.topRows(mid)) <= share * target) hi = mid;
-        else lo = mid;
+      int hi = nmax;  // truncation at hi meets share*target (nmax does by construction)
+      if (!use_kg) {
+        const int64_t k = components_for_max_error(D, pca->pca, share * target);
+        if (k >= 0) hi = int(k);
+      } else {
+        int lo = -1;
+        while (hi - lo > 1) {
+          const int mid = (lo + hi) / 2;
+          if (measure(EV.leftCols(mid), Cfull.topRows(mid)) <= share * target) hi = mid;
+          else lo = mid;
+        }
       }
       if (candidates.empty() || candidates.back() != hi) candidates.push_back(hi);
     }
@@ -630,8 +653,8 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
       for (Eigen::Index i = 0; i < Ci.size(); ++i) Ci.data()[i] = int32_t(std::lround(Cfit.data()[i] / step));
       return std::make_pair(Ci, step);
     };
-    auto error_of = [&](const MatrixXiR& Ci, double step) {
-      return measure(EVq, MatrixXfR(Ci.cast<float>() * float(step)));
+    auto error_of = [&](const MatrixXiR& Ci, double step, double stop_above) {
+      return measure(EVq, MatrixXfR(Ci.cast<float>() * float(step)), stop_above);
     };
     double lo = 0, hi = 0, chosen = q;
     if (params.coefficient_step_mm == 0) {
@@ -639,9 +662,10 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
       bool found = false;
       for (int it = 0; it < 14; ++it) {
         auto [Ci, step] = quantise(q);
-        const double e = error_of(Ci, step);
+        const double e = error_of(Ci, step, goal);
         ++result.trials;
-        if (!use_kg && e > trunc) error_per_step = (e - trunc) / step;
+        // Only a trial that met the goal measured every frame (a failing one stops early).
+        if (!use_kg && e > trunc && e <= goal) error_per_step = (e - trunc) / step;
         if (e <= goal) {
           lo = q;
           chosen = q;
@@ -741,7 +765,7 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
   result.decoded = std::move(*decoded);
   result.decoded.topology.material.name = t.material.name;
   result.decoded.topology.material.diffuse = t.material.diffuse;
-  result.error = reconstruction_error(D, pca_reconstruct(result.decoded.pca));
+  result.error = reconstruction_error(D, result.decoded.pca);
   result.components = best.n;
   result.coefficient_step_mm = best.step;
   if (params.max_error_mm > 0 && result.error.max_mm > params.max_error_mm) result.bound_met = false;
