@@ -59,20 +59,16 @@ TEST(PcaCodec, RandomizedPathMatchesOnLowRank) {
 
 TEST(PcaCodec, ComponentsForMaxErrorIsTheSmallestCountMeetingTheBound) {
   const Animation a = test::rank_k_animation(20, 60, 6);
-  PcaParams p;
-  p.components = 6;
-  auto all = pca_compress(a, p);
-  ASSERT_TRUE(all.ok()) << all.error().message;
-  std::vector<double> max_mm = {0.0};  // index k: the error with k components (k >= 1)
-  for (int k = 1; k <= 6; ++k) {
+  auto truncated = [&](int k) {
+    PcaParams p;
     p.components = k;
-    auto r = pca_compress(a, p);
-    ASSERT_TRUE(r.ok());
-    max_mm.push_back(r->error.max_mm);
-  }
-  ASSERT_GT(max_mm[2], max_mm[3]);
+    return pca_compress(a, p);
+  };
+  auto all = truncated(6), two = truncated(2), three = truncated(3);
+  ASSERT_TRUE(all.ok() && two.ok() && three.ok());
+  ASSERT_GT(two->error.max_mm, three->error.max_mm);
   const MatrixXfR D = trajectory_matrix(a);
-  EXPECT_EQ(components_for_max_error(D, all->pca, 0.5 * (max_mm[2] + max_mm[3])), 3);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 0.5 * (two->error.max_mm + three->error.max_mm)), 3);
   EXPECT_EQ(components_for_max_error(D, all->pca, 1e9), 0);
   EXPECT_EQ(components_for_max_error(D, all->pca, 1e-9), -1);  // float noise stays above it
 }
