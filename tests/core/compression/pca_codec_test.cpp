@@ -57,6 +57,22 @@ TEST(PcaCodec, RandomizedPathMatchesOnLowRank) {
   EXPECT_LT(r->error.max_mm, 1e-3);
 }
 
+TEST(PcaCodec, ComponentsForMaxErrorIsTheSmallestCountMeetingTheBound) {
+  const Animation a = test::rank_k_animation(20, 60, 6);
+  auto truncated = [&](int k) {
+    PcaParams p;
+    p.components = k;
+    return pca_compress(a, p);
+  };
+  auto all = truncated(6), two = truncated(2), three = truncated(3);
+  ASSERT_TRUE(all.ok() && two.ok() && three.ok());
+  ASSERT_GT(two->error.max_mm, three->error.max_mm);
+  const MatrixXfR D = trajectory_matrix(a);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 0.5 * (two->error.max_mm + three->error.max_mm)), 3);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 1e9), 0);
+  EXPECT_EQ(components_for_max_error(D, all->pca, 1e-9), -1);  // float noise stays above it
+}
+
 TEST(PcaCodec, KgBoundIsMet) {
   const Animation a = test::rank_k_animation(16, 40, 8);
   PcaParams p;
