@@ -42,6 +42,9 @@ struct BackProjectParams {
   // A neighbour whose depth differs by more than this fraction of the centre depth is a depth discontinuity:
   // it is not used for the normal, and the point is flagged as boundary.
   double discontinuity_fraction = 0.03;
+  // Threads the rows are split over: 1 this thread only, 0 automatic (2 for frames of 100k samples or more
+  // where the machine has two hardware threads). The result is the same for any count.
+  int threads = 0;
 };
 
 // The points of a depth frame plus what the organized layout tells: which pixel each point came from, the

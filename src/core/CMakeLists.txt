@@ -9,3 +9,5 @@ target_link_libraries(meshreel_core
   PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv
           meshoptimizer::meshoptimizer)
 set_property(TARGET meshreel_core PROPERTY POSITION_INDEPENDENT_CODE ON)  # linked into the virtual OpenNI2 driver
+# Back-projection's row loop vectorises only when sqrt need not set errno; nothing there reads errno.
+set_source_files_properties(camera/depth_frame.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include "meshreel/capture/depth_scan.h"
@@ -28,6 +29,29 @@ double median_ms(int reps, F&& f) {
   }
   std::sort(t.begin(), t.end());
   return t[t.size() / 2];
+}
+
+// Median and fastest of `reps` runs, as "median ms (fastest)": on a shared machine the fastest run is closest
+// to what the code costs, the median to what a user sees.
+template <class F>
+std::string median_and_min_ms(int reps, F&& f) {
+  std::vector<double> t;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(t.begin(), t.end());
+  char text[64];
+  std::snprintf(text, sizeof text, "%.2f ms (fastest %.2f)", t[t.size() / 2], t[0]);
+  return text;
+}
+
+std::string load_average() {
+  std::ifstream f("/proc/loadavg");
+  std::string one, five, fifteen;
+  f >> one >> five >> fifteen;
+  return one + " " + five + " " + fifteen;
 }
 
 int main(int argc, char** argv) {
@@ -65,18 +89,39 @@ int main(int argc, char** argv) {
     frame = vs->frame(0).value();
   }
   int64_t npts = 0;
-  const double bp_fresh = median_ms(50, [&] { npts = back_project(frame).cloud.size(); });
-  // A capture loop passes the same output every frame, so its buffers are reused (no page faults).
-  OrganizedPointCloud reused;
-  const double bp = median_ms(50, [&] { back_project(frame, {}, reused); });
-  BackProjectParams nonorm;
+  std::printf("| load average at the start (/proc/loadavg) | %s | |\n", load_average().c_str());
+  // A capture loop passes the same output every frame, so its buffers are reused (no page faults); a fresh
+  // output per call pays a page fault per 4 KiB of the ~9 MB it writes.
+  BackProjectParams one, two;
+  one.threads = 1;
+  two.threads = 2;
+  OrganizedPointCloud reused1, reused2;
+  const std::string bp1 = median_and_min_ms(200, [&] { back_project(frame, one, reused1); });
+  const std::string bp2 = median_and_min_ms(200, [&] { back_project(frame, two, reused2); });
+  npts = reused1.cloud.size();
+  BackProjectParams nonorm = one;
   nonorm.estimate_normals = false;
   OrganizedPointCloud reused_nn;
-  const double bp_nn = median_ms(50, [&] { back_project(frame, nonorm, reused_nn); });
-  std::printf("| back_project (%s, %lld points), with normals, reused output | %.2f ms | <= 2 ms |\n", what.c_str(),
-              static_cast<long long>(npts), bp);
-  std::printf("| back_project, without normals, reused output | %.2f ms | |\n", bp_nn);
-  std::printf("| back_project, with normals, fresh output each call | %.2f ms | |\n", bp_fresh);
+  const std::string bp_nn = median_and_min_ms(200, [&] { back_project(frame, nonorm, reused_nn); });
+  // Live frames differ in their point count: alternate the frame with a copy that lost a few pixels.
+  DepthFrame fewer = frame;
+  for (size_t i = 0; i < fewer.depth.size(); i += 997) fewer.depth[i] = 0;
+  OrganizedPointCloud alternating;
+  int flip = 0;
+  const std::string bp_alt = median_and_min_ms(200, [&] { back_project((flip++ & 1) ? fewer : frame, one, alternating); });
+  const std::string bp_fresh1 = median_and_min_ms(30, [&] { (void)back_project(frame, one).cloud.size(); });
+  const std::string bp_fresh2 = median_and_min_ms(30, [&] { (void)back_project(frame, two).cloud.size(); });
+  std::printf("| back_project (%s, %lld points), with normals, reused output, 1 thread | %s | <= 2 ms |\n",
+              what.c_str(), static_cast<long long>(npts), bp1.c_str());
+  std::printf("| back_project, with normals, reused output, 2 threads | %s | <= 2 ms |\n", bp2.c_str());
+  std::printf("| back_project, with normals, reused output, 1 thread, point count changing every frame | %s | <= 2 ms |\n",
+              bp_alt.c_str());
+  std::printf("| back_project, without normals, reused output, 1 thread | %s | |\n", bp_nn.c_str());
+  std::printf("| back_project, with normals, fresh output each call, 1 thread | %s | |\n", bp_fresh1.c_str());
+  std::printf("| back_project, with normals, fresh output each call, 2 threads | %s | |\n", bp_fresh2.c_str());
+
+  // --back-project: only the rows above (quick to rerun while tuning).
+  if (argc > 1 && std::string(argv[1]) == "--back-project") return 0;
 
   std::vector<DepthFrame> frames;
   for (int i = 0; i < 30; ++i) frames.push_back(vs->frame(i).value());

@@ -1,11 +1,13 @@
 // Depth frames: back-projection through the pinhole model and 16-bit image I/O (OpenCV imgcodecs).
 #include "meshreel/depth_frame.h"
 
-#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 namespace meshreel {
 
@@ -15,87 +17,298 @@ OrganizedPointCloud back_project(const DepthFrame& frame, const BackProjectParam
   return out;
 }
 
+namespace {
+
+// x86-64 builds target the 2003 baseline (SSE2); where the compiler can, the row loop below is also built for
+// AVX2 and the better one is picked when the program loads (2.7x on the EPYC this was tuned on). No FMA
+// clone: a fused multiply-add rounds differently, and the result must not depend on the processor.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define MESHREEL_ROW_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MESHREEL_ROW_CLONES
+#endif
+
+// Bitwise select (mask all ones or all zeros): what a ternary on floats means, written so the compiler keeps
+// the loop branch-free and vectorises it (it turns `cond ? a : b` on a combined condition into a jump).
+inline float pick(uint32_t mask, float a, float b) {
+  uint32_t ua, ub;
+  std::memcpy(&ua, &a, sizeof ua);
+  std::memcpy(&ub, &b, sizeof ub);
+  const uint32_t r = (ua & mask) | (ub & ~mask);
+  float f;
+  std::memcpy(&f, &r, sizeof f);
+  return f;
+}
+inline uint32_t mask_of(bool c) { return 0u - static_cast<uint32_t>(c); }
+
+// All ones when neighbour depth zn counts for the point at depth zc: measured, and not across a depth jump.
+// A point with a neighbour that does not count is on the boundary (the image border reads as missing).
+inline uint32_t counts(float zn, float zc, float disc) {
+  return mask_of((zn > 0.0f) & (std::abs(zn - zc) <= disc * zc));
+}
+
+// The "all four neighbours count" flags alone, for back-projection without normals.
+MESHREEL_ROW_CLONES
+void inner_of_row(int cols, float disc, const float* __restrict z, const float* __restrict za,
+                  const float* __restrict zb, int32_t* __restrict inner_out) {
+  for (int i = 0; i < cols; ++i) {
+    const float zc = z[i];
+    inner_out[i] = static_cast<int32_t>(counts(z[i + 1], zc, disc) & counts(z[i - 1], zc, disc) &
+                                        counts(zb[i], zc, disc) & counts(za[i], zc, disc) & 1u);
+  }
+}
+
+// Normals and the "all four neighbours count" flags of every sample of one row, missing samples included (their
+// values are not used), with no branch. z, za, zb: the row and the rows above and below, each readable at
+// [-1, cols] (0 there); rx: the column rays, likewise; ry, ry_above, ry_below: the three row rays.
+// -fno-math-errno (src/core/CMakeLists.txt) lets the square roots vectorise.
+MESHREEL_ROW_CLONES
+void normals_of_row(int cols, const float* __restrict rx, float ry, float ry_above, float ry_below, float disc,
+                    const float* __restrict z, const float* __restrict za, const float* __restrict zb,
+                    float* __restrict nx_out, float* __restrict ny_out, float* __restrict nz_out,
+                    int32_t* __restrict inner_out) {
+  for (int i = 0; i < cols; ++i) {
+    const float zc = z[i];
+    const float zr = z[i + 1], zl = z[i - 1], zd = zb[i], zu = za[i];
+    const uint32_t r = counts(zr, zc, disc), l = counts(zl, zc, disc), d = counts(zd, zc, disc), u = counts(zu, zc, disc);
+    inner_out[i] = static_cast<int32_t>(r & l & d & u & 1u);
+    const float rx_c = rx[i], rx_r = rx[i + 1], rx_l = rx[i - 1];
+    const float cx = rx_c * zc, cy = ry * zc;
+    // Central differences where both neighbours count, one-sided where one does (the missing end is the point
+    // itself), zero where none does: dx = a - b with a and b picked per side, likewise dy.
+    const float xa_z = pick(r, zr, zc), xa_r = pick(r, rx_r, rx_c);
+    const float xb_z = pick(l, zl, zc), xb_r = pick(l, rx_l, rx_c);
+    const float dxx = xa_r * xa_z - xb_r * xb_z, dxy = ry * xa_z - ry * xb_z, dxz = xa_z - xb_z;
+    const float ya_z = pick(d, zd, zc), ya_r = pick(d, ry_below, ry);
+    const float yb_z = pick(u, zu, zc), yb_r = pick(u, ry_above, ry);
+    const float dyx = rx_c * ya_z - rx_c * yb_z, dyy = ya_r * ya_z - yb_r * yb_z, dyz = ya_z - yb_z;
+    // n = dy x dx, or -c where that vanishes (no neighbour counts: the point faces the camera).
+    const float nx = dyy * dxz - dyz * dxy, ny = dyz * dxx - dyx * dxz, nz = dyx * dxy - dyy * dxx;
+    const float len = std::sqrt(nx * nx + ny * ny + nz * nz);
+    const float clen = std::sqrt(cx * cx + cy * cy + zc * zc);
+    const uint32_t flat = mask_of(!(len > 1e-12f));
+    const float fx = pick(flat, -cx, nx), fy = pick(flat, -cy, ny), fz = pick(flat, -zc, nz);
+    const float flen = pick(flat, clen, len);
+    const float ux = fx / flen, uy = fy / flen, uz = fz / flen;
+    const uint32_t away = mask_of(ux * cx + uy * cy + uz * zc > 0.0f);  // turned towards the camera
+    nx_out[i] = pick(away, -ux, ux);
+    ny_out[i] = pick(away, -uy, uy);
+    nz_out[i] = pick(away, -uz, uz);
+  }
+}
+
+// The sampled grid of a frame: column i is pixel u = i * stride, row j is pixel v = j * stride. Each loaded row
+// holds the sample's depth in mm (0 where missing or out of range) with a zero on either side, so a neighbour
+// off the image reads as missing without a bounds test.
+struct SampleGrid {
+  const DepthFrame& frame;
+  int s = 1, cols = 0, rows = 0;
+  float mm_per_unit = 1, disc = 0;
+  // Raw values in [raw_min, raw_max] are the ones whose depth is in [min_depth_mm, max_depth_mm]: the test
+  // on the float depth, done once for the 16-bit range rather than per pixel (raw_min > raw_max: none).
+  uint32_t raw_min = 1, raw_max = 0;
+  std::vector<float> ray_x, ray_y;  // (u - cx) / fx per column, (v - cy) / fy per row; 0 in the padding
+
+  SampleGrid(const DepthFrame& f, const BackProjectParams& params) : frame(f) {
+    const CameraIntrinsics& K = f.intrinsics;
+    s = std::max(1, params.stride_px);
+    cols = (f.width() - 1) / s + 1;
+    rows = (f.height() - 1) / s + 1;
+    mm_per_unit = static_cast<float>(1000.0 / f.depth_units_per_metre);
+    disc = static_cast<float>(params.discontinuity_fraction);
+    const float zmin = static_cast<float>(params.min_depth_mm), zmax = static_cast<float>(params.max_depth_mm);
+    // raw * mm_per_unit never decreases as raw grows, so each bound is where a monotone test flips.
+    const auto first_raw = [&](auto&& test) {  // the smallest raw >= 1 passing `test`, 65536 when none
+      uint32_t lo = 1, hi = 65536;
+      while (lo < hi) {
+        const uint32_t mid = (lo + hi) / 2;
+        if (test(static_cast<float>(mid) * mm_per_unit)) {
+          hi = mid;
+        } else {
+          lo = mid + 1;
+        }
+      }
+      return lo;
+    };
+    raw_min = first_raw([&](float d) { return d >= zmin; });
+    raw_max = first_raw([&](float d) { return !(d <= zmax); }) - 1;
+    ray_x.assign(static_cast<size_t>(cols) + 2, 0.0f);
+    ray_y.assign(static_cast<size_t>(rows) + 2, 0.0f);
+    for (int i = 0; i < cols; ++i) ray_x[size_t(i) + 1] = static_cast<float>((i * s - K.cx) / K.fx);
+    for (int j = 0; j < rows; ++j) ray_y[size_t(j) + 1] = static_cast<float>((j * s - K.cy) / K.fy);
+  }
+  const uint16_t* raw_row(int j) const { return frame.depth.data() + static_cast<size_t>(j) * s * frame.width(); }
+  int32_t count_row(int j) const {
+    const uint16_t* __restrict raw = raw_row(j);
+    const uint32_t lo = raw_min, span = raw_max - raw_min, step = static_cast<uint32_t>(s);
+    if (raw_min > raw_max) return 0;
+    int32_t n = 0;
+    if (step == 1) {  // contiguous: the loop vectorises
+      for (int i = 0; i < cols; ++i) n += (raw[i] - lo <= span) ? 1 : 0;
+    } else {
+      for (int i = 0; i < cols; ++i) n += (raw[i * step] - lo <= span) ? 1 : 0;
+    }
+    return n;
+  }
+  // Row j into z[0 .. cols + 1]; a row off the image is all zero.
+  void load_row(int j, float* __restrict z) const {
+    z[0] = z[cols + 1] = 0.0f;
+    if (j < 0 || j >= rows || raw_min > raw_max) {
+      std::fill(z + 1, z + cols + 1, 0.0f);
+      return;
+    }
+    const uint16_t* __restrict raw = raw_row(j);
+    const uint32_t lo = raw_min, span = raw_max - raw_min, step = static_cast<uint32_t>(s);
+    const float scale = mm_per_unit;
+    const auto load = [&](const uint32_t r) {
+      return pick(mask_of(r - lo <= span), static_cast<float>(r) * scale, 0.0f);
+    };
+    if (step == 1) {  // contiguous: the loop vectorises
+      for (int i = 0; i < cols; ++i) z[i + 1] = load(raw[i]);
+    } else {
+      for (int i = 0; i < cols; ++i) z[i + 1] = load(raw[i * step]);
+    }
+  }
+
+  // Sampled rows [j0, j1): points, pixels, boundary flags and (kNormals) normals from point index first, and
+  // point_at_pixel for the full-resolution rows they cover. Rows are independent given `first`, so bands of
+  // rows can run on different threads and give the same bytes as one thread.
+  template <bool kNormals>
+  void project(int j0, int j1, int32_t first, OrganizedPointCloud& out) const {
+    const int W = frame.width(), n = cols, step = s;
+    const size_t pixel_begin = static_cast<size_t>(j0) * step * W;
+    const size_t pixel_end = std::min(static_cast<size_t>(j1) * step, static_cast<size_t>(frame.height())) * W;
+    // At stride 1 the loop below writes every pixel's entry; with subsampling the others are -1.
+    if (step > 1) {
+      std::fill(out.point_at_pixel.begin() + static_cast<std::ptrdiff_t>(pixel_begin),
+                out.point_at_pixel.begin() + static_cast<std::ptrdiff_t>(pixel_end), -1);
+    }
+    float* __restrict P = out.cloud.P.data();
+    float* __restrict N = kNormals ? out.cloud.N.data() : nullptr;
+    int32_t* __restrict pixel_of_point = out.pixel_of_point.data();
+    uint8_t* __restrict boundary = out.boundary.data();
+    int32_t* __restrict point_at_pixel = out.point_at_pixel.data();
+    const float* rx = ray_x.data() + 1;
+    // Three rolling rows of depth (above, this, below), each loaded once, and one row of normals and flags.
+    const size_t row = static_cast<size_t>(n) + 2;
+    std::vector<float> buffer(6 * row);
+    std::vector<int32_t> inner_buffer(row);
+    float* above = buffer.data();
+    float* here = above + row;
+    float* below = here + row;
+    float* __restrict nx = below + row;
+    float* __restrict ny = nx + row;
+    float* __restrict nz = ny + row;
+    int32_t* __restrict inner = inner_buffer.data();
+    load_row(j0 - 1, above);
+    load_row(j0, here);
+    int32_t k = first;
+    for (int j = j0; j < j1; ++j) {
+      load_row(j + 1, below);
+      const float* z = here + 1;
+      const float ry = ray_y[size_t(j) + 1];
+      if constexpr (kNormals) {
+        normals_of_row(n, rx, ry, ray_y[size_t(j)], ray_y[size_t(j) + 2], disc, z, above + 1, below + 1, nx, ny, nz,
+                       inner);
+      } else {
+        inner_of_row(n, disc, z, above + 1, below + 1, inner);
+      }
+      int32_t* __restrict at_pixel = point_at_pixel + static_cast<size_t>(j) * step * W;
+      const int32_t pixel_row = j * step * W;
+      for (int i = 0; i < n; ++i) {
+        const float zc = z[i];
+        if (zc <= 0.0f) {
+          at_pixel[i * step] = -1;
+          continue;
+        }
+        at_pixel[i * step] = k;
+        pixel_of_point[k] = pixel_row + i * step;
+        boundary[k] = static_cast<uint8_t>(inner[i] ^ 1);
+        float* p = P + 3 * static_cast<size_t>(k);
+        p[0] = rx[i] * zc;
+        p[1] = ry * zc;
+        p[2] = zc;
+        if constexpr (kNormals) {
+          float* q = N + 3 * static_cast<size_t>(k);
+          q[0] = nx[i];
+          q[1] = ny[i];
+          q[2] = nz[i];
+        }
+        ++k;
+      }
+      std::swap(above, here);
+      std::swap(here, below);
+    }
+  }
+};
+
+}  // namespace
+
 void back_project(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out) {
   out.intrinsics = frame.intrinsics;
   // Every element of these is overwritten below, so resizing (not clearing) keeps last frame's pages.
   out.cloud.C.resize(0, 3);
   out.cloud.confidence.resize(0);
   const int W = frame.width(), H = frame.height();
-  const CameraIntrinsics& K = frame.intrinsics;
   if (W <= 0 || H <= 0 || frame.depth.size() != static_cast<size_t>(W) * static_cast<size_t>(H)) {
     out.cloud = PointCloud{};
     return;
   }
-  const int s = std::max(1, params.stride_px);
-  const size_t npix = static_cast<size_t>(W) * static_cast<size_t>(H);
-  // Two passes over the image with per-column and per-row ray tables, so the inner loop is a handful of
-  // float multiplies per pixel: the ≤ 2 ms per 640x480 frame that live capture needs. Pass 1 counts the
-  // valid samples, pass 2 writes points, boundary flags and normals straight into their final arrays. No
-  // scratch image: on this class of machine page faults on fresh megabytes cost more than the arithmetic,
-  // which is also why a capture loop should pass the same `out` every frame (its buffers are reused).
-  const float mm_per_unit = static_cast<float>(1000.0 / frame.depth_units_per_metre);
-  const float zmin = static_cast<float>(params.min_depth_mm), zmax = static_cast<float>(params.max_depth_mm);
-  std::vector<float> ray_x(static_cast<size_t>(W)), ray_y(static_cast<size_t>(H));
-  for (int u = 0; u < W; ++u) ray_x[size_t(u)] = static_cast<float>((u - K.cx) / K.fx);
-  for (int v = 0; v < H; ++v) ray_y[size_t(v)] = static_cast<float>((v - K.cy) / K.fy);
-  auto depth_of = [&](uint16_t raw) -> float {
-    const float d = raw * mm_per_unit;
-    return (raw != 0 && d >= zmin && d <= zmax) ? d : 0.0f;
-  };
-  size_t count = 0;
-  for (int v = 0; v < H; v += s) {
-    const uint16_t* row = frame.depth.data() + static_cast<size_t>(v) * W;
-    for (int u = 0; u < W; u += s) count += depth_of(row[u]) > 0.0f;
+  // Pass 1 counts the samples of each row, so pass 2 knows where every row's points start and writes points,
+  // boundary flags and normals straight into their final arrays, one band of rows per thread. The inner loop
+  // is a handful of float operations per pixel on three rolling rows of depth: the <= 2 ms per 640x480 frame
+  // that live capture needs (docs/benchmarks.md). No scratch image: on this class of machine page faults on
+  // fresh megabytes cost more than the arithmetic, which is also why a capture loop should pass the same
+  // `out` every frame (its buffers are reused while the point count stays the same).
+  const SampleGrid grid(frame, params);
+  std::vector<int32_t> row_start(static_cast<size_t>(grid.rows) + 1, 0);
+  for (int j = 0; j < grid.rows; ++j) row_start[size_t(j) + 1] = row_start[size_t(j)] + grid.count_row(j);
+  const int32_t count = row_start.back();
+  out.point_at_pixel.resize(static_cast<size_t>(W) * static_cast<size_t>(H));
+  out.pixel_of_point.resize(static_cast<size_t>(count));
+  out.boundary.resize(static_cast<size_t>(count));
+  // Eigen's resize() frees and allocates whenever the size changes, and a live frame's point count changes
+  // every frame: a fresh 3 MB block costs ~10 ms of page faults here. conservativeResize() reallocates in
+  // place (glibc shrinks a block where it is and grows a large one with mremap), so the pages stay. Copying
+  // the old contents is wasted work, but it is what keeps them.
+  out.cloud.P.conservativeResize(count, 3);
+  if (params.estimate_normals) {
+    out.cloud.N.conservativeResize(count, 3);
+  } else {
+    out.cloud.N.resize(0, 3);
   }
-  out.point_at_pixel.assign(npix, -1);
-  out.pixel_of_point.resize(count);
-  out.boundary.resize(count);
-  out.cloud.P.resize(static_cast<Eigen::Index>(count), 3);
-  out.cloud.N.resize(params.estimate_normals ? static_cast<Eigen::Index>(count) : 0, 3);
-  const float disc = static_cast<float>(params.discontinuity_fraction);
-  auto z_at = [&](int u, int v) -> float {
-    return (u < 0 || v < 0 || u >= W || v >= H) ? 0.0f : depth_of(frame.depth[static_cast<size_t>(v) * W + u]);
-  };
-  int32_t k = 0;
-  for (int v = 0; v < H; v += s) {
-    for (int u = 0; u < W; u += s) {
-      const float zc = depth_of(frame.depth[static_cast<size_t>(v) * W + u]);
-      if (zc <= 0.0f) continue;
-      out.point_at_pixel[static_cast<size_t>(v) * W + u] = k;
-      out.pixel_of_point[size_t(k)] = v * W + u;
-      const Eigen::Vector3f c(ray_x[size_t(u)] * zc, ray_y[size_t(v)] * zc, zc);
-      out.cloud.P.row(k) = c.transpose();
-      // Boundary: a missing or discontinuous neighbour at the sampling stride, or the image border.
-      bool boundary = (u < s || v < s || u + s >= W || v + s >= H);
-      float zn[4] = {z_at(u + s, v), z_at(u - s, v), z_at(u, v + s), z_at(u, v - s)};
-      for (float& n : zn) {
-        if (n <= 0.0f || std::abs(n - zc) > disc * zc) {
-          n = 0.0f;
-          boundary = true;
-        }
-      }
-      out.boundary[size_t(k)] = boundary ? 1 : 0;
-      if (params.estimate_normals) {
-        auto pt = [&](int uu, int vv, float zz) {
-          return Eigen::Vector3f(ray_x[size_t(uu)] * zz, ray_y[size_t(vv)] * zz, zz);
-        };
-        // Central differences where possible, one-sided otherwise.
-        Eigen::Vector3f dx = Eigen::Vector3f::Zero(), dy = Eigen::Vector3f::Zero();
-        if (zn[0] > 0 && zn[1] > 0) dx = pt(u + s, v, zn[0]) - pt(u - s, v, zn[1]);
-        else if (zn[0] > 0) dx = pt(u + s, v, zn[0]) - c;
-        else if (zn[1] > 0) dx = c - pt(u - s, v, zn[1]);
-        if (zn[2] > 0 && zn[3] > 0) dy = pt(u, v + s, zn[2]) - pt(u, v - s, zn[3]);
-        else if (zn[2] > 0) dy = pt(u, v + s, zn[2]) - c;
-        else if (zn[3] > 0) dy = c - pt(u, v - s, zn[3]);
-        Eigen::Vector3f n = dy.cross(dx);
-        const float len = n.norm();
-        n = len > 1e-12f ? Eigen::Vector3f(n / len) : Eigen::Vector3f(-c.normalized());  // no neighbours: face the camera
-        if (n.dot(c) > 0) n = -n;  // towards the camera
-        out.cloud.N.row(k) = n.transpose();
-      }
-      ++k;
+
+  const auto band = [&](int j0, int j1) {
+    if (params.estimate_normals) {
+      grid.project<true>(j0, j1, row_start[size_t(j0)], out);
+    } else {
+      grid.project<false>(j0, j1, row_start[size_t(j0)], out);
     }
+  };
+  int threads = params.threads;
+  if (threads <= 0) {
+    // Below ~100k samples a thread's start costs more than it saves.
+    const unsigned hw = std::thread::hardware_concurrency();
+    threads = (static_cast<int64_t>(grid.rows) * grid.cols >= 100000 && hw >= 2) ? 2 : 1;
   }
+  threads = std::clamp(threads, 1, std::max(1, grid.rows));
+  if (threads == 1) {
+    band(0, grid.rows);
+    return;
+  }
+  // Bands of equal point counts, not equal rows: a face fills the middle rows only.
+  std::vector<int> cut(static_cast<size_t>(threads) + 1, grid.rows);
+  cut[0] = 0;
+  for (int t = 1; t < threads; ++t) {
+    const int32_t target = static_cast<int32_t>(static_cast<int64_t>(count) * t / threads);
+    cut[size_t(t)] = static_cast<int>(std::lower_bound(row_start.begin(), row_start.end(), target) - row_start.begin());
+    cut[size_t(t)] = std::clamp(cut[size_t(t)], cut[size_t(t) - 1], grid.rows);
+  }
+  std::vector<std::thread> helpers;
+  helpers.reserve(static_cast<size_t>(threads) - 1);
+  for (int t = 1; t < threads; ++t) helpers.emplace_back(band, cut[size_t(t)], cut[size_t(t) + 1]);
+  band(cut[0], cut[1]);
+  for (std::thread& h : helpers) h.join();
 }
 
 Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntrinsics& intrinsics,
