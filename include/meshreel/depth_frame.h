@@ -42,9 +42,11 @@ struct BackProjectParams {
   // A neighbour whose depth differs by more than this fraction of the centre depth is a depth discontinuity:
   // it is not used for the normal, and the point is flagged as boundary.
   double discontinuity_fraction = 0.03;
-  // Threads the rows are split over: 1 this thread only, 0 automatic (2 for frames of 100k samples or more
-  // where the machine has two hardware threads). The result is the same for any count.
-  int threads = 0;
+  // Threads the rows are split over, the result the same for any count. 1: this thread only, which meets
+  // 2 ms per 640x480 frame with normals by itself (docs/benchmarks.md). N > 1: bands of rows on N threads,
+  // started per call: faster on an idle multi-core machine, slower on a loaded one. 0: one per hardware
+  // thread for frames of 100k samples or more.
+  int threads = 1;
 };
 
 // The points of a depth frame plus what the organized layout tells: which pixel each point came from, the

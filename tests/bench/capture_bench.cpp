@@ -19,8 +19,9 @@ using namespace meshreel;
 using namespace meshreel::capture;
 namespace fs = std::filesystem;
 
+// The times of `reps` runs of f, in ms, fastest first.
 template <class F>
-double median_ms(int reps, F&& f) {
+std::vector<double> sorted_times_ms(int reps, F&& f) {
   std::vector<double> t;
   for (int i = 0; i < reps; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -28,6 +29,12 @@ double median_ms(int reps, F&& f) {
     t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(t.begin(), t.end());
+  return t;
+}
+
+template <class F>
+double median_ms(int reps, F&& f) {
+  const std::vector<double> t = sorted_times_ms(reps, f);
   return t[t.size() / 2];
 }
 
@@ -35,13 +42,7 @@ double median_ms(int reps, F&& f) {
 // to what the code costs, the median to what a user sees.
 template <class F>
 std::string median_and_min_ms(int reps, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(t.begin(), t.end());
+  const std::vector<double> t = sorted_times_ms(reps, f);
   char text[64];
   std::snprintf(text, sizeof text, "%.2f ms (fastest %.2f)", t[t.size() / 2], t[0]);
   return text;

@@ -255,11 +255,11 @@ void back_project(const DepthFrame& frame, const BackProjectParams& params, Orga
     return;
   }
   // Pass 1 counts the samples of each row, so pass 2 knows where every row's points start and writes points,
-  // boundary flags and normals straight into their final arrays, one band of rows per thread. The inner loop
-  // is a handful of float operations per pixel on three rolling rows of depth: the <= 2 ms per 640x480 frame
-  // that live capture needs (docs/benchmarks.md). No scratch image: on this class of machine page faults on
-  // fresh megabytes cost more than the arithmetic, which is also why a capture loop should pass the same
-  // `out` every frame (its buffers are reused while the point count stays the same).
+  // boundary flags and normals straight into their final arrays (one band of rows per thread when asked for
+  // more than one). Pass 2 is a handful of vectorised float operations per pixel on three rolling rows of
+  // depth: the <= 2 ms per 640x480 frame that live capture needs (docs/benchmarks.md). No scratch image: on
+  // this class of machine page faults on fresh megabytes cost more than the arithmetic, which is also why a
+  // capture loop should pass the same `out` every frame.
   const SampleGrid grid(frame, params);
   std::vector<int32_t> row_start(static_cast<size_t>(grid.rows) + 1, 0);
   for (int j = 0; j < grid.rows; ++j) row_start[size_t(j) + 1] = row_start[size_t(j)] + grid.count_row(j);
@@ -288,8 +288,8 @@ void back_project(const DepthFrame& frame, const BackProjectParams& params, Orga
   int threads = params.threads;
   if (threads <= 0) {
     // Below ~100k samples a thread's start costs more than it saves.
-    const unsigned hw = std::thread::hardware_concurrency();
-    threads = (static_cast<int64_t>(grid.rows) * grid.cols >= 100000 && hw >= 2) ? 2 : 1;
+    const int hw = static_cast<int>(std::thread::hardware_concurrency());
+    threads = static_cast<int64_t>(grid.rows) * grid.cols >= 100000 ? std::max(1, hw) : 1;
   }
   threads = std::clamp(threads, 1, std::max(1, grid.rows));
   if (threads == 1) {

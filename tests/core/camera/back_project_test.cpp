@@ -114,7 +114,7 @@ TEST(BackProject, FastPathEqualsReferenceOnRealFrames) {
         p.max_depth_mm = 2500;
         const OrganizedPointCloud ref = reference_back_project(*f, p);
         const std::string what = path + " stride " + std::to_string(stride) + (normals ? " normals" : " no normals");
-        for (int threads : {1, 2, 3}) {
+        for (int threads : {1, 2, 3, 0}) {
           p.threads = threads;
           expect_same(back_project(*f, p), ref, what + ", " + std::to_string(threads) + " threads");
         }
