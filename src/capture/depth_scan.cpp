@@ -43,11 +43,17 @@ Expected<Mesh> poisson_mesh(const PointCloud& cloud, int depth) {
 
 Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
                                 const GridMeshParams& grid, int poisson_depth) {
+  OrganizedPointCloud pc;
+  return mesh_depth_frame(frame, mesh, min_depth_mm, max_depth_mm, grid, poisson_depth, pc);
+}
+
+Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
+                                const GridMeshParams& grid, int poisson_depth, OrganizedPointCloud& pc) {
   BackProjectParams bp;
   if (min_depth_mm > 0) bp.min_depth_mm = min_depth_mm;
   if (max_depth_mm > 0) bp.max_depth_mm = max_depth_mm;
   bp.stride_px = grid.stride_px;
-  const OrganizedPointCloud pc = back_project(frame, bp);
+  back_project(frame, bp, pc);
   switch (mesh) {
     case ScanMesh::None:
       return to_point_mesh(pc.cloud);
@@ -113,11 +119,12 @@ Expected<ConvertFramesResult> convert_frames(DepthSource& source, const std::str
   ConvertFramesResult r;
   const auto t0 = std::chrono::steady_clock::now();
   const int64_t total = source.info().frame_count.value_or(params.max_frames);
+  OrganizedPointCloud scratch;  // one back-projection buffer for every frame
   while (params.max_frames <= 0 || r.frames < params.max_frames) {
     auto f = source.next_frame(params.frame_timeout_ms);
     if (!f) return f.error();
     if (!f->has_value()) break;
-    auto m = mesh_depth_frame(**f, params.mesh, params.min_depth_mm, params.max_depth_mm);
+    auto m = mesh_depth_frame(**f, params.mesh, params.min_depth_mm, params.max_depth_mm, {}, 8, scratch);
     if (!m) return m.error();
     char name[64];
     std::snprintf(name, sizeof(name), "frame_%05lld.%s", static_cast<long long>(r.frames), params.format.c_str());

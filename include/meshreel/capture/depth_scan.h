@@ -44,6 +44,9 @@ Expected<StaticScanResult> static_scan(DepthSource& source, const StaticScanPara
 // Points, grid or Poisson mesh of one (possibly combined) frame.
 Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
                                 const GridMeshParams& grid = {}, int poisson_depth = 8);
+// The same, back-projecting into `scratch`, whose buffers a per-frame loop reuses from frame to frame.
+Expected<Mesh> mesh_depth_frame(const DepthFrame& frame, ScanMesh mesh, double min_depth_mm, double max_depth_mm,
+                                const GridMeshParams& grid, int poisson_depth, OrganizedPointCloud& scratch);
 
 // Screened Poisson surface of one scan's oriented points (meshreel_reconstruct, Open3D), trimmed at 20% lowest
 // sample density so the surface ends at the scan's rim.
