@@ -139,6 +139,11 @@ int App::run() {
   log_.info("MeshReel Studio on " + renderer_->gl_description());
 
   for (const std::string& path : options_.open) open_file(jobs_, path);
+  if (options_.capture_frames > 0) {
+    capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = options_.capture_frames;
+  }
+  if (!options_.capture_record_to.empty()) capture_.record_path = options_.capture_record_to;
+  capture_.pending_actions.assign(options_.capture_actions.begin(), options_.capture_actions.end());
   if (!options_.capture_source.empty()) {
     PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
     capture_.open_spec(ctx, options_.capture_source);
@@ -156,7 +161,20 @@ int App::run() {
     PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
     capture_.close(ctx);  // stops the reader thread and frees its texture while GL is still there
   }
+  if (options_.list_assets) print_assets();
   return 0;
+}
+
+void App::print_assets() const {
+  for (const Asset& a : workspace_.assets()) {
+    const AssetStats st = asset_stats(a);
+    const Eigen::Vector3f lo = st.box.min, hi = st.box.max;
+    std::printf("asset: %s | %s | %lld points | %lld faces | %lld frames | normals %s | box mm %.1f %.1f %.1f .. %.1f %.1f %.1f\n",
+                a.name.c_str(), asset_kind_name(a.kind()), static_cast<long long>(st.vertices),
+                static_cast<long long>(st.faces), static_cast<long long>(st.frames), st.has_normals ? "yes" : "no",
+                lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+  }
+  std::fflush(stdout);
 }
 
 void App::apply_job_reports() {

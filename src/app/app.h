@@ -46,6 +46,7 @@ class App {
   void update_playback(double dt_s);
   void render_scene(int framebuffer_w, int framebuffer_h, float scale_x, float scale_y);
   bool automation_done();
+  void print_assets() const;  // --list-assets: one line per asset on stdout
 
   Options options_;
   GLFWwindow* window_ = nullptr;

@@ -29,6 +29,14 @@ std::string usage_text() {
          "  --capture-source SPEC\n"
          "                     open a depth source in the Capture tab at start: device[:URI], oni:FILE,\n"
          "                     images:DIR or virtual:SPEC (with --frames: counted from its first frame)\n"
+         "  --capture-action NAME\n"
+         "                     press a Capture tab button: scan, record or generate; repeatable, in order,\n"
+         "                     each once the one before has finished (with --frames: counted after them)\n"
+         "  --capture-frames N frames for those actions: scan combines N, record records N, generate\n"
+         "                     converts at most N (default: the tab's fields)\n"
+         "  --capture-record-to FILE\n"
+         "                     the .oni that record writes and generate reads (default: the tab's field)\n"
+         "  --list-assets      print the asset store (name, kind, points, faces) on stdout at exit\n"
          "  --size WxH         window size in pixels (default 1280x800)\n"
          "  --help             show this text\n"
          "\n"
@@ -63,6 +71,19 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       }
     } else if (arg == "--capture-source") {
       if (!value(o.capture_source)) return std::string("--capture-source needs a SPEC");
+    } else if (arg == "--capture-action") {
+      if (!value(v) || (v != "scan" && v != "record" && v != "generate")) {
+        return std::string("--capture-action needs scan, record or generate");
+      }
+      o.capture_actions.push_back(v);
+    } else if (arg == "--capture-frames") {
+      if (!value(v) || !parse_int(v, o.capture_frames) || o.capture_frames < 1) {
+        return std::string("--capture-frames needs a count >= 1");
+      }
+    } else if (arg == "--capture-record-to") {
+      if (!value(o.capture_record_to)) return std::string("--capture-record-to needs a FILE");
+    } else if (arg == "--list-assets") {
+      o.list_assets = true;
     } else if (arg == "--size") {
       const size_t x = value(v) ? v.find('x') : std::string::npos;
       if (x == std::string::npos || !parse_int(std::string_view(v).substr(0, x), o.width) ||

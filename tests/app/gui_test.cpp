@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <stb_image.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <set>
 #include <string>
 
+#include "meshreel/capture/depth_source.h"
 #include "meshreel/compressed_animation.h"
 #include "meshreel/legacy_3ba.h"
 #include "meshreel/pca_codec.h"
@@ -343,4 +345,122 @@ TEST(StudioGui, CaptureSourceShowsTheLiveDepthView) {
   std::printf("capture tab differs in %.1f%% of its column and %.1f%% of the view\n", 100 * image, 100 * cloud);
   EXPECT_GT(image, 0.15);
   EXPECT_GT(cloud, 0.02);
+}
+
+// ---- Capture tab actions (--capture-action) ---------------------------------------------------------------
+
+namespace {
+
+// One `--list-assets` line: "asset: NAME | KIND | N points | F faces | K frames | normals yes|no | box mm ...".
+struct ListedAsset {
+  std::string name, kind;
+  long long points = -1, faces = -1;
+  bool normals = false;
+  float box[6] = {0, 0, 0, 0, 0, 0};  // min xyz, max xyz
+};
+
+std::vector<ListedAsset> listed_assets(const std::string& output) {
+  std::vector<ListedAsset> out;
+  size_t at = 0;
+  while ((at = output.find("asset: ", at)) != std::string::npos) {
+    const size_t end = output.find('\n', at);
+    const std::string line = output.substr(at + 7, end - at - 7);
+    at = end;
+    ListedAsset a;
+    const size_t bar = line.find(" | ");
+    if (bar == std::string::npos) continue;
+    a.name = line.substr(0, bar);
+    char kind[64] = {0}, normals[8] = {0};
+    long long frames = 0;
+    if (std::sscanf(line.c_str() + bar + 3, "%63[^|]| %lld points | %lld faces | %lld frames | normals %7s | box mm %f %f %f .. %f %f %f",
+                    kind, &a.points, &a.faces, &frames, normals, &a.box[0], &a.box[1], &a.box[2], &a.box[3], &a.box[4],
+                    &a.box[5]) != 11) {
+      continue;
+    }
+    a.kind = kind;
+    while (!a.kind.empty() && a.kind.back() == ' ') a.kind.pop_back();
+    a.normals = std::string(normals) == "yes";
+    out.push_back(a);
+  }
+  return out;
+}
+
+const std::string kBundledOni = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_expressions.oni";
+const std::string kBundledSensor = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_sensor.vsensor";
+
+}  // namespace
+
+TEST(StudioGui, CaptureScanOfTheBundledRecordingLandsInTheAssetStore) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  if (!fs::exists(kBundledOni)) GTEST_SKIP() << "bundled recording absent: " << kBundledOni;
+  const RunResult r = run_studio("--tab Capture --capture-source 'oni:" + kBundledOni +
+                                 "' --capture-action scan --capture-frames 10 --list-assets --frames 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("points from 10 frames"), std::string::npos) << r.output;
+  const ListedAsset* scan = nullptr;
+  const std::vector<ListedAsset> assets = listed_assets(r.output);
+  for (const ListedAsset& a : assets) {
+    if (a.name.rfind("scan of oni:", 0) == 0) scan = &a;
+  }
+  ASSERT_NE(scan, nullptr) << r.output;
+  EXPECT_EQ(scan->kind, "point cloud") << r.output;
+  // 320 x 240 frames of a head 650 mm away in front of a wall 250 mm behind it, cut at 300..1500 mm: most
+  // pixels, never more than the image holds.
+  EXPECT_GT(scan->points, 30000) << r.output;
+  EXPECT_LE(scan->points, 320 * 240) << r.output;
+  EXPECT_TRUE(scan->normals) << r.output;
+  // The view frame (docs/capture.md): the subject in front of the camera at negative z (the camera frame has
+  // it at +538..+902 mm: nose to wall).
+  EXPECT_LT(scan->box[5], -400.0f) << "nearest point: " << scan->box[5];
+  EXPECT_GT(scan->box[2], -1000.0f) << "farthest point: " << scan->box[2];
+}
+
+TEST(StudioGui, CaptureRecordWritesAnOniAndGenerateMakesPerFrameMeshes) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  if (!fs::exists(kBundledSensor)) GTEST_SKIP() << "bundled sensor spec absent: " << kBundledSensor;
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "capture_record";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string oni = (dir / "take.oni").string();
+  const int frames = 6;
+  const RunResult r = run_studio("--tab Capture --capture-source 'virtual:" + kBundledSensor +
+                                 "' --capture-action record --capture-action generate --capture-frames " +
+                                 std::to_string(frames) + " --capture-record-to '" + oni + "' --list-assets --frames 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("error"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::exists(oni)) << r.output;
+
+  // The file plays back through OpenNI2 with about the frames asked for (the recorder is asynchronous and may
+  // keep one fewer or one more, docs/capture.md), every one 320 x 240 with the face in it.
+  auto src = meshreel::capture::open_oni_file(oni);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  int in_file = 0;
+  while (true) {
+    auto f = (*src)->next_frame(2000);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    if (!f->has_value()) break;
+    EXPECT_EQ((*f)->width(), 320);
+    EXPECT_EQ((*f)->height(), 240);
+    EXPECT_GT(std::count_if((*f)->depth.begin(), (*f)->depth.end(), [](uint16_t d) { return d > 0; }), 20000);
+    ++in_file;
+  }
+  (*src)->close();
+  EXPECT_GE(in_file, frames - 1);
+  EXPECT_LE(in_file, frames + 1);
+  EXPECT_NE(r.output.find("Record: " + std::to_string(in_file) + " frames to " + oni), std::string::npos) << r.output;
+
+  // Generate meshes read that file back: one point cloud per frame (at most --capture-frames), each a face.
+  int generated = 0;
+  for (const ListedAsset& a : listed_assets(r.output)) {
+    if (a.name.rfind("take frame ", 0) != 0) continue;
+    ++generated;
+    EXPECT_EQ(a.kind, "point cloud") << a.name;
+    EXPECT_GT(a.points, 20000) << a.name;
+    EXPECT_TRUE(a.normals) << a.name;
+    EXPECT_LT(a.box[5], -400.0f) << a.name << ": the view frame puts the subject at negative z";
+  }
+  EXPECT_EQ(generated, std::min(in_file, frames)) << r.output;
+  EXPECT_NE(r.output.find("Generate meshes: " + std::to_string(generated) + " frame meshes"), std::string::npos)
+      << r.output;
 }

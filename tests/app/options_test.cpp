@@ -38,6 +38,20 @@ TEST(Options, CaptureSource) {
   EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--capture-source"})));
 }
 
+TEST(Options, CaptureActions) {
+  auto r = parse({"--capture-action", "record", "--capture-action", "generate", "--capture-frames", "8",
+                  "--capture-record-to", "/tmp/r.oni", "--list-assets"});
+  ASSERT_TRUE(std::holds_alternative<Options>(r));
+  const Options& o = std::get<Options>(r);
+  EXPECT_EQ(o.capture_actions, (std::vector<std::string>{"record", "generate"}));
+  EXPECT_EQ(o.capture_frames, 8);
+  EXPECT_EQ(o.capture_record_to, "/tmp/r.oni");
+  EXPECT_TRUE(o.list_assets);
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--capture-action", "dance"})));
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--capture-frames", "0"})));
+  EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--capture-record-to"})));
+}
+
 TEST(Options, UsageErrorsAreMessages) {
   EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--frames", "zero"})));
   EXPECT_TRUE(std::holds_alternative<std::string>(parse({"--open"})));

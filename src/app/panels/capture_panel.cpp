@@ -182,14 +182,45 @@ class LiveFrames : public capture::DepthSource {
   uint64_t seen_ = 0;
 };
 
-// A mesh without faces is a point cloud in the store (the Register tab takes either as a target).
+void to_view_frame(Mesh& mesh);
+
+// A captured mesh as it enters the store: in the view frame, and a point cloud when it has no faces (the
+// Register tab takes either as a target).
 AssetData mesh_or_cloud(Mesh mesh) {
+  to_view_frame(mesh);
   if (mesh.F.rows() > 0) return std::make_shared<const Mesh>(std::move(mesh));
   auto cloud = std::make_shared<PointCloud>();
   cloud->P = std::move(mesh.V);
   if (mesh.N.rows() == cloud->P.rows()) cloud->N = std::move(mesh.N);
   if (mesh.C.rows() == cloud->P.rows()) cloud->C = std::move(mesh.C);
   return std::shared_ptr<const PointCloud>(std::move(cloud));
+}
+
+// The Capture tab's one display convention: depth data comes in the camera frame (x right, y down, z away
+// from the camera), and enters the asset store turned 180 degrees about x, to (x, -y, -z): y up and the
+// subject facing +z, the way imported models are, so a scan sits beside its model seen from the front
+// instead of from behind. A rotation, so grid-mesh windings and normals stay consistent (docs/capture.md).
+void to_view_frame(const MatrixX3f& camera, MatrixX3f& view) {
+  view.conservativeResize(camera.rows(), 3);  // same-size reuse keeps the buffer (see back_project)
+  view.col(0) = camera.col(0);
+  view.col(1) = -camera.col(1);
+  view.col(2) = -camera.col(2);
+}
+void to_view_frame(Mesh& mesh) {
+  to_view_frame(mesh.V, mesh.V);
+  if (mesh.N.rows() > 0) to_view_frame(mesh.N, mesh.N);
+}
+
+// An image folder has no intrinsics of its own: it takes the tab's fx, fy, cx, cy and depth scale.
+void set_image_intrinsics(const float (&fx_fy_cx_cy)[4], float units_per_metre, capture::SourceSpec& spec) {
+  if (spec.kind != capture::SourceKind::Images) return;
+  CameraIntrinsics k;
+  k.fx = fx_fy_cx_cy[0];
+  k.fy = fx_fy_cx_cy[1];
+  k.cx = fx_fy_cx_cy[2];
+  k.cy = fx_fy_cx_cy[3];
+  spec.intrinsics = k;
+  spec.depth_units_per_metre = units_per_metre;
 }
 
 std::string repo_data(const std::string& name) {
@@ -242,7 +273,7 @@ CapturePanel::CapturePanel()
 CapturePanel::~CapturePanel() = default;
 
 bool CapturePanel::opening() const {
-  return live && !live->failed() && seen_frame == 0;
+  return (live && !live->failed() && seen_frame == 0) || !pending_actions.empty();
 }
 
 void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
@@ -252,15 +283,7 @@ void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
     ctx.log.error("capture: " + spec.error().message);
     return;
   }
-  if (spec->kind == capture::SourceKind::Images && !spec->intrinsics) {
-    CameraIntrinsics k;
-    k.fx = intrinsics[0];
-    k.fy = intrinsics[1];
-    k.cx = intrinsics[2];
-    k.cy = intrinsics[3];
-    spec->intrinsics = k;
-    spec->depth_units_per_metre = units_per_metre;
-  }
+  if (!spec->intrinsics) set_image_intrinsics(intrinsics, units_per_metre, *spec);
   // The picker follows what was opened (--capture-source too).
   switch (spec->kind) {
     case capture::SourceKind::Device: source_kind = 0; break;
@@ -334,7 +357,20 @@ void CapturePanel::update(PanelContext& ctx) {
       if (min_depth_mm > 0) bp.min_depth_mm = min_depth_mm;
       if (max_depth_mm > min_depth_mm) bp.max_depth_mm = max_depth_mm;
       back_project(frame, bp, organized);
-      auto cloud = std::make_shared<const PointCloud>(organized.cloud);
+      std::shared_ptr<PointCloud>* slot = nullptr;
+      for (auto& c : live_clouds) {
+        if (!c || c.use_count() == 1) slot = &c;  // held by no one else: the store shows the other one
+      }
+      if (!slot) {  // both still held (a job took one): let that one go, start a new buffer
+        slot = &live_clouds[0];
+        *slot = std::make_shared<PointCloud>();
+      } else if (!*slot) {
+        *slot = std::make_shared<PointCloud>();
+      }
+      PointCloud& shown = **slot;
+      to_view_frame(organized.cloud.P, shown.P);
+      to_view_frame(organized.cloud.N, shown.N);
+      std::shared_ptr<const PointCloud> cloud = *slot;
       if (live_asset && ctx.workspace.find(*live_asset)) {
         ctx.workspace.set_data(*live_asset, cloud);
       } else {
@@ -347,6 +383,135 @@ void CapturePanel::update(PanelContext& ctx) {
     }
   }
 
+  // Automation: the next button once no capture job runs; a scan also waits for the source's first frame.
+  if (!pending_actions.empty() && !job_active(ctx, scan_job) && !job_active(ctx, record_job) &&
+      !job_active(ctx, generate_job)) {
+    const std::string action = pending_actions.front();
+    if (action == "scan" && (!live || live->failed())) {
+      ctx.log.error("capture: --capture-action scan needs an open source (--capture-source)");
+      pending_actions.pop_front();
+    } else if (action != "scan" || seen_frame > 0) {
+      pending_actions.pop_front();
+      ctx.log.info("capture: automated " + action);
+      if (action == "scan") start_scan(ctx);
+      if (action == "record") start_record(ctx);
+      if (action == "generate") start_generate(ctx);
+    }
+  }
+}
+
+void CapturePanel::start_scan(PanelContext& ctx) {
+  if (!live) {
+    ctx.log.error("capture: scan needs an open source");
+    return;
+  }
+  capture::StaticScanParams p;
+  p.frames = scan_frames;
+  p.min_depth_mm = min_depth_mm;
+  p.max_depth_mm = max_depth_mm;
+  p.mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
+  p.fusion.method = combine_method == 0 ? DepthFusionMethod::Median : DepthFusionMethod::MeanNearMedian;
+  p.fusion.min_valid_samples = min_samples;
+  std::shared_ptr<LiveCapture> source = live;
+  const std::string name = "scan of " + source_text;
+  scan_job = ctx.jobs.submit("Static scan", [source, p, name](const ProgressFn& progress) -> JobOutput {
+    LiveFrames frames(source);
+    auto r = capture::static_scan(frames, p, progress);
+    if (!r) return {nullptr, r.error(), ""};
+    char summary[128];
+    std::snprintf(summary, sizeof summary, "%lld points from %d frames", static_cast<long long>(r->points),
+                  r->frames_read);
+    auto data = std::make_shared<AssetData>(mesh_or_cloud(std::move(r->mesh)));
+    return {[data, name](Workspace& ws) {
+              Asset a;
+              a.name = name;
+              a.data = *data;
+              ws.select(ws.add(std::move(a)));
+            },
+            std::nullopt, summary};
+  });
+}
+
+void CapturePanel::start_record(PanelContext& ctx) {
+  // record_oni opens the device itself: devices and the virtual sensor only.
+  std::string uri;
+  bool ok = true;
+  if (source_kind == 0 && !device_uris.empty()) {
+    uri = device_uris[static_cast<size_t>(std::clamp(device_index, 0, static_cast<int>(device_uris.size()) - 1))];
+  } else if (source_kind == 3) {
+    auto prepared = capture::prepare_virtual_sensor(virtual_spec, std::nullopt, std::nullopt);
+    if (!prepared) {
+      ctx.log.error("capture: " + prepared.error().message);
+      ok = false;
+    }
+    uri = capture::kVirtualSensorUri;
+  } else {
+    ctx.log.error("capture: recording needs a device or the virtual sensor (a file is already a recording)");
+    ok = false;
+  }
+  if (ok) {
+    close(ctx);  // the device is opened once, by the recorder
+    record_stop = std::make_shared<std::atomic<bool>>(false);
+    capture::RecordParams rp;
+    rp.frames = record_frames;
+    auto stop = record_stop;
+    const std::string out = record_path;
+    record_job = ctx.jobs.submit("Record", [uri, out, rp, stop](const ProgressFn&) mutable -> JobOutput {
+      rp.stop = stop.get();
+      auto r = capture::record_oni(uri, out, rp);
+      if (!r) return {nullptr, r.error(), ""};
+      return {[](Workspace&) {}, std::nullopt,
+              std::to_string(r->frames_in_file) + " frames to " + out + " at " + std::to_string(int(r->fps)) + " fps"};
+    });
+  }
+}
+
+void CapturePanel::start_generate(PanelContext& ctx) {
+  // From the recording just made, or the open .oni / image folder.
+  std::string text = source_kind == 1 ? "oni:" + oni_path : source_kind == 2 ? "images:" + image_dir : "oni:" + record_path;
+  auto spec = capture::parse_source_spec(text);
+  if (!spec) {
+    ctx.log.error("capture: " + spec.error().message);
+  } else {
+    set_image_intrinsics(intrinsics, units_per_metre, *spec);
+    const capture::ScanMesh mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
+    const double lo = min_depth_mm, hi = max_depth_mm;
+    const int max_frames = generate_max_frames;
+    const std::string stem = fs::path(spec->location).stem().string();
+    generate_job = ctx.jobs.submit("Generate meshes", [spec = *spec, mesh, lo, hi, max_frames, stem](
+                                                           const ProgressFn& progress) -> JobOutput {
+      auto src = capture::open_depth_source(spec);
+      if (!src) return {nullptr, src.error(), ""};
+      const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
+      auto meshes = std::make_shared<std::vector<AssetData>>();
+      OrganizedPointCloud scratch;  // one back-projection buffer for every frame
+      while (max_frames == 0 || static_cast<int>(meshes->size()) < max_frames) {
+        auto f = (*src)->next_frame(2000);
+        if (!f) return {nullptr, f.error(), ""};
+        if (!f.value()) break;
+        auto m = capture::mesh_depth_frame(*f.value(), mesh, lo, hi, {}, 8, scratch);
+        if (!m) return {nullptr, m.error(), ""};
+        meshes->push_back(mesh_or_cloud(std::move(m.value())));
+        const double denom = max_frames > 0 ? (total > 0 ? std::min<double>(total, max_frames) : max_frames) : total;
+        if (!report(progress, denom > 0 ? static_cast<double>(meshes->size()) / denom : 0.5,
+                    "frame " + std::to_string(meshes->size()))) {
+          return {nullptr, Error{"cancelled"}, ""};
+        }
+      }
+      (*src)->close();
+      const size_t n = meshes->size();
+      return {[meshes, stem](Workspace& ws) {
+                for (size_t i = 0; i < meshes->size(); ++i) {
+                  Asset a;
+                  a.name = stem + " frame " + std::to_string(i);
+                  a.data = (*meshes)[i];
+                  a.visible = false;  // one at a time: show the ones wanted in the asset list
+                  ws.add(std::move(a));
+                }
+              },
+              std::nullopt, std::to_string(n) + " frame meshes"};
+    });
+  }
 }
 
 void CapturePanel::Draw(PanelContext& ctx) {
@@ -453,33 +618,7 @@ void CapturePanel::Draw(PanelContext& ctx) {
     } else {
       scan_job.reset();
       ImGui::BeginDisabled(!have_frames);
-      if (ImGui::Button("Scan")) {
-        capture::StaticScanParams p;
-        p.frames = scan_frames;
-        p.min_depth_mm = min_depth_mm;
-        p.max_depth_mm = max_depth_mm;
-        p.mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
-        p.fusion.method = combine_method == 0 ? DepthFusionMethod::Median : DepthFusionMethod::MeanNearMedian;
-        p.fusion.min_valid_samples = min_samples;
-        std::shared_ptr<LiveCapture> source = live;
-        const std::string name = "scan of " + source_text;
-        scan_job = ctx.jobs.submit("Static scan", [source, p, name](const ProgressFn& progress) -> JobOutput {
-          LiveFrames frames(source);
-          auto r = capture::static_scan(frames, p, progress);
-          if (!r) return {nullptr, r.error(), ""};
-          char summary[128];
-          std::snprintf(summary, sizeof summary, "%lld points from %d frames", static_cast<long long>(r->points),
-                        r->frames_read);
-          auto data = std::make_shared<AssetData>(mesh_or_cloud(std::move(r->mesh)));
-          return {[data, name](Workspace& ws) {
-                    Asset a;
-                    a.name = name;
-                    a.data = *data;
-                    ws.select(ws.add(std::move(a)));
-                  },
-                  std::nullopt, summary};
-        });
-      }
+      if (ImGui::Button("Scan")) start_scan(ctx);
       ImGui::EndDisabled();
       if (!have_frames) {
         ImGui::SameLine();
@@ -499,39 +638,7 @@ void CapturePanel::Draw(PanelContext& ctx) {
       ImGui::TextDisabled("recording...");
     } else {
       record_job.reset();
-      if (ImGui::Button("Record")) {
-        // record_oni opens the device itself: devices and the virtual sensor only.
-        std::string uri;
-        bool ok = true;
-        if (source_kind == 0 && !device_uris.empty()) {
-          uri = device_uris[static_cast<size_t>(std::clamp(device_index, 0, static_cast<int>(device_uris.size()) - 1))];
-        } else if (source_kind == 3) {
-          auto prepared = capture::prepare_virtual_sensor(virtual_spec, std::nullopt, std::nullopt);
-          if (!prepared) {
-            ctx.log.error("capture: " + prepared.error().message);
-            ok = false;
-          }
-          uri = capture::kVirtualSensorUri;
-        } else {
-          ctx.log.error("capture: recording needs a device or the virtual sensor (a file is already a recording)");
-          ok = false;
-        }
-        if (ok) {
-          close(ctx);  // the device is opened once, by the recorder
-          record_stop = std::make_shared<std::atomic<bool>>(false);
-          capture::RecordParams rp;
-          rp.frames = record_frames;
-          auto stop = record_stop;
-          const std::string out = record_path;
-          record_job = ctx.jobs.submit("Record", [uri, out, rp, stop](const ProgressFn&) mutable -> JobOutput {
-            rp.stop = stop.get();
-            auto r = capture::record_oni(uri, out, rp);
-            if (!r) return {nullptr, r.error(), ""};
-            return {[](Workspace&) {}, std::nullopt,
-                    std::to_string(r->frames_in_file) + " frames to " + out + " at " + std::to_string(int(r->fps)) + " fps"};
-          });
-        }
-      }
+      if (ImGui::Button("Record")) start_record(ctx);
     }
     ImGui::InputInt("max frames", &generate_max_frames);
     generate_max_frames = std::max(generate_max_frames, 0);
@@ -539,60 +646,7 @@ void CapturePanel::Draw(PanelContext& ctx) {
       draw_progress(ctx, generate_job);
     } else {
       generate_job.reset();
-      if (ImGui::Button("Generate meshes")) {
-        // From the recording just made, or the open .oni / image folder.
-        std::string text = source_kind == 1 ? "oni:" + oni_path : source_kind == 2 ? "images:" + image_dir : "oni:" + record_path;
-        auto spec = capture::parse_source_spec(text);
-        if (!spec) {
-          ctx.log.error("capture: " + spec.error().message);
-        } else {
-          if (spec->kind == capture::SourceKind::Images) {
-            CameraIntrinsics k;
-            k.fx = intrinsics[0];
-            k.fy = intrinsics[1];
-            k.cx = intrinsics[2];
-            k.cy = intrinsics[3];
-            spec->intrinsics = k;
-            spec->depth_units_per_metre = units_per_metre;
-          }
-          const capture::ScanMesh mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
-          const double lo = min_depth_mm, hi = max_depth_mm;
-          const int max_frames = generate_max_frames;
-          const std::string stem = fs::path(spec->location).stem().string();
-          generate_job = ctx.jobs.submit("Generate meshes", [spec = *spec, mesh, lo, hi, max_frames, stem](
-                                                                 const ProgressFn& progress) -> JobOutput {
-            auto src = capture::open_depth_source(spec);
-            if (!src) return {nullptr, src.error(), ""};
-            const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
-            auto meshes = std::make_shared<std::vector<AssetData>>();
-            while (max_frames == 0 || static_cast<int>(meshes->size()) < max_frames) {
-              auto f = (*src)->next_frame(2000);
-              if (!f) return {nullptr, f.error(), ""};
-              if (!f.value()) break;
-              auto m = capture::mesh_depth_frame(*f.value(), mesh, lo, hi);
-              if (!m) return {nullptr, m.error(), ""};
-              meshes->push_back(mesh_or_cloud(std::move(m.value())));
-              const double denom = max_frames > 0 ? (total > 0 ? std::min<double>(total, max_frames) : max_frames) : total;
-              if (!report(progress, denom > 0 ? static_cast<double>(meshes->size()) / denom : 0.5,
-                          "frame " + std::to_string(meshes->size()))) {
-                return {nullptr, Error{"cancelled"}, ""};
-              }
-            }
-            (*src)->close();
-            const size_t n = meshes->size();
-            return {[meshes, stem](Workspace& ws) {
-                      for (size_t i = 0; i < meshes->size(); ++i) {
-                        Asset a;
-                        a.name = stem + " frame " + std::to_string(i);
-                        a.data = (*meshes)[i];
-                        a.visible = false;  // one at a time: show the ones wanted in the asset list
-                        ws.add(std::move(a));
-                      }
-                    },
-                    std::nullopt, std::to_string(n) + " frame meshes"};
-          });
-        }
-      }
+      if (ImGui::Button("Generate meshes")) start_generate(ctx);
     }
   }
 

@@ -3,8 +3,10 @@
 // jobs; none of them owns geometry.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -99,6 +101,9 @@ struct CapturePanel {
   uint64_t seen_frame = 0;
   std::optional<uint64_t> live_asset;
   std::shared_ptr<void> cloud_scratch;  // the reused OrganizedPointCloud
+  // The live cloud as shown (view frame), double-buffered: a frame is written into one that neither the store
+  // nor a job still holds, so its buffers are reused instead of freshly faulted in every frame.
+  std::array<std::shared_ptr<PointCloud>, 2> live_clouds;
   std::unique_ptr<render::Texture2D> depth_texture;
   float shown_min_mm = 0, shown_max_mm = 0;
   // Static scan.
@@ -110,9 +115,16 @@ struct CapturePanel {
   std::string record_path = "/tmp/meshreel_capture.oni";
   std::shared_ptr<std::atomic<bool>> record_stop;
   int generate_max_frames = 30;
+  // Automation (--capture-action): buttons still to press, in order, each once the one before has finished.
+  std::deque<std::string> pending_actions;
   void open_spec(PanelContext& ctx, const std::string& spec);
+  // What the Scan, Record and Generate meshes buttons do.
+  void start_scan(PanelContext& ctx);
+  void start_record(PanelContext& ctx);
+  void start_generate(PanelContext& ctx);
   void close(PanelContext& ctx);
-  // True while a source is opening (no frame and no error yet): automated screenshots wait for it.
+  // True while a source is opening (no frame and no error yet) or an automated action is still to start:
+  // automated runs wait for it.
   bool opening() const;
   // Every frame, whichever tab shows: takes the reader's newest frame (depth image, live cloud asset) and
   // its messages.
