@@ -53,6 +53,11 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       out = argv[++i];
       return true;
     };
+    // The next argument as a whole number >= min.
+    auto number = [&](int& out, int min) -> bool {
+      std::string text;
+      return value(text) && parse_int(text, out) && out >= min;
+    };
     std::string v;
     if (arg == "--help" || arg == "-h") {
       o.help = true;
@@ -64,11 +69,9 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
     } else if (arg == "--screenshot") {
       if (!value(o.screenshot)) return std::string("--screenshot needs a PNG path");
     } else if (arg == "--frames") {
-      if (!value(v) || !parse_int(v, o.frames) || o.frames < 1) return std::string("--frames needs a count >= 1");
+      if (!number(o.frames, 1)) return std::string("--frames needs a count >= 1");
     } else if (arg == "--play-frame") {
-      if (!value(v) || !parse_int(v, o.play_frame) || o.play_frame < 0) {
-        return std::string("--play-frame needs a frame number >= 0");
-      }
+      if (!number(o.play_frame, 0)) return std::string("--play-frame needs a frame number >= 0");
     } else if (arg == "--capture-source") {
       if (!value(o.capture_source)) return std::string("--capture-source needs a SPEC");
     } else if (arg == "--capture-action") {
@@ -77,9 +80,7 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       }
       o.capture_actions.push_back(v);
     } else if (arg == "--capture-frames") {
-      if (!value(v) || !parse_int(v, o.capture_frames) || o.capture_frames < 1) {
-        return std::string("--capture-frames needs a count >= 1");
-      }
+      if (!number(o.capture_frames, 1)) return std::string("--capture-frames needs a count >= 1");
     } else if (arg == "--capture-record-to") {
       if (!value(o.capture_record_to)) return std::string("--capture-record-to needs a FILE");
     } else if (arg == "--list-assets") {
