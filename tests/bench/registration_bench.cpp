@@ -271,6 +271,16 @@ int face(const std::string& data, int frames) {
     if (const char* e = std::getenv("DG_REV")) gp.w_reverse = std::atof(e);
     const std::clock_t c_graph = std::clock();
     DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
+    if (const char* e = std::getenv("DG_FINE")) {
+      // Experiment: a finer second graph starting from the first one's result.
+      Mesh m2 = moved;
+      m2.V = gr.V;
+      DeformationGraphParams g2 = gp;
+      g2.node_spacing_mm = std::atof(e);
+      if (const char* r = std::getenv("DG_FINE_RIGID")) g2.w_rigid_start = std::atof(r);
+      if (const char* r = std::getenv("DG_FINE_SMOOTH")) g2.w_smooth_start = std::atof(r);
+      gr = deformation_graph_register(*target, m2, g2);
+    }
     if (std::getenv("DG_ORACLE")) {
       // Capacity check: the same graph onto a noise-free target, the true visible vertices (a perfect scan).
       Mesh tm;
