@@ -61,6 +61,12 @@ class KdTree {
   // either of them.
   Neighbor nearest(const Eigen::Vector3f& query) const;
 
+  // The same answer restricted to distance <= max_distance_mm (inclusive); {-1, inf} when no point is that
+  // close. `hint` (a row, or -1) is a point believed to be close, such as an ICP pair's target from the last
+  // iteration: its distance bounds the search from the start, which is what makes repeated queries from
+  // slowly moving points cheap. Both only prune; the answer does not depend on them (ties aside).
+  Neighbor nearest_within(const Eigen::Vector3f& query, float max_distance_mm, int32_t hint = -1) const;
+
   // The min(k, N) nearest points, nearest first; returns that count and resizes both outputs to it.
   // k <= 0 gives 0.
   int knn(const Eigen::Vector3f& query, int k, std::vector<int32_t>& out_indices,

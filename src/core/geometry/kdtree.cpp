@@ -63,6 +63,38 @@ class InclusiveRadiusSet {
   std::vector<Neighbor>& out_;
 };
 
+// The nearest point with squared distance <= r2, seeded with a candidate already known (the hint) so that
+// nanoflann prunes with its distance from the first node on. worstDist() is the current candidate's
+// distance, as in nanoflann's own 1-NN search; before a candidate exists it is r2 enlarged as in
+// InclusiveRadiusSet, so that a point exactly at the cap is still found.
+class NearestWithinSet {
+ public:
+  NearestWithinSet(float r2, Neighbor seed)
+      : r2_(r2),
+        worst_(seed.index >= 0 ? seed.squared_distance_mm2
+                               : std::nextafter(r2 * (1.0f + 1e-5f), std::numeric_limits<float>::infinity())),
+        seed_(seed) {}
+  size_t size() const { return 1; }
+  bool full() const { return true; }
+  bool addPoint(float dist, uint32_t position) {
+    if (dist < worst_ && dist <= r2_) {
+      worst_ = dist;
+      position_ = int64_t(position);
+    }
+    return true;
+  }
+  float worstDist() const { return worst_; }
+  // The answer as a leaf-order position (>= 0), or the seed when nothing closer turned up.
+  int64_t position() const { return position_; }
+  const Neighbor& seed() const { return seed_; }
+
+ private:
+  float r2_;
+  float worst_;
+  Neighbor seed_;
+  int64_t position_ = -1;
+};
+
 bool closer(const Neighbor& a, const Neighbor& b) {
   return a.squared_distance_mm2 < b.squared_distance_mm2 ||
          (a.squared_distance_mm2 == b.squared_distance_mm2 && a.index < b.index);
@@ -139,6 +171,25 @@ struct KdTree::Impl {
     return found;
   }
 
+  Neighbor nearest_within(const float* q, float max_distance_mm, int32_t hint) const {
+    if (!index || !(max_distance_mm >= 0.0f)) return {};
+    const float r2 = max_distance_mm * max_distance_mm;
+    Neighbor seed;
+    if (hint >= 0 && hint < points.rows()) {
+      // Summed in L2_Simple_Adaptor's order, so the seed compares bit-equal with the tree's own distances.
+      float d2 = 0.0f;
+      for (int c = 0; c < 3; ++c) {
+        const float diff = q[c] - points(hint, c);
+        d2 += diff * diff;
+      }
+      if (d2 <= r2) seed = {hint, d2};
+    }
+    NearestWithinSet set(r2, seed);
+    index->findNeighbors(set, q, nanoflann::SearchParams());
+    if (set.position() >= 0) return {original[size_t(set.position())], set.worstDist()};
+    return set.seed();
+  }
+
   int radius(const float* q, float radius_mm, std::vector<Neighbor>& out, bool sorted) const {
     out.clear();
     if (!index || !(radius_mm >= 0.0f)) return 0;
@@ -178,6 +229,10 @@ Neighbor KdTree::nearest(const Eigen::Vector3f& query) const {
   Neighbor best;
   if (impl_) impl_->knn(query.data(), 1, &best.index, &best.squared_distance_mm2);
   return best;
+}
+
+Neighbor KdTree::nearest_within(const Eigen::Vector3f& query, float max_distance_mm, int32_t hint) const {
+  return impl_ ? impl_->nearest_within(query.data(), max_distance_mm, hint) : Neighbor{};
 }
 
 int KdTree::knn(const Eigen::Vector3f& query, int k, std::vector<int32_t>& out_indices,

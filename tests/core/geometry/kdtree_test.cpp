@@ -209,6 +209,46 @@ TEST(KdTree, RadiusIsInclusiveAtTheBoundary) {
   EXPECT_EQ(tree.radius(Eigen::Vector3f::Zero(), -1.0f, out), 0);
 }
 
+// nearest_within must give the capped nearest whatever the hint: none, the true answer, a poor point or a
+// point beyond the cap.
+TEST(KdTree, NearestWithinAgreesWithBruteForceForAnyHint) {
+  std::mt19937 rng(19);
+  const KdTree tree(random_points(2000, 50.0f, rng));
+  const MatrixX3f queries = random_points(300, 60.0f, rng);
+  std::uniform_int_distribution<int32_t> any(0, int32_t(tree.size()) - 1);
+  for (float cap : {0.5f, 3.0f, 8.0f, 1e6f}) {
+    SCOPED_TRACE("cap = " + std::to_string(cap));
+    for (int64_t i = 0; i < queries.rows(); ++i) {
+      const Eigen::Vector3f q = queries.row(i).transpose();
+      const Neighbor b = brute_force_nearest(tree.points(), q);
+      const bool within = b.squared_distance_mm2 <= cap * cap;
+      for (int32_t hint : {int32_t(-1), b.index, any(rng), any(rng)}) {
+        const Neighbor t = tree.nearest_within(q, cap, hint);
+        if (!within) {
+          EXPECT_EQ(t.index, -1) << "hint " << hint;
+          continue;
+        }
+        ASSERT_GE(t.index, 0) << "hint " << hint;
+        EXPECT_EQ(t.squared_distance_mm2, sq_dist(tree.points(), t.index, q));
+        EXPECT_EQ(t.squared_distance_mm2, b.squared_distance_mm2) << "hint " << hint;
+      }
+    }
+  }
+}
+
+TEST(KdTree, NearestWithinIsInclusiveAndRejectsBadInput) {
+  MatrixX3f P(2, 3);
+  P << 3, 4, 0,  // exactly 5 from the origin
+      0, 0, 7;
+  const KdTree tree(P);
+  EXPECT_EQ(tree.nearest_within(Eigen::Vector3f::Zero(), 5.0f).index, 0);
+  EXPECT_EQ(tree.nearest_within(Eigen::Vector3f::Zero(), 5.0f, 1).index, 0);
+  EXPECT_EQ(tree.nearest_within(Eigen::Vector3f::Zero(), 4.99f).index, -1);
+  EXPECT_EQ(tree.nearest_within(Eigen::Vector3f::Zero(), -1.0f).index, -1);
+  EXPECT_EQ(tree.nearest_within(Eigen::Vector3f::Zero(), 10.0f, 99).index, 0);  // an out-of-range hint is ignored
+  EXPECT_EQ(KdTree().nearest_within(Eigen::Vector3f::Zero(), 10.0f).index, -1);
+}
+
 TEST(KdTree, QueriesFarAway) {
   std::mt19937 rng(13);
   const KdTree tree(random_points(1000, 100.0f, rng));
