@@ -23,6 +23,12 @@ int32_t NnIndex::nearest(const float* query, float* dist2) const {
   return n.index;
 }
 
+int32_t NnIndex::nearest_within(const float* query, float max_dist, int32_t hint, float* dist2) const {
+  const Neighbor n = impl_->tree.nearest_within(Eigen::Vector3f(query[0], query[1], query[2]), max_dist, hint);
+  if (dist2) *dist2 = n.squared_distance_mm2;
+  return n.index;
+}
+
 int NnIndex::knn(const float* query, int k, int32_t* indices, float* dist2) const {
   thread_local std::vector<int32_t> idx;
   thread_local std::vector<float> d2;

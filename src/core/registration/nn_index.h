@@ -22,6 +22,9 @@ class NnIndex {
   const MatrixX3f& points() const;
   // Index of the closest point and its squared distance (mm^2); -1 when the index is empty.
   int32_t nearest(const float* query, float* dist2) const;
+  // The closest within max_dist (mm, inclusive), -1 when none; hint: a point believed close, or -1
+  // (KdTree::nearest_within).
+  int32_t nearest_within(const float* query, float max_dist, int32_t hint, float* dist2) const;
   // The k closest (fewer when the index is smaller), sorted by distance. Returns how many were found.
   int knn(const float* query, int k, int32_t* indices, float* dist2) const;
   // Every point within `radius` (not squared), unsorted.

@@ -180,7 +180,7 @@ namespace detail {
 
 std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& points, const MatrixX3d& normals,
                              const std::vector<int32_t>& subset, const CorrespondenceParams& params,
-                             PairStats* stats) {
+                             PairStats* stats, std::vector<int32_t>* hints) {
   std::vector<Pair> pairs;
   const int64_t nq = subset.empty() ? points.rows() : static_cast<int64_t>(subset.size());
   pairs.reserve(static_cast<size_t>(nq));
@@ -193,6 +193,11 @@ std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& 
   const double cap2 = params.max_correspondence_dist_mm > 0 ? params.max_correspondence_dist_mm * params.max_correspondence_dist_mm
                                                             : std::numeric_limits<double>::infinity();
   const CameraIntrinsics& K = target.intrinsics;
+  // The tree search stops at the fixed cap, so a point with no target that close costs a few nodes, not a
+  // search of the whole tree. Widened by a float rounding so that the exact test below still decides.
+  const float search_cap = std::isfinite(cap2) && cap2 < 1e30 ? static_cast<float>(std::sqrt(cap2)) * (1.0f + 1e-6f)
+                                                              : std::numeric_limits<float>::infinity();
+  if (hints && hints->size() != static_cast<size_t>(points.rows())) hints->assign(static_cast<size_t>(points.rows()), -1);
   int64_t found = 0;
   for (int64_t q = 0; q < nq; ++q) {
     const int32_t i = subset.empty() ? static_cast<int32_t>(q) : subset[static_cast<size_t>(q)];
@@ -230,7 +235,9 @@ std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& 
       d2 = static_cast<float>(best);
     } else {
       const float pf[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
-      j = target.index->nearest(pf, &d2);
+      const int32_t hint = hints ? (*hints)[static_cast<size_t>(i)] : -1;
+      j = target.index->nearest_within(pf, search_cap, hint, &d2);
+      if (hints) (*hints)[static_cast<size_t>(i)] = j;
     }
     if (j < 0) continue;
     ++found;
