@@ -49,6 +49,32 @@ TEST(Kabsch, UmeyamaRecoversScale) {
   EXPECT_NEAR(fit.rms_mm, 0.0, 1e-9);
 }
 
+TEST(Kabsch, MomentsGiveTheSameFitAsThePoints) {
+  MatrixX3d P = MatrixX3d::Random(30, 3) * 50.0;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(-1, 2, 1).normalized()).toRotationMatrix();
+  MatrixX3d Q(30, 3);
+  for (int i = 0; i < 30; ++i) Q.row(i) = (R * P.row(i).transpose() + Eigen::Vector3d(10, 0, -5)).transpose();
+  Q += MatrixX3d::Random(30, 3) * 0.5;  // noise, so that the RMS is not zero
+  const Eigen::VectorXd w = Eigen::VectorXd::Random(30).cwiseAbs();
+  RigidMoments m;
+  m.weight_sum = w.sum();
+  m.source_centroid = (w.transpose() * P).transpose() / m.weight_sum;
+  m.target_centroid = (w.transpose() * Q).transpose() / m.weight_sum;
+  for (int i = 0; i < 30; ++i) {
+    const Eigen::Vector3d p = P.row(i).transpose() - m.source_centroid, q = Q.row(i).transpose() - m.target_centroid;
+    m.cross_covariance += w(i) * p * q.transpose();
+    m.source_variance += w(i) * p.squaredNorm();
+    m.target_variance += w(i) * q.squaredNorm();
+  }
+  for (bool scale : {false, true}) {
+    const RigidFit a = fit_rigid(P, Q, w, scale), b = fit_rigid(m, scale);
+    ASSERT_TRUE(a.valid && b.valid);
+    EXPECT_TRUE(a.T_target_source.isApprox(b.T_target_source, 1e-12));
+    EXPECT_NEAR(a.rms_mm, b.rms_mm, 1e-9);
+  }
+  EXPECT_FALSE(fit_rigid(RigidMoments{}).valid);
+}
+
 TEST(Kabsch, DegenerateInputIsInvalidNotACrash) {
   MatrixX3d P(3, 3);
   P << 0, 0, 0, 1, 1, 1, 2, 2, 2;  // collinear
