@@ -27,7 +27,8 @@ struct RigidIcpParams {
   IcpMetric metric = IcpMetric::PointToPlane;
   CorrespondenceParams correspondence;
   int max_iterations = 200;               // the thesis' recommendation
-  double rms_change_tolerance_mm = 1e-4;  // stop when |RMS_k - RMS_k-1| is below this
+  double rms_change_tolerance_mm = 1e-4;  // stop when |RMS_k - RMS_k-1| is below this or nothing moves;
+                                          // negative: always run max_iterations (benchmarks)
   double rms_target_mm = 0.0;             // stop when the RMS is below this (0: never)
   bool estimate_scale = false;            // Umeyama uniform scale (point-to-point only)
   int max_source_points = 0;              // random subsample of the source per solve; 0: all points
@@ -64,8 +65,10 @@ class RigidIcpSolver {
  private:
   const RegistrationTarget* target_ = nullptr;
   RigidIcpParams params_;
-  MatrixX3d P_, N_;                // source points and normals (N_ may be empty)
-  std::vector<int32_t> subset_;    // empty: all
+  MatrixX3d P_, N_;                // the source points used (finite, subsampled) and their normals (N_ may be
+                                   // empty), in Morton order (rigid_icp.cpp)
+  MatrixX3d X_, XN_;               // P_ and N_ moved into the target frame; kept so no step allocates them
+  std::vector<int32_t> hints_;     // per source point, its nearest target point at the last step (-1: none)
   RigidIcpResult result_;
   bool done_ = true;
   double elapsed_ = 0.0;

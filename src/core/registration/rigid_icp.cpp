@@ -40,6 +40,39 @@ std::vector<int32_t> random_subset(int64_t n, int64_t m, uint64_t seed) {
   return idx;
 }
 
+// Spreads the low 10 bits of v so that bit k lands at bit 3k.
+uint32_t spread_bits(uint32_t v) {
+  v &= 0x3ffu;
+  v = (v | (v << 16)) & 0x030000ffu;
+  v = (v | (v << 8)) & 0x0300f00fu;
+  v = (v | (v << 4)) & 0x030c30c3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+// Reorders the point indices `rows` of P along a Morton (Z-order) curve over their bounding box. The solver
+// keeps its points in that order, so queries that follow one another lie close together and walk the same
+// k-d tree nodes while they are still in cache, and the points, normals and hints are read in sequence:
+// against input in random order (a resampled cloud), 100k-point ICP steps get markedly faster. The order
+// stays good as the points move rigidly.
+void spatial_order(const MatrixX3f& P, std::vector<int32_t>& rows) {
+  if (rows.size() < 2) return;
+  Eigen::Vector3d lo = P.row(rows[0]).cast<double>().transpose(), hi = lo;
+  for (int32_t i : rows) {
+    lo = lo.cwiseMin(P.row(i).cast<double>().transpose());
+    hi = hi.cwiseMax(P.row(i).cast<double>().transpose());
+  }
+  const Eigen::Vector3d scale = (1023.0 / (hi - lo).cwiseMax(1e-12).array()).matrix();
+  std::vector<std::pair<uint32_t, int32_t>> keyed(rows.size());
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const Eigen::Vector3d c = (P.row(rows[k]).cast<double>().transpose() - lo).cwiseProduct(scale);
+    keyed[k] = {spread_bits(uint32_t(c.x())) | spread_bits(uint32_t(c.y())) << 1 | spread_bits(uint32_t(c.z())) << 2,
+                rows[k]};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t k = 0; k < rows.size(); ++k) rows[k] = keyed[k].second;
+}
+
 // Solves the symmetric system A x = b, leaving directions with (near) zero curvature at zero: a plane seen by
 // point-to-plane ICP constrains only 3 of the 6 degrees of freedom.
 Eigen::Matrix<double, 6, 1> solve_6x6(const Eigen::Matrix<double, 6, 6>& A, const Eigen::Matrix<double, 6, 1>& b) {
@@ -72,19 +105,26 @@ Status RigidIcpSolver::init(const RegistrationTarget& target, const PointCloud& 
   if (static_cast<int64_t>(finite.size()) < std::max(3, params.min_correspondences))
     return Error{"source has " + std::to_string(finite.size()) + " finite points; needs at least " +
                  std::to_string(std::max(3, params.min_correspondences))};
-  P_ = source.P.cast<double>();
-  N_ = source.has_normals() ? MatrixX3d(source.N.cast<double>()) : MatrixX3d();
   const std::vector<int32_t> pick = random_subset(static_cast<int64_t>(finite.size()), params.max_source_points, params.seed);
+  std::vector<int32_t> rows;
   if (pick.empty()) {
-    subset_ = finite.size() == static_cast<size_t>(P_.rows()) ? std::vector<int32_t>{} : finite;
+    rows = std::move(finite);
   } else {
-    subset_.clear();
-    for (int32_t k : pick) subset_.push_back(finite[static_cast<size_t>(k)]);
+    for (int32_t k : pick) rows.push_back(finite[static_cast<size_t>(k)]);
+  }
+  spatial_order(source.P, rows);
+  const bool with_normals = source.has_normals();
+  P_.resize(static_cast<Eigen::Index>(rows.size()), 3);
+  N_.resize(with_normals ? P_.rows() : 0, 3);
+  for (size_t k = 0; k < rows.size(); ++k) {
+    P_.row(static_cast<Eigen::Index>(k)) = source.P.row(rows[k]).cast<double>();
+    if (with_normals) N_.row(static_cast<Eigen::Index>(k)) = source.N.row(rows[k]).cast<double>();
   }
   const Eigen::Matrix3d M = T_target_source.topLeftCorner<3, 3>();
   result_.scale = std::cbrt(std::abs(M.determinant()));
   done_ = params.max_iterations <= 0;
   if (done_) result_.message = "max_iterations is 0";
+  hints_.assign(static_cast<size_t>(P_.rows()), -1);
   elapsed_ = 0.0;
   return Status::Ok();
 }
@@ -98,21 +138,20 @@ bool RigidIcpSolver::step() {
   const Eigen::Vector3d t = T.topRightCorner<3, 1>();
   const Eigen::Matrix3d Rn = M / result_.scale;
   // Move the used source points (and normals) into the target frame.
-  MatrixX3d X(P_.rows(), 3), XN;
+  MatrixX3d& X = X_;
+  MatrixX3d& XN = XN_;
+  X.resize(P_.rows(), 3);
   const bool with_normals = N_.rows() == P_.rows();
-  if (with_normals) XN.resize(P_.rows(), 3);
+  XN.resize(with_normals ? P_.rows() : 0, 3);
   auto move = [&](Eigen::Index i) {
     X.row(i) = (M * P_.row(i).transpose() + t).transpose();
     if (with_normals) XN.row(i) = (Rn * N_.row(i).transpose()).transpose();
   };
-  if (subset_.empty())
-    for (Eigen::Index i = 0; i < P_.rows(); ++i) move(i);
-  else
-    for (int32_t i : subset_) move(i);
+  for (Eigen::Index i = 0; i < P_.rows(); ++i) move(i);
 
   detail::PairStats stats;
-  const std::vector<detail::Pair> pairs = detail::find_pairs(tg, X, XN, subset_, params_.correspondence, &stats);
-  const int64_t used = subset_.empty() ? P_.rows() : static_cast<int64_t>(subset_.size());
+  const std::vector<detail::Pair> pairs = detail::find_pairs(tg, X, XN, {}, params_.correspondence, &stats, &hints_);
+  const int64_t used = P_.rows();
   result_.num_inliers = static_cast<int64_t>(pairs.size());
   result_.inlier_fraction = used > 0 ? double(pairs.size()) / double(used) : 0.0;
   ++result_.iterations;
@@ -132,14 +171,25 @@ bool RigidIcpSolver::step() {
 
   Eigen::Matrix4d delta = Eigen::Matrix4d::Identity();
   if (params_.metric == IcpMetric::PointToPoint) {
-    MatrixX3d A(static_cast<Eigen::Index>(pairs.size()), 3), B(static_cast<Eigen::Index>(pairs.size()), 3);
-    Eigen::VectorXd w(static_cast<Eigen::Index>(pairs.size()));
-    for (size_t k = 0; k < pairs.size(); ++k) {
-      A.row(static_cast<Eigen::Index>(k)) = X.row(pairs[k].source);
-      B.row(static_cast<Eigen::Index>(k)) = tg.cloud.P.row(pairs[k].target).cast<double>();
-      w(static_cast<Eigen::Index>(k)) = use_conf ? std::max(0.0f, tg.cloud.confidence(pairs[k].target)) : 1.0;
+    // The sums fit_rigid needs, straight from the pairs: centroids, then the moments about them.
+    RigidMoments mo;
+    for (const auto& pr : pairs) {
+      const double w = use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0;
+      mo.weight_sum += w;
+      mo.source_centroid += w * X.row(pr.source).transpose();
+      mo.target_centroid += w * tg.cloud.P.row(pr.target).cast<double>().transpose();
     }
-    const RigidFit fit = fit_rigid(A, B, w, params_.estimate_scale);
+    mo.source_centroid /= mo.weight_sum;
+    mo.target_centroid /= mo.weight_sum;
+    for (const auto& pr : pairs) {
+      const double w = use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0;
+      const Eigen::Vector3d p = X.row(pr.source).transpose() - mo.source_centroid;
+      const Eigen::Vector3d q = tg.cloud.P.row(pr.target).cast<double>().transpose() - mo.target_centroid;
+      mo.cross_covariance.noalias() += (w * p) * q.transpose();
+      mo.source_variance += w * p.squaredNorm();
+      mo.target_variance += w * q.squaredNorm();
+    }
+    const RigidFit fit = fit_rigid(mo, params_.estimate_scale);
     if (fit.valid) {
       delta = fit.T_target_source;
       result_.scale *= fit.scale;
@@ -159,10 +209,9 @@ bool RigidIcpSolver::step() {
       J.head<3>() = p.cross(n);
       J.tail<3>() = n;
       const double r = (p - q).dot(n);
-      H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
+      H.noalias() += (w * J) * J.transpose();
       g += w * r * J;
     }
-    H = H.selfadjointView<Eigen::Upper>();
     const Eigen::Matrix<double, 6, 1> x = solve_6x6(H, -g);
     const Eigen::Vector3d omega = x.head<3>();
     const double angle = omega.norm();
@@ -182,7 +231,8 @@ bool RigidIcpSolver::step() {
     done_ = true;
     result_.converged = true;
     result_.message = "RMS below target";
-  } else if (std::abs(prev - rms) < params_.rms_change_tolerance_mm || (move_mm < 1e-7 && rot < 1e-9)) {
+  } else if (params_.rms_change_tolerance_mm >= 0 &&
+             (std::abs(prev - rms) < params_.rms_change_tolerance_mm || (move_mm < 1e-7 && rot < 1e-9))) {
     done_ = true;
     result_.converged = true;
     result_.message = "RMS change below tolerance";
