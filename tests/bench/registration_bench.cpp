@@ -48,6 +48,38 @@ MatrixX3f apply(const Eigen::Matrix4d& T, const MatrixX3f& P) {
   return ((P.cast<double>() * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose()).cast<float>();
 }
 
+// Two independent draws of n points from the bunny scan's vertices V, each with 0.3 mm jitter: the target
+// (PCA normals, no boundary) and the source (PCA normals), the source then turned 2 deg about y. Independent
+// draws, so that no source point has an exact partner and the final error is the sampling's, not zero.
+struct ResampledPair {
+  RegistrationTarget target;
+  PointCloud source;
+  Eigen::Matrix4d T_target_source;  // ground truth
+};
+MatrixX3f resample(const MatrixX3f& V, int n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int64_t> pick(0, V.rows() - 1);
+  std::normal_distribution<float> jit(0.0f, 0.3f);
+  MatrixX3f P(n, 3);
+  for (int i = 0; i < n; ++i) {
+    // One vertex per point (drawing a vertex per coordinate would fill the bounding box, not the surface).
+    const int64_t v = pick(rng);
+    for (int d = 0; d < 3; ++d) P(i, d) = V(v, d) + jit(rng);
+  }
+  return P;
+}
+ResampledPair resampled_bunny(const MatrixX3f& V, int n) {
+  PointCloud t;
+  t.P = resample(V, n, n);
+  ResampledPair out{*make_target(t, TargetParams{12, false}), {}, {}};
+  const MatrixX3f S = resample(V, n, n + 1);
+  const Eigen::Matrix4d T_source_target = rot_about(Eigen::Vector3d(0, 1, 0), 2.0);
+  out.source.P = apply(T_source_target, S);
+  out.source.N = (estimate_normals(S, 12).cast<double>() * T_source_target.topLeftCorner<3, 3>().transpose()).cast<float>();
+  out.T_target_source = T_source_target.inverse();
+  return out;
+}
+
 int bunny(const std::string& data) {
   const std::string dir = data + "/stanford-bunny";
   auto a = read_mesh(dir + "/bun045.ply", in_units(Unit::Metre));
@@ -110,24 +142,14 @@ int bunny(const std::string& data) {
   // Time per ICP iteration on 10k / 100k / 300k points: the bunny scans resampled with jitter.
   std::printf("\n| points (source = target) | p2p ms/iteration | p2plane ms/iteration |\n|---|---|---|\n");
   for (int n : {10000, 100000, 300000}) {
-    std::mt19937_64 rng(n);
-    std::uniform_int_distribution<int64_t> pick(0, b->mesh.V.rows() - 1);
-    std::normal_distribution<float> jit(0.0f, 0.3f);
-    PointCloud big;
-    big.P.resize(n, 3);
-    for (int i = 0; i < n; ++i)
-      for (int d = 0; d < 3; ++d) big.P(i, d) = b->mesh.V(pick(rng), d) + jit(rng);
-    auto tb = make_target(big, TargetParams{12, false});
-    PointCloud s;
-    s.P = apply(rot_about(Eigen::Vector3d(0, 1, 0), 2.0), big.P);
-    s.N = tb->cloud.N;
+    const ResampledPair pr = resampled_bunny(b->mesh.V, n);
     double ms[2];
     for (int mi = 0; mi < 2; ++mi) {
       RigidIcpParams p;
       p.metric = mi ? IcpMetric::PointToPlane : IcpMetric::PointToPoint;
       p.max_iterations = 10;
       p.rms_change_tolerance_mm = 0;
-      const RigidIcpResult r = align_rigid(*tb, s, Eigen::Matrix4d::Identity(), p);
+      const RigidIcpResult r = align_rigid(pr.target, pr.source, Eigen::Matrix4d::Identity(), p);
       ms[mi] = 1000.0 * r.seconds / std::max(1, r.iterations);
     }
     std::printf("| %d | %.1f | %.1f |\n", n, ms[0], ms[1]);
