@@ -34,6 +34,16 @@ add_dependencies(meshreel_bench compression_bench)
 add_executable(registration_bench registration_bench.cpp)
 target_link_libraries(registration_bench PRIVATE meshreel_core)
 target_compile_definitions(registration_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
+# (c) compares our ICP with Open3D 0.16's (Debian's libopen3d-dev, found by the top-level CMakeLists). Only
+# open3d_icp.cpp includes Open3D, and only this benchmark links it; without it mode `open3d` says so.
+if(Open3D_FOUND)
+  find_package(OpenMP REQUIRED)  # omp_set_num_threads: Open3D's loops run on one thread, like ours
+  target_sources(registration_bench PRIVATE open3d_icp.cpp)
+  target_link_libraries(registration_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+  target_compile_definitions(registration_bench PRIVATE MESHREEL_HAVE_OPEN3D=1)
+else()
+  target_compile_definitions(registration_bench PRIVATE MESHREEL_HAVE_OPEN3D=0)
+endif()
 add_dependencies(meshreel_bench registration_bench)
 
 # capture: back-projection, combining frames, recording through OpenNI2 with the virtual sensor.

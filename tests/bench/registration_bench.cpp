@@ -1,6 +1,7 @@
 // Registration benchmarks (not part of the test suite): prints markdown tables.
 //   registration_bench bunny  [DATA_DIR]   (a) bun045 -> bun000 against ground truth; time per ICP iteration
 //   registration_bench face   [DATA_DIR] [FRAMES]   (b) ICT face onto virtual depth scans, per method
+//   registration_bench open3d [DATA_DIR] [ITERATIONS]   (c) ours vs Open3D 0.16 ICP, same clouds, one thread
 // DATA_DIR defaults to ../shared/data next to the sources.
 #include <Eigen/Dense>
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -22,6 +24,9 @@
 #include "meshreel/registration_io.h"
 #include "meshreel/rigid_icp.h"
 #include "meshreel/virtual_depth_camera.h"
+#if MESHREEL_HAVE_OPEN3D
+#include "open3d_icp.h"
+#endif
 
 using namespace meshreel;
 using Clock = std::chrono::steady_clock;
@@ -80,20 +85,33 @@ ResampledPair resampled_bunny(const MatrixX3f& V, int n) {
   return out;
 }
 
-int bunny(const std::string& data) {
+// The scans bun045 (source) and bun000 (target) in mm and the ground truth T_bun000_bun045.
+struct BunnyScans {
+  Mesh source, target;
+  Eigen::Matrix4d T_gt;
+};
+std::optional<BunnyScans> load_bunny(const std::string& data) {
   const std::string dir = data + "/stanford-bunny";
   auto a = read_mesh(dir + "/bun045.ply", in_units(Unit::Metre));
   auto b = read_mesh(dir + "/bun000.ply", in_units(Unit::Metre));
   auto gt = read_transform(dir + "/T_bun000_from_bun045.txt");
   if (!a || !b || !gt) {
     std::fprintf(stderr, "bunny data missing in %s\n", dir.c_str());
-    return 1;
+    return std::nullopt;
   }
-  const Eigen::Matrix4d T_gt = transform_to_mm(*gt, 1000, 1000);
+  return BunnyScans{a->mesh, b->mesh, transform_to_mm(*gt, 1000, 1000)};
+}
+
+int bunny(const std::string& data) {
+  const std::optional<BunnyScans> scans = load_bunny(data);
+  if (!scans) return 1;
+  const Mesh& a = scans->source;
+  const Mesh& b = scans->target;
+  const Eigen::Matrix4d& T_gt = scans->T_gt;
   const auto t_target = Clock::now();
-  auto target = make_target(b->mesh);
+  auto target = make_target(b);
   const double target_s = secs(t_target);
-  const PointCloud src = registration_source(a->mesh);
+  const PointCloud src = registration_source(a);
   std::printf("### (a) Stanford bunny bun045 -> bun000 (%lld -> %lld points), target build %.3f s\n\n",
               (long long)src.size(), (long long)target->size(), target_s);
   std::printf("| metric | start | rot err (deg) | trans err (mm) | iterations | converged | time (s) |\n|---|---|---|---|---|---|---|\n");
@@ -142,7 +160,7 @@ int bunny(const std::string& data) {
   // Time per ICP iteration on 10k / 100k / 300k points: the bunny scans resampled with jitter.
   std::printf("\n| points (source = target) | p2p ms/iteration | p2plane ms/iteration |\n|---|---|---|\n");
   for (int n : {10000, 100000, 300000}) {
-    const ResampledPair pr = resampled_bunny(b->mesh.V, n);
+    const ResampledPair pr = resampled_bunny(b.V, n);
     double ms[2];
     for (int mi = 0; mi < 2; ++mi) {
       RigidIcpParams p;
@@ -156,6 +174,116 @@ int bunny(const std::string& data) {
   }
   return 0;
 }
+
+// (c) Ours and Open3D 0.16 on the same clouds and normals, both with nearest-neighbour pairs capped at the same
+// distance and no other rejection, both exactly `iterations` iterations, both on one thread.
+#if MESHREEL_HAVE_OPEN3D
+RigidIcpParams matched_params(IcpMetric metric, double max_dist_mm, int iterations) {
+  RigidIcpParams p;
+  p.metric = metric;
+  p.max_iterations = iterations;
+  p.rms_change_tolerance_mm = -1;  // never stop early: Open3D runs all iterations too
+  p.correspondence.max_correspondence_dist_mm = max_dist_mm;
+  p.correspondence.adaptive_rejection_sigma = 0;
+  p.correspondence.max_normal_angle_deg = 180;
+  p.correspondence.reject_target_boundary = false;
+  return p;
+}
+
+struct OursRun {
+  RigidIcpResult result;
+  double cpu_ms_per_iteration = 0, wall_ms_per_iteration = 0, cpu_per_wall = 0;
+};
+// The steps alone are timed (init copies and orders the source once).
+OursRun time_ours(const RegistrationTarget& target, const PointCloud& source, const Eigen::Matrix4d& init,
+                  const RigidIcpParams& p) {
+  OursRun out;
+  RigidIcpSolver solver;
+  if (!solver.init(target, source, init, p)) return out;
+  const std::clock_t c0 = std::clock();
+  const auto t0 = Clock::now();
+  while (solver.step()) {
+  }
+  const double wall_ms = 1000.0 * secs(t0), cpu_ms = 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC;
+  const int it = std::max(1, solver.result().iterations);
+  return {solver.result(), cpu_ms / it, wall_ms / it, cpu_ms / std::max(1e-9, wall_ms)};
+}
+
+int open3d_side_by_side(const std::string& data, int iterations) {
+  const int repeats = std::getenv("BENCH_ICP_REPEATS") ? std::atoi(std::getenv("BENCH_ICP_REPEATS")) : 3;
+  const int threads = bench::open3d_use_one_thread();
+  const std::optional<BunnyScans> scans = load_bunny(data);
+  if (!scans) return 1;
+  std::printf("### (c) Open3D 0.16 side by side (OpenMP threads for Open3D: %d; ours is single-threaded)\n\n", threads);
+  std::printf("%d iterations each from the start given, pairs capped at the max distance and nothing else "
+              "rejected. Per iteration: process CPU time (the fastest of %d runs, ours and Open3D alternating; ours "
+              "timed over the steps, Open3D less a 0-iteration call, i.e. its k-d tree build and first pairing), "
+              "then wall time; CPU/wall at or below 1 means one thread (below: the machine's load). Errors are "
+              "against the known transform.\n\n",
+              iterations, repeats);
+  std::printf("| cloud | metric | max dist (mm) | iterations ours / Open3D | ours CPU ms/it | Open3D CPU ms/it | "
+              "Open3D / ours (CPU) | wall ms/it ours / Open3D | ours rot / trans err (deg / mm) | Open3D rot / trans "
+              "err | inlier RMS ours / Open3D (mm) | CPU/wall ours / Open3D |\n"
+              "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  auto row = [&](const std::string& name, const RegistrationTarget& target, const PointCloud& source,
+                 const Eigen::Matrix4d& init, const Eigen::Matrix4d& T_gt, double max_dist_mm) {
+    for (IcpMetric m : {IcpMetric::PointToPoint, IcpMetric::PointToPlane}) {
+      const RigidIcpParams p = matched_params(m, max_dist_mm, iterations);
+      // Alternately, so that both meet the same load; the fastest CPU time of each is kept.
+      OursRun ours;
+      bench::Open3dIcpRun theirs;
+      for (int rep = 0; rep < repeats; ++rep) {
+        OursRun o = time_ours(target, source, init, p);
+        if (rep == 0 || o.cpu_ms_per_iteration < ours.cpu_ms_per_iteration) ours = std::move(o);
+        const bench::Open3dIcpRun t = bench::open3d_icp(target.cloud.P, target.cloud.N, source.P, init,
+                                                        m == IcpMetric::PointToPlane, max_dist_mm, iterations);
+        if (rep == 0 || t.cpu_ms_per_iteration < theirs.cpu_ms_per_iteration) theirs = t;
+      }
+      auto trans_err = [&](const Eigen::Matrix4d& T) {
+        return (T.topRightCorner<3, 1>() - T_gt.topRightCorner<3, 1>()).norm();
+      };
+      const RigidIcpResult& r = ours.result;
+      // Open3D's RMS is over the pairs after its last update, ours over the pairs of the last iteration,
+      // before it: the same quantity one update apart.
+      std::printf("| %s | %s | %.1f | %d / %d | %.1f | %.1f | **%.2f** | %.1f / %.1f | %.4f / %.4f | %.4f / %.4f | "
+                  "%.4f / %.4f | %.2f / %.2f |\n",
+                  name.c_str(), m == IcpMetric::PointToPoint ? "p2p" : "p2plane", max_dist_mm, r.iterations,
+                  theirs.iterations, ours.cpu_ms_per_iteration, theirs.cpu_ms_per_iteration,
+                  theirs.cpu_ms_per_iteration / std::max(1e-9, ours.cpu_ms_per_iteration), ours.wall_ms_per_iteration,
+                  theirs.wall_ms_per_iteration, rot_err_deg(r.T_target_source, T_gt), trans_err(r.T_target_source),
+                  rot_err_deg(theirs.T_target_source, T_gt), trans_err(theirs.T_target_source), r.rms_mm,
+                  theirs.inlier_rmse_mm, ours.cpu_per_wall, theirs.cpu_per_wall);
+      std::fflush(stdout);
+    }
+  };
+  // BENCH_ICP_POINTS=N runs that size alone and skips the real pair, =0 the real pair alone: for profiling.
+  const char* only = std::getenv("BENCH_ICP_POINTS");
+  const int only_n = only ? std::atoi(only) : -1;
+  for (int n : only_n > 0 ? std::vector<int>{only_n} : only_n == 0 ? std::vector<int>{} : std::vector<int>{10000, 100000, 300000}) {
+    const ResampledPair pr = resampled_bunny(scans->target.V, n);
+    row("resampled " + std::to_string(n / 1000) + "k, 2 deg", pr.target, pr.source, Eigen::Matrix4d::Identity(),
+        pr.T_target_source, 5.0);
+  }
+  if (only_n > 0) return 0;
+  // The real pair, with bun000's face normals but without its scanner confidence (Open3D has no weights).
+  auto full = make_target(scans->target);
+  PointCloud tc;
+  tc.P = full->cloud.P;
+  tc.N = full->cloud.N;
+  auto target = make_target(tc, TargetParams{12, false});
+  const PointCloud src = registration_source(scans->source);
+  // From identity (34 deg off): the cap decides what converges, and how much a bounded search saves.
+  for (double cap_mm : {5.0, 10.0, 40.0})
+    row("bun045 -> bun000", *target, src, Eigen::Matrix4d::Identity(), scans->T_gt, cap_mm);
+  return 0;
+}
+#else
+int open3d_side_by_side(const std::string&, int) {
+  std::printf("### (c) Open3D 0.16 side by side\n\nNot run: this registration_bench was built without Open3D "
+              "(libopen3d-dev not found by CMake).\n");
+  return 0;
+}
+#endif
 
 struct Stats {
   double rms = 0, p95 = 0;
@@ -318,8 +446,10 @@ int main(int argc, char** argv) {
   const std::string what = argc > 1 ? argv[1] : "all";
   const std::string data = argc > 2 ? argv[2] : std::string(MESHREEL_SOURCE_DIR) + "/../shared/data";
   const int frames = argc > 3 ? std::atoi(argv[3]) : 10;
+  const int icp_iterations = what == "open3d" && argc > 3 ? std::atoi(argv[3]) : 30;
   int rc = 0;
   if (what == "bunny" || what == "all") rc |= bunny(data);
   if (what == "face" || what == "all") rc |= face(data, frames);
+  if (what == "open3d" || what == "all") rc |= open3d_side_by_side(data, icp_iterations);
   return rc;
 }
