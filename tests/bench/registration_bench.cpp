@@ -158,7 +158,7 @@ int bunny(const std::string& data) {
                 errs[25], times[25]);
   }
   // Time per ICP iteration on 10k / 100k / 300k points: the bunny scans resampled with jitter.
-  std::printf("\n| points (source = target) | p2p ms/iteration | p2plane ms/iteration |\n|---|---|---|\n");
+  std::printf("\n| points (each of source, target) | p2p ms/iteration | p2plane ms/iteration |\n|---|---|---|\n");
   for (int n : {10000, 100000, 300000}) {
     const ResampledPair pr = resampled_bunny(b.V, n);
     double ms[2];
