@@ -116,14 +116,18 @@ int bunny(const std::string& data) {
   std::printf("### (a) Stanford bunny bun045 -> bun000 (%lld -> %lld points), target build %.3f s\n\n",
               (long long)src.size(), (long long)target->size(), target_s);
   std::printf("| metric | start | rot err (deg) | trans err (mm) | iterations | converged | time (s) |\n|---|---|---|---|---|---|---|\n");
+  bool identity_ok[2] = {false, false};
+  int success[2] = {0, 0};
   for (IcpMetric m : {IcpMetric::PointToPoint, IcpMetric::PointToPlane}) {
     RigidIcpParams p;
     p.metric = m;
     const auto t0 = Clock::now();
     const RigidIcpResult r = align_rigid(*target, src, Eigen::Matrix4d::Identity(), p);
+    const double re = rot_err_deg(r.T_target_source, T_gt);
+    const double te = (r.T_target_source.topRightCorner<3, 1>() - T_gt.topRightCorner<3, 1>()).norm();
     std::printf("| %s | identity | %.3f | %.3f | %d | %s | %.3f |\n", m == IcpMetric::PointToPoint ? "p2p" : "p2plane",
-                rot_err_deg(r.T_target_source, T_gt), (r.T_target_source.topRightCorner<3, 1>() - T_gt.topRightCorner<3, 1>()).norm(),
-                r.iterations, r.converged ? "yes" : "no", secs(t0));
+                re, te, r.iterations, r.converged ? "yes" : "no", secs(t0));
+    identity_ok[m == IcpMetric::PointToPlane] = re < 0.5 && te < 1.0;
   }
   // 50 seeded perturbed starts around the ground truth: +-20 deg about a random axis, +-20 mm.
   std::printf("\n| metric | perturbed starts | success (rot < 1 deg, trans < 2 mm) | median rot err | median time (s) |\n|---|---|---|---|---|\n");
@@ -157,7 +161,12 @@ int bunny(const std::string& data) {
     std::sort(times.begin(), times.end());
     std::printf("| %s | 50 | %d/50 (%.0f%%) | %.3f | %.3f |\n", m == IcpMetric::PointToPoint ? "p2p" : "p2plane", ok, 2.0 * ok,
                 errs[25], times[25]);
+    success[m == IcpMetric::PointToPlane] = ok;
   }
+  std::printf("\nTargets: from identity rot err < 0.5 deg and trans err < 1 mm: %s (p2p %s, p2plane %s); >= 90%% of "
+              "perturbed starts succeed: %s (p2p %d/50, p2plane %d/50).\n",
+              identity_ok[0] && identity_ok[1] ? "met" : "NOT met", identity_ok[0] ? "yes" : "no", identity_ok[1] ? "yes" : "no",
+              success[0] >= 45 && success[1] >= 45 ? "met" : "NOT met", success[0], success[1]);
   // Time per ICP iteration on 10k / 100k / 300k points: the bunny scans resampled with jitter.
   std::printf("\n| points (each of source, target) | p2p ms/iteration | p2plane ms/iteration |\n|---|---|---|\n");
   for (int n : {10000, 100000, 300000}) {
@@ -226,6 +235,7 @@ int open3d_side_by_side(const std::string& data, int iterations) {
               "Open3D / ours (CPU) | wall ms/it ours / Open3D | ours rot / trans err (deg / mm) | Open3D rot / trans "
               "err | inlier RMS ours / Open3D (mm) | CPU/wall ours / Open3D |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  double ratio_100k[2] = {0, 0};
   auto row = [&](const std::string& name, const RegistrationTarget& target, const PointCloud& source,
                  const Eigen::Matrix4d& init, const Eigen::Matrix4d& T_gt, double max_dist_mm) {
     for (IcpMetric m : {IcpMetric::PointToPoint, IcpMetric::PointToPlane}) {
@@ -246,6 +256,8 @@ int open3d_side_by_side(const std::string& data, int iterations) {
       const RigidIcpResult& r = ours.result;
       // Open3D's RMS is over the pairs after its last update, ours over the pairs of the last iteration,
       // before it: the same quantity one update apart.
+      if (name.rfind("resampled 100k", 0) == 0)
+        ratio_100k[m == IcpMetric::PointToPlane] = theirs.cpu_ms_per_iteration / std::max(1e-9, ours.cpu_ms_per_iteration);
       std::printf("| %s | %s | %.1f | %d / %d | %.1f | %.1f | **%.2f** | %.1f / %.1f | %.4f / %.4f | %.4f / %.4f | "
                   "%.4f / %.4f | %.2f / %.2f |\n",
                   name.c_str(), m == IcpMetric::PointToPoint ? "p2p" : "p2plane", max_dist_mm, r.iterations,
@@ -276,6 +288,9 @@ int open3d_side_by_side(const std::string& data, int iterations) {
   // From identity (34 deg off): the cap decides what converges, and how much a bounded search saves.
   for (double cap_mm : {5.0, 10.0, 40.0})
     row("bun045 -> bun000", *target, src, Eigen::Matrix4d::Identity(), scans->T_gt, cap_mm);
+  std::printf("\nTarget: ICP at least 1.5x faster per iteration than Open3D on 100k points at equal final error: %s "
+              "(p2p %.2fx, p2plane %.2fx; final errors in the table).\n",
+              ratio_100k[0] >= 1.5 && ratio_100k[1] >= 1.5 ? "met" : "NOT met", ratio_100k[0], ratio_100k[1]);
   return 0;
 }
 #else
@@ -327,6 +342,7 @@ int face(const std::string& data, int frames) {
   std::uniform_real_distribution<double> u(0, 1);
   double scan_points = 0;
   std::vector<double> graph_wall, graph_cpu, graph_total_cpu;
+  std::vector<double> split_normal[2], split_tangential[2], scan_median, scan_normal_deg;
   for (int fr = 0; fr < frames; ++fr) {
     // A random blend of 3 expressions with weights in [0.3, 1].
     MatrixX3f X = src.V;
@@ -449,8 +465,8 @@ int face(const std::string& data, int frames) {
     graph_wall.push_back(secs(t1));
     graph_total_cpu.push_back(cpu_rigid + graph_cpu.back());
     evaluate(3, gr.V, t_rigid + secs(t1));
-    if (std::getenv("DG_DIAG")) {
-      // Where the graph's error lies: along the true normal or across it, and by how far the vertex moved.
+    {
+      // Where the error lies: along the true normal or across it (and, with DG_DIAG=1, by how far the vertex moved).
       const MatrixX3f Nt = vertex_normals(truth, src.F);
       const KdTree scan_tree(target->cloud.P);
       const MatrixX3f neutral_cam = apply(T_cam_model, src.V);
@@ -484,8 +500,10 @@ int face(const std::string& data, int frames) {
           bin_fit[b] += pn * pn;
         }
       }
-      std::fprintf(stderr, "  diag: rigid normal %.3f tangential %.3f | graph normal %.3f tangential %.3f (RMS mm)\n",
-                   std::sqrt(sn[0] / nvis), std::sqrt(st[0] / nvis), std::sqrt(sn[1] / nvis), std::sqrt(st[1] / nvis));
+      for (int m = 0; m < 2; ++m) {
+        split_normal[m].push_back(std::sqrt(sn[m] / nvis));
+        split_tangential[m].push_back(std::sqrt(st[m] / nvis));
+      }
       {
         // How far the (denoised) scan lies from the true surface: point-to-plane to the nearest true vertex.
         const KdTree truth_tree(truth);
@@ -501,12 +519,14 @@ int face(const std::string& data, int frames) {
           a2 += std::acos(std::min(1.0f, ca)) * 180 / M_PI;
         }
         std::sort(ad.begin(), ad.end());
-        std::fprintf(stderr, "  diag: scan to true surface %.3f mm RMS (mean signed %.3f, median |d| %.3f, p90 %.3f, p99 %.3f), normal error %.1f deg mean\n",
+        scan_median.push_back(ad[ad.size() / 2]);
+        scan_normal_deg.push_back(a2 / target->cloud.P.rows());
+        if (std::getenv("DG_DIAG")) std::fprintf(stderr, "  diag: scan to true surface %.3f mm RMS (mean signed %.3f, median |d| %.3f, p90 %.3f, p99 %.3f), normal error %.1f deg mean\n",
                      std::sqrt(s2 / target->cloud.P.rows()), sm / ad.size(), ad[ad.size() / 2], ad[ad.size() * 9 / 10], ad[ad.size() * 99 / 100], a2 / target->cloud.P.rows());
       }
       const char* bn[4] = {"<1", "1-3", "3-6", ">6"};
       for (int b = 0; b < 4; ++b)
-        if (bin_n[b])
+        if (bin_n[b] && std::getenv("DG_DIAG"))
           std::fprintf(stderr, "  diag: moved %s mm: %d vis vertices, rigid %.3f graph %.3f (normal %.3f, p2plane to scan %.3f, recovered %.2f)\n", bn[b], bin_n[b],
                        std::sqrt(bin_r[b] / bin_n[b]), std::sqrt(bin_e[b] / bin_n[b]), std::sqrt(bin_nn[b] / bin_n[b]), std::sqrt(bin_fit[b] / bin_n[b]), bin_rec[b] / bin_n[b]);
     }
@@ -532,6 +552,17 @@ int face(const std::string& data, int frames) {
               "stage. Visible RMS graph / rigid: mean %.2f, worst frame %.2f.\n",
               mean(graph_wall), mean(graph_cpu), mean(graph_total_cpu), mean(vis_rms[3]) / std::max(1e-9, mean(vis_rms[0])),
               worst_ratio);
+  std::printf("\nWhere the error lies, visible vertices (RMS mm, mean over frames): along the true surface normal, "
+              "which depth measures, and across it (sliding along the surface), which depth does not. The targets "
+              "after denoising lie %.3f mm (median) from the true surface, normals %.1f deg off (mean).\n\n",
+              mean(scan_median), mean(scan_normal_deg));
+  std::printf("| method | normal RMS | tangential RMS |\n|---|---|---|\n| rigid | %.3f | %.3f |\n| deformation graph | %.3f | %.3f |\n",
+              mean(split_normal[0]), mean(split_tangential[0]), mean(split_normal[1]), mean(split_tangential[1]));
+  const double g = mean(vis_rms[3]), ratio = g / std::max(1e-9, mean(vis_rms[0]));
+  std::printf("\nTargets: graph visible RMS <= 1.0 mm: %s (%.3f mm); <= 0.5x rigid: %s (%.2fx); < 2 s per frame on "
+              "one core: %s (%.2f s CPU with the rigid stage).\n",
+              g <= 1.0 ? "met" : "NOT met", g, ratio <= 0.5 ? "met" : "NOT met", ratio,
+              mean(graph_total_cpu) < 2.0 ? "met" : "NOT met", mean(graph_total_cpu));
   return 0;
 }
 
