@@ -1,8 +1,9 @@
 // MeshReel's virtual depth sensor as an OpenNI2 driver (libMeshReelVirtual.so.0), written against Debian's
 // Driver/OniDriverAPI.h. When MESHREEL_VIRTUAL_SENSOR names a sensor spec, the driver announces one device,
-// meshreel-virtual://sensor, whose depth stream serves the spec's frames at its fps (1 mm units). The stream
-// answers every property openni::Recorder stores (cropping, video mode, FOV, mirroring, min/max value, stride),
-// so recordings made from it play back, and FOV-based intrinsics come out exact when cx, cy are centred.
+// meshreel-virtual://sensor, whose depth stream serves the spec's frames at its fps (1 mm units; paced like a
+// real sensor, see frame_pacer.h). The stream answers every property openni::Recorder stores (cropping, video
+// mode, FOV, mirroring, min/max value, stride), so recordings made from it play back, and FOV-based intrinsics
+// come out exact when cx, cy are centred.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -19,11 +20,13 @@
 #define XN_DELETE(p) delete (p)
 #include <Driver/OniDriverAPI.h>
 
+#include "frame_pacer.h"
 #include "meshreel/capture/depth_source.h"
 #include "virtual_sensor.h"
 
 namespace {
 
+using meshreel::capture::FramePacer;
 using meshreel::capture::VirtualSensor;
 
 class VirtualDepthStream final : public oni::driver::StreamBase {
@@ -127,16 +130,16 @@ class VirtualDepthStream final : public oni::driver::StreamBase {
   }
 
   void run() {
-    using clock = std::chrono::steady_clock;
-    const auto period = std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / sensor_->spec().fps));
-    auto next = clock::now();
-    const auto t0 = next;
+    using clock = FramePacer::clock;
+    FramePacer pacer(sensor_->spec().fps);
+    clock::time_point t0{};
     int64_t i = 0;
     while (running_) {
       auto depth = sensor_->frame(i);
-      std::this_thread::sleep_until(next);
-      // On schedule at the sensor's rate; a frame that took longer than a period is not followed by a burst.
-      next = std::max(next + period, clock::now());
+      const clock::time_point due = pacer.due(clock::now());
+      if (i == 0) t0 = due;  // timestamps count from the first frame, as a sensor's clock starts with its stream
+      std::this_thread::sleep_until(due);
+      pacer.delivered(clock::now());
       if (!running_) break;
       if (!depth) {
         // An unreadable image mid-stream: stop sending, so the application times out with its own message.
