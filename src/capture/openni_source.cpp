@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -262,6 +263,7 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
       return Error{out_path + ": cannot attach the depth stream to the recorder: " + oni_error()};
     if (rec.start() != openni::STATUS_OK) return Error{out_path + ": cannot start recording: " + oni_error()};
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t cpu0 = std::clock();  // process CPU time on Linux, every thread included
     int first_index = -1, last_index = -1;
     Status failure;
     std::chrono::steady_clock::time_point t_first{}, t_last{};
@@ -288,6 +290,7 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
     int spare = 0;
     if (failure.ok()) (void)dev.next_frame_indexed(params.frame_timeout_ms, spare);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    r.cpu_seconds = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     rec.stop();
     rec.destroy();
     dev.close();

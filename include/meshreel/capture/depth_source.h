@@ -113,7 +113,9 @@ struct RecordResult {
   int64_t index_gaps = 0;        // frames this loop did not read itself (OpenNI keeps only the newest unread
                                  // frame); the recorder has its own callback and still gets them
   double seconds = 0;
-  double fps = 0;                // frames_seen / seconds
+  double fps = 0;                // (frames_seen - 1) / time from the first frame read to the last
+  double cpu_seconds = 0;        // CPU time of the whole process over `seconds` (all threads: the driver's,
+                                 // the recorder's, this loop); cpu_seconds / seconds is the load on one core
   std::string description;
 };
 // Records the depth stream of an OpenNI device (live or virtual) to an .oni file through openni::Recorder.
