@@ -48,6 +48,17 @@ int64_t match(const DepthFrame& f, int64_t from, int64_t span = 40, bool allow_c
   return -1;
 }
 
+// Reads the next live frame into `frame` and the index of the rendered frame it equals (searched from `from`)
+// into `index`; a fatal test failure when none arrives or it matches none (call with ASSERT_NO_FATAL_FAILURE).
+void read_live(DepthSource& src, int64_t from, int k, DepthFrame& frame, int64_t& index) {
+  auto f = src.next_frame(2000);
+  ASSERT_TRUE(f.ok()) << f.error().message;
+  ASSERT_TRUE(f->has_value());
+  index = match(**f, from);
+  ASSERT_GE(index, 0) << "live frame " << k << " matches no rendered frame";
+  frame = std::move(**f);
+}
+
 TEST(VirtualOpenNI, DriverIsLoadedAndEnumerated) {
   ASSERT_TRUE(virtual_driver_available()) << "the suite did not re-execute with the private OpenNI2 folder";
   auto list = list_openni_devices();
@@ -70,11 +81,9 @@ TEST(VirtualOpenNI, OpensAndStreamsFramesInOrder) {
   EXPECT_EQ(info.fps, 60);
   int64_t prev = -1;
   for (int k = 0; k < 8; ++k) {
-    auto f = (*src)->next_frame(2000);
-    ASSERT_TRUE(f.ok()) << f.error().message;
-    ASSERT_TRUE(f->has_value());
-    const int64_t i = match(**f, prev + 1);
-    ASSERT_GE(i, 0) << "live frame " << k << " matches no rendered frame";
+    DepthFrame f;
+    int64_t i = -1;
+    ASSERT_NO_FATAL_FAILURE(read_live(**src, prev + 1, k, f, i));
     // In order, never repeated or going back. A live stream keeps only its newest frame for a reader that
     // falls behind (under sanitizers on a loaded machine this one does), so gaps are not a fault here;
     // that nothing is lost on the way to a file is RecordsToOniAndPlaysBackEveryFrame's check.
@@ -83,8 +92,8 @@ TEST(VirtualOpenNI, OpensAndStreamsFramesInOrder) {
     }
     prev = i;
     // The sphere (radius 100, centre at 600 mm) is in the middle, not mirrored: the wall at 900 mm around it.
-    EXPECT_NEAR((*f)->depth_mm(80, 60), 500, 8);
-    EXPECT_NEAR((*f)->depth_mm(3, 60), 900, 10);
+    EXPECT_NEAR(f.depth_mm(80, 60), 500, 8);
+    EXPECT_NEAR(f.depth_mm(3, 60), 900, 10);
   }
   (*src)->close();
 }
@@ -99,13 +108,11 @@ TEST(VirtualOpenNI, DeliversOnTheSensorClock) {
   int64_t prev = -1;
   double late_s = 0;
   for (int k = 0; k < 40; ++k) {
-    auto f = (*src)->next_frame(2000);
-    ASSERT_TRUE(f.ok()) << f.error().message;
-    ASSERT_TRUE(f->has_value());
-    const int64_t i = match(**f, prev + 1);
-    ASSERT_GE(i, 0) << "live frame " << k << " matches no rendered frame";
+    DepthFrame f;
+    int64_t i = -1;
+    ASSERT_NO_FATAL_FAILURE(read_live(**src, prev + 1, k, f, i));
     prev = i;
-    const double t = (*f)->timestamp_s;
+    const double t = f.timestamp_s;
     EXPECT_GE(t, i * period_s - 1e-6) << "frame " << i << " sent early";
     late_s = t - i * period_s;
   }
