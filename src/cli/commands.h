@@ -20,6 +20,7 @@ int cmd_smooth(const Argv& args);
 int cmd_capture(const Argv& args);
 int cmd_frames(const Argv& args);
 int cmd_repair(const Argv& args);
+int cmd_merge(const Argv& args);
 int cmd_track(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
