@@ -1,6 +1,7 @@
 // Shared by the CLI test files: run the real `meshreel` (or any shell command) and capture what a user sees.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -31,6 +32,16 @@ inline CliRun run_shell(const std::string& cmd) {
 
 // Runs the meshreel executable under test with `args` (a shell fragment).
 inline CliRun run_cli(const std::string& args) { return run_shell(std::string(MESHREEL_CLI_EXE) + " " + args); }
+
+// Runs `args` and expects the exit code and, when `text` is not empty, that text in what it printed.
+inline CliRun expect_cli(const std::string& args, int exit_code, const std::string& text = {}) {
+  CliRun r = run_cli(args);
+  EXPECT_EQ(r.exit_code, exit_code) << args << "\n" << r.out;
+  if (!text.empty()) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << args << "\n" << r.out;
+  }
+  return r;
+}
 
 // An empty folder <tmp>/<prefix><name>_<pid>, emptied first if a previous run left it.
 inline std::filesystem::path fresh_temp_dir(const std::string& prefix, const std::string& name) {

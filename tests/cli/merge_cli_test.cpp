@@ -4,8 +4,8 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
+#include "../core/test_support.h"
 #include "cli_support.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/point_file.h"
@@ -18,7 +18,9 @@ using namespace meshreel;
 namespace {
 
 using meshreel::cli_test::CliRun;
+using meshreel::cli_test::expect_cli;
 using meshreel::cli_test::run_cli;
+using meshreel::test_support::read_text;
 fs::path temp_dir(const std::string& name) {
   return meshreel::cli_test::fresh_temp_dir("meshreel_merge_cli_", name);
 }
@@ -65,28 +67,13 @@ std::vector<std::string> write_views(const fs::path& d, const std::vector<double
   return paths;
 }
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 TEST(CliMerge, HelpAndUsageErrors) {
-  const CliRun help = run_cli("merge --help");
-  EXPECT_EQ(help.exit_code, 0);
-  EXPECT_NE(help.out.find("usage: meshreel merge"), std::string::npos);
-  const CliRun one = run_cli("merge a.ply --out m.ply");
-  EXPECT_EQ(one.exit_code, 1);
-  EXPECT_NE(one.out.find("at least two scans"), std::string::npos) << one.out;
-  const CliRun no_out = run_cli("merge a.ply b.ply");
-  EXPECT_EQ(no_out.exit_code, 1);
-  EXPECT_NE(no_out.out.find("--out"), std::string::npos) << no_out.out;
-  const CliRun bad_init = run_cli("merge a.ply b.ply --out m.ply --init 3:t.txt");
-  EXPECT_EQ(bad_init.exit_code, 1);
-  EXPECT_NE(bad_init.out.find("only 2 scans"), std::string::npos) << bad_init.out;
+  expect_cli("merge --help", 0, "usage: meshreel merge");
+  expect_cli("merge a.ply --out m.ply", 1, "at least two scans");
+  expect_cli("merge a.ply b.ply", 1, "--out");
+  expect_cli("merge a.ply b.ply --out m.ply --init 3:t.txt", 1, "only 2 scans");
 }
 
 TEST(CliMerge, MissingScanNamesTheFile) {
@@ -129,7 +116,7 @@ TEST(CliMerge, ThreeViewsEndToEndWithPoisson) {
   ASSERT_TRUE(surface.ok()) << surface.error().message;
   EXPECT_GT(surface->mesh.F.rows(), 1000);
 
-  const std::string report = read_all(d / "r.json");
+  const std::string report = read_text((d / "r.json").string());
   EXPECT_NE(report.find("\"T_merged_scan\""), std::string::npos);
   EXPECT_NE(report.find("\"overlap_fraction\""), std::string::npos);
   EXPECT_EQ(report.find("\"merged\": false"), std::string::npos) << report;
@@ -158,5 +145,5 @@ TEST(CliMerge, ScanThatDoesNotOverlapIsLeftOut) {
   EXPECT_NE(r.out.find("view1.ply: LEFT OUT: not registered"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("nothing written"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(merged));
-  EXPECT_NE(read_all(d / "r.json").find("\"merged\": false"), std::string::npos);
+  EXPECT_NE(read_text((d / "r.json").string()).find("\"merged\": false"), std::string::npos);
 }

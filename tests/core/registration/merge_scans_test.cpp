@@ -49,6 +49,13 @@ struct Views {
   std::vector<PointCloud> scans;  // camera frames
 };
 
+// The points a noisy virtual Kinect at T_camera_model sees of the head, in its camera frame.
+PointCloud render_view(const Views& v, const Eigen::Matrix4d& T_camera_model, uint64_t seed) {
+  VirtualDepthCameraParams cp;
+  cp.seed = seed;
+  return back_project(render_depth(v.head.V, v.head.F, Eigen::Isometry3d(T_camera_model), cp).frame).cloud;
+}
+
 const Views* views() {
   static const Views* v = [] {
     auto* out = new Views;
@@ -66,11 +73,7 @@ const Views* views() {
     out->yaw_deg = {0, -35, 35};
     for (size_t k = 0; k < out->yaw_deg.size(); ++k) {
       out->T_camera_model.push_back(camera_pose(out->centroid, out->yaw_deg[k]));
-      VirtualDepthCameraParams cp;
-      cp.seed = 40 + k;
-      const VirtualDepthResult r =
-          render_depth(out->head.V, out->head.F, Eigen::Isometry3d(out->T_camera_model.back()), cp);
-      out->scans.push_back(back_project(r.frame).cloud);
+      out->scans.push_back(render_view(*out, out->T_camera_model.back(), 40 + k));
     }
     return out;
   }();
@@ -116,15 +119,19 @@ int64_t cross_scan_neighbours(const MatrixX3f& P, const std::vector<int32_t>& sc
   return n;
 }
 
-// Known view angles off by 5 deg (about a tilted axis through the head) and 10 mm.
+// A pose T_merged_scan off by 5 deg about a tilted axis through the head and by 10 mm.
+Eigen::Matrix4d perturbed(const Views& v, const Eigen::Matrix4d& T, const Eigen::Vector3d& axis,
+                          const Eigen::Vector3d& direction) {
+  const Eigen::Vector3d c = (v.T_camera_model[0] * v.centroid.homogeneous()).head<3>();
+  return shift(direction.normalized() * 10.0) * shift(c) * about(axis, 5.0) * shift(-c) * T;
+}
+
+// Known view angles off by 5 deg and 10 mm.
 std::vector<std::optional<Eigen::Matrix4d>> coarse_starts(const Views& v) {
   std::vector<std::optional<Eigen::Matrix4d>> init(v.scans.size());
   const Eigen::Vector3d axes[] = {{0.3, 1, 0.2}, {-0.5, 1, 0.4}, {1, 0.4, -0.3}};
   const Eigen::Vector3d shifts[] = {{6, -8, 0}, {-7, 0, 7}, {0, 6, -8}};
-  for (size_t k = 1; k < v.scans.size(); ++k) {
-    const Eigen::Vector3d c = (v.T_camera_model[0] * v.centroid.homogeneous()).head<3>();
-    init[k] = shift(shifts[k].normalized() * 10.0) * shift(c) * about(axes[k], 5.0) * shift(-c) * truth(v, k);
-  }
+  for (size_t k = 1; k < v.scans.size(); ++k) init[k] = perturbed(v, truth(v, k), axes[k], shifts[k]);
   return init;
 }
 
@@ -208,20 +215,12 @@ TEST(MergeScans, ScanThatOverlapsOnlyALaterOneIsTriedAgain) {
   const Views& v = *views();
   // Turned 90 deg, the profile shares a third of its points with the front view, more with the +35 deg view
   // after it; asking for 40% overlap makes it fail against the front view alone.
-  VirtualDepthCameraParams cp;
-  cp.seed = 91;
   const Eigen::Matrix4d T_side = camera_pose(v.centroid, 90);
-  const PointCloud side =
-      back_project(render_depth(v.head.V, v.head.F, Eigen::Isometry3d(T_side), cp).frame).cloud;
+  const PointCloud side = render_view(v, T_side, 91);
   MergeScansParams p;
   p.min_overlap_fraction = 0.4;
-  const auto starts = coarse_starts(v);
   const Eigen::Matrix4d side_truth = v.T_camera_model[0] * T_side.inverse();
-  const Eigen::Vector3d c = (v.T_camera_model[0] * v.centroid.homogeneous()).head<3>();
-  p.init_T_merged_scan = {
-      std::nullopt,
-      Eigen::Matrix4d(shift({0, 7, 7}) * shift(c) * about({0.2, 1, 0.3}, 5.0) * shift(-c) * side_truth),
-      starts[2]};
+  p.init_T_merged_scan = {std::nullopt, perturbed(v, side_truth, {0.2, 1, 0.3}, {0, 7, 7}), coarse_starts(v)[2]};
   auto r = merge_scans({v.scans[0], side, v.scans[2]}, p);
   ASSERT_TRUE(r) << r.error().message;
   const MergedScanReport& s = r->scans[1];
@@ -270,11 +269,8 @@ TEST(MergeScans, EmptyScanIsReportedAndLeftOut) {
 TEST(MergeScans, ScanThatDoesNotOverlapIsReportedAndLeftOut) {
   const Views& v = *views();
   // The back of the head, at its true pose, against the front view: they meet only at grazing silhouettes.
-  VirtualDepthCameraParams cp;
-  cp.seed = 77;
   const Eigen::Matrix4d T_back = camera_pose(v.centroid, 180);
-  const PointCloud back =
-      back_project(render_depth(v.head.V, v.head.F, Eigen::Isometry3d(T_back), cp).frame).cloud;
+  const PointCloud back = render_view(v, T_back, 77);
   // And the side view pushed 300 mm away: nothing of the merged cloud within reach.
   MergeScansParams p;
   const auto starts = coarse_starts(v);
