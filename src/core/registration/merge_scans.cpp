@@ -360,6 +360,8 @@ Expected<MergeScansResult> merge_scans(const std::vector<PointCloud>& scans, con
         failed.push_back(k);
         continue;
       }
+      // The target's points are the merged points in the same order (all finite), only smoothed: its index
+      // answers for the merged cloud, with less noise in the distances.
       join(merged, *target->index, s, m, int(k), all_colors, params, rep);
       target.reset();
       rep.merged = true;
