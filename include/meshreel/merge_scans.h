@@ -48,8 +48,9 @@ struct MergeScansParams {
                                                            {0, -60, 0}, {20, 0, 0}, {-20, 0, 0}};
   RigidIcpParams icp = merge_icp_defaults();
   // How the merged cloud becomes a registration target. Its depth noise is smoothed first (MLS, 4 mm), only
-  // in the target: on raw Kinect-class points and normals the side views came back up to 0.3 deg off, on the
-  // smoothed ones under 0.1 deg (merge_scans_test); set 0 for clean (laser) scans.
+  // in the target: in merge_scans_test the poses are as good either way (0.05-0.13 deg), but ICP stops in
+  // 16 iterations instead of 32-49 and the overlap check sees 72% of a side view on the surface instead of
+  // 62%, which separates right from wrong starts better. Set 0 for clean (laser) scans.
   TargetParams target = merge_target_defaults();
   double overlap_dist_mm = 4.0;          // a scan point this close to the merged surface (normals agreeing)
                                          // overlaps it
