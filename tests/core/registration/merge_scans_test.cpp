@@ -11,6 +11,7 @@
 
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/kdtree.h"
+#include "meshreel/registration_io.h"
 #include "meshreel/virtual_depth_camera.h"
 #include "synthetic.h"
 
@@ -231,6 +232,37 @@ TEST(MergeScans, ScanThatOverlapsOnlyALaterOneIsTriedAgain) {
   EXPECT_EQ(s.attempts, 2);
   EXPECT_LT(rotation_error_deg(s.T_merged_scan, side_truth), 1.0);
   EXPECT_LT(head_error_mm(v, s.T_merged_scan, side_truth), 2.0);
+}
+
+TEST(MergeScans, RealBunnyScansFromAutomaticStarts) {
+  // Two real Cyberware range scans 34 deg apart (laser: no depth noise to smooth; where the sensor was in their
+  // frame is not known, so no view weighting).
+  const std::string dir = std::string(MESHREEL_SHARED_DATA_DIR) + "/stanford-bunny";
+  if (!std::filesystem::exists(dir + "/bun045.ply")) GTEST_SKIP() << "real data absent: " << dir;
+  ReadMeshParams rp;
+  rp.units = Unit::Metre;
+  auto a = read_mesh(dir + "/bun000.ply", rp), b = read_mesh(dir + "/bun045.ply", rp);
+  auto gt = read_transform(dir + "/T_bun000_from_bun045.txt");
+  ASSERT_TRUE(a && b && gt);
+  const Eigen::Matrix4d T_true = transform_to_mm(*gt, 1000, 1000);
+  MergeScansParams p;
+  p.target.denoise_radius_mm = 0;
+  p.weight_by_view_angle = false;
+  p.duplicate_radius_mm = 1.0;  // about twice the scans' sample spacing
+  auto r = merge_scans({to_point_cloud(a->mesh), to_point_cloud(b->mesh)}, p);
+  ASSERT_TRUE(r) << r.error().message;
+  const MergedScanReport& s = r->scans[1];
+  const Eigen::Vector3d c = a->mesh.V.cast<double>().colwise().mean().transpose();
+  const Eigen::Matrix4d D = s.T_merged_scan * T_true.inverse();
+  const double deg = rotation_error_deg(s.T_merged_scan, T_true);
+  const double mm = (D.topLeftCorner<3, 3>() * c + D.topRightCorner<3, 1>() - c).norm();
+  std::printf("bunny: %s from %s, %.3f deg / %.3f mm, RMS %.2f mm, overlap %.1f%%, %lld + %lld -> %lld points\n",
+              s.message.c_str(), s.start.c_str(), deg, mm, s.rms_mm, 100 * s.overlap_fraction,
+              (long long)r->scans[0].points_in, (long long)s.points_in, (long long)r->merged.size());
+  EXPECT_TRUE(s.merged) << s.message;
+  EXPECT_LT(deg, 1.0);
+  EXPECT_LT(mm, 2.0);
+  EXPECT_LT(r->merged.size(), r->scans[0].points_in + s.points_in);
 }
 
 TEST(MergeScans, FewerThanTwoScansIsAnError) {
