@@ -100,7 +100,6 @@ void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const 
   const bool use_boundary = target->boundary.size() == static_cast<size_t>(TP.rows());
   const bool have_normals = Nd.rows() == Vd.rows() && p.correspondence.max_normal_angle_deg < 180.0;
   const double cos_max = std::cos(p.correspondence.max_normal_angle_deg * M_PI / 180.0);
-  const size_t forward = pairs.size();
   for (Eigen::Index k = 0; k < TP.rows(); ++k) {
     if (use_boundary && target->boundary[static_cast<size_t>(k)]) continue;
     float d2 = 0;
@@ -109,7 +108,6 @@ void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const 
     if (have_normals && Nd.row(i).dot(TN.row(k).cast<double>()) < cos_max) continue;
     pairs.push_back({i, static_cast<int32_t>(k), d2});
   }
-  (void)forward;
 }
 
 void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
