@@ -73,11 +73,7 @@ struct RegisterSettings {
   DeformationGraphParams graph;
   // Store targets are meshes or point clouds, never depth images, so denoising starts off (0) and the field
   // reads "0.0" rather than the library's automatic -1.
-  TargetParams target = [] {
-    TargetParams t;
-    t.denoise_radius_mm = 0.0;
-    return t;
-  }();
+  TargetParams target{.denoise_radius_mm = 0.0};
   bool centroid_start = true;                 // rigid/affine without landmarks: centroid onto centroid
   std::optional<Eigen::Matrix4d> T_target_source_init;  // from landmarks (wins over centroid_start)
 };

@@ -467,36 +467,35 @@ int face(const std::string& data, int frames) {
     graph_wall.push_back(secs(t1));
     graph_total_cpu.push_back(cpu_rigid + graph_cpu.back());
     evaluate(3, gr.V, t_rigid + secs(t1));
-    if (std::getenv("DG_DIAG")) {
-      // Where on the face the graph's error lies: 20 mm cells of the model's (x, y), the three holding the most
-      // squared error over visible vertices, with how far their vertices truly moved.
-      std::map<std::pair<int, int>, std::array<double, 3>> cells;
-      const MatrixX3f neutral_cam = apply(T_cam_model, src.V);
-      double total = 0;
-      for (int i = 0; i < nface; ++i) {
-        if (!scan.vertex_visible[static_cast<size_t>(i)]) continue;
-        const double e2 = (gr.V.row(i) - truth.row(i)).squaredNorm();
-        auto& c = cells[{int(std::floor(src.V(i, 0) / 20)), int(std::floor(src.V(i, 1) / 20))}];
-        c[0] += e2;
-        c[1] += 1;
-        c[2] += (truth.row(i) - neutral_cam.row(i)).norm();
-        total += e2;
-      }
-      std::vector<std::pair<double, std::pair<int, int>>> order;
-      for (const auto& [key, c] : cells) order.push_back({c[0], key});
-      std::sort(order.rbegin(), order.rend());
-      for (size_t k = 0; k < 3 && k < order.size(); ++k) {
-        const auto& c = cells[order[k].second];
-        std::fprintf(stderr, "  diag: model x [%d, %d) y [%d, %d) mm: %.0f%% of the squared error, %d vertices, graph RMS %.2f, true motion %.2f mm mean\n",
-                     order[k].second.first * 20, order[k].second.first * 20 + 20, order[k].second.second * 20,
-                     order[k].second.second * 20 + 20, 100 * order[k].first / total, int(c[1]), std::sqrt(c[0] / c[1]), c[2] / c[1]);
-      }
-    }
     {
       // Where the error lies: along the true normal or across it (and, with DG_DIAG=1, by how far the vertex moved).
       const MatrixX3f Nt = vertex_normals(truth, src.F);
       const KdTree scan_tree(target->cloud.P);
       const MatrixX3f neutral_cam = apply(T_cam_model, src.V);
+      if (std::getenv("DG_DIAG")) {
+        // Where on the face the graph's error lies: 20 mm cells of the model's (x, y), the three holding the most
+        // squared error over visible vertices, with how far their vertices truly moved.
+        std::map<std::pair<int, int>, std::array<double, 3>> cells;
+        double total = 0;
+        for (int i = 0; i < nface; ++i) {
+          if (!scan.vertex_visible[static_cast<size_t>(i)]) continue;
+          const double e2 = (gr.V.row(i) - truth.row(i)).squaredNorm();
+          auto& c = cells[{int(std::floor(src.V(i, 0) / 20)), int(std::floor(src.V(i, 1) / 20))}];
+          c[0] += e2;
+          c[1] += 1;
+          c[2] += (truth.row(i) - neutral_cam.row(i)).norm();
+          total += e2;
+        }
+        std::vector<std::pair<double, std::pair<int, int>>> order;
+        for (const auto& [key, c] : cells) order.push_back({c[0], key});
+        std::sort(order.rbegin(), order.rend());
+        for (size_t k = 0; k < 3 && k < order.size(); ++k) {
+          const auto& c = cells[order[k].second];
+          std::fprintf(stderr, "  diag: model x [%d, %d) y [%d, %d) mm: %.0f%% of the squared error, %d vertices, graph RMS %.2f, true motion %.2f mm mean\n",
+                       order[k].second.first * 20, order[k].second.first * 20 + 20, order[k].second.second * 20,
+                       order[k].second.second * 20 + 20, 100 * order[k].first / total, int(c[1]), std::sqrt(c[0] / c[1]), c[2] / c[1]);
+        }
+      }
       double sn[2] = {0, 0}, st[2] = {0, 0};
       double bin_e[4] = {0, 0, 0, 0}, bin_r[4] = {0, 0, 0, 0};
       double bin_nn[4] = {0, 0, 0, 0}, bin_fit[4] = {0, 0, 0, 0}, bin_rec[4] = {0, 0, 0, 0};
