@@ -12,6 +12,7 @@
 #include "meshreel/poisson.h"
 #include "meshreel/registration_io.h"
 #include "progress_bar.h"
+#include "registration_common.h"
 
 namespace meshreel::cli {
 
@@ -102,15 +103,6 @@ LoadedScan load_scan(const std::string& path, const std::optional<Unit>& units) 
 }
 
 std::string stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
-
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    o += c;
-  }
-  return o;
-}
 
 void put_matrix(std::ostream& os, const Eigen::Matrix4d& T) {
   os << "[";
@@ -221,14 +213,14 @@ int cmd_merge(const Argv& argv) {
     os.precision(10);
     os << "{\n  \"merged_points\": " << res->merged.size()
        << ",\n  \"success\": " << (res->success ? "true" : "false") << ",\n  \"message\": \""
-       << esc(res->message) << "\",\n  \"unit\": \"" << unit_name(loaded[0].unit)
+       << json_escape(res->message) << "\",\n  \"unit\": \"" << unit_name(loaded[0].unit)
        << "\",\n  \"duplicates_removed\": " << res->duplicates_removed << ",\n  \"seconds\": " << res->seconds
        << ",\n  \"scans\": [";
     for (size_t k = 0; k < paths.size(); ++k) {
       const MergedScanReport& s = res->scans[k];
-      os << (k ? "," : "") << "\n    {\"file\": \"" << esc(paths[k])
+      os << (k ? "," : "") << "\n    {\"file\": \"" << json_escape(paths[k])
          << "\", \"merged\": " << (s.merged ? "true" : "false")
-         << ", \"reference\": " << (s.reference ? "true" : "false") << ", \"message\": \"" << esc(s.message)
+         << ", \"reference\": " << (s.reference ? "true" : "false") << ", \"message\": \"" << json_escape(s.message)
          << "\",\n     \"T_merged_scan\": ";
       put_matrix(os, transform_from_mm(s.T_merged_scan, mm_per_unit(loaded[k].unit), s_merged));
       os << ",\n     \"converged\": " << (s.converged ? "true" : "false")

@@ -207,17 +207,31 @@ Status write_like_source(const std::string& out_path, const std::string& source_
   return write_mesh(out_path, m, wp);
 }
 
+std::string json_escape(const std::string& s) {
+  std::string o;
+  o.reserve(s.size());
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (c == '\n') {
+      o += "\\n";
+    } else if (u < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", u);
+      o += buf;
+    } else {
+      o += c;
+    }
+  }
+  return o;
+}
+
 std::string report_json(const StageReport& r, const std::string& source, const std::string& target) {
   std::ostringstream os;
   os.precision(10);
-  auto esc = [](const std::string& s) {
-    std::string o;
-    for (char c : s) {
-      if (c == '"' || c == '\\') o += '\\';
-      o += c;
-    }
-    return o;
-  };
+  const auto esc = json_escape;
   os << "{\n  \"source\": \"" << esc(source) << "\",\n  \"target\": \"" << esc(target) << "\",\n  \"method\": \""
      << method_name(r.method) << "\",\n  \"start\": \"" << esc(r.start) << "\",\n  \"T_target_source_mm\": [";
   for (int i = 0; i < 16; ++i) os << (i ? ", " : "") << r.T_target_source(i / 4, i % 4);

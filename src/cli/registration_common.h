@@ -48,5 +48,8 @@ Status write_like_source(const std::string& out_path, const std::string& source_
                          const MatrixX3f& V_mm);
 
 std::string report_json(const StageReport& r, const std::string& source, const std::string& target);
+// A string as the inside of a JSON string literal: quotes, backslashes and control characters escaped (file
+// names may hold any of them). Shared by every command's --report.
+std::string json_escape(const std::string& s);
 
 }  // namespace meshreel::cli

@@ -145,19 +145,6 @@ MatrixX3f transformed(const MatrixX3f& V, const Eigen::Matrix4d& T) {
       .cast<float>();
 }
 
-std::string esc(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') {
-      o += "\\n";
-      continue;
-    }
-    o += c;
-  }
-  return o;
-}
-
 }  // namespace
 
 int cmd_track(const Argv& argv) {
@@ -299,14 +286,14 @@ int cmd_track(const Argv& argv) {
   if (auto rpath = args.get("report")) {
     Status s = write_file_atomically(*rpath, [&](std::ostream& os) -> Status {
       os.precision(10);
-      os << "{\n  \"source\": \"" << esc(*src_path) << "\",\n  \"method\": \"" << method_name(method)
+      os << "{\n  \"source\": \"" << json_escape(*src_path) << "\",\n  \"method\": \"" << method_name(method)
          << "\",\n  \"frames_ok\": " << done << ",\n  \"frames_failed\": " << failed << ",\n  \"frames\": [";
       for (size_t i = 0; i < statuses.size(); ++i) {
         const auto& f = statuses[i];
-        os << (i ? "," : "") << "\n    {\"name\": \"" << esc(f.name) << "\", \"status\": \"" << (f.ok ? "ok" : "failed")
+        os << (i ? "," : "") << "\n    {\"name\": \"" << json_escape(f.name) << "\", \"status\": \"" << (f.ok ? "ok" : "failed")
            << "\", \"resumed\": " << (f.skipped ? "true" : "false") << ", \"rms_mm\": " << f.rms_mm
            << ", \"inlier_fraction\": " << f.inlier_fraction << ", \"iterations\": " << f.iterations
-           << ", \"seconds\": " << f.seconds << ", \"message\": \"" << esc(f.message) << "\"}";
+           << ", \"seconds\": " << f.seconds << ", \"message\": \"" << json_escape(f.message) << "\"}";
       }
       os << "\n  ]\n}\n";
       return Status::Ok();
