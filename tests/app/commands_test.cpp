@@ -1,6 +1,7 @@
 // The Compress, Register and open-.3ba job factories: they run on the worker, report progress, can be
 // cancelled, and land their results in the workspace. No display needed.
 #include "commands.h"
+#include "drain.h"
 
 #include <gtest/gtest.h>
 
@@ -17,16 +18,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::vector<JobReport> drain(Jobs& jobs, Workspace& ws) {
-  std::vector<JobReport> all;
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  while (!jobs.idle() && std::chrono::steady_clock::now() < deadline) {
-    for (auto& r : jobs.poll(ws)) all.push_back(std::move(r));
-    std::this_thread::sleep_for(1ms);
-  }
-  for (auto& r : jobs.poll(ws)) all.push_back(std::move(r));
-  return all;
-}
+using test::drain;
 
 std::shared_ptr<const Animation> wave(int n, int frames) {
   auto anim = std::make_shared<Animation>();

@@ -7,22 +7,14 @@
 #include <stdexcept>
 #include <thread>
 
+#include "drain.h"
+
 namespace meshreel::app {
 namespace {
 
 using namespace std::chrono_literals;
 
-// Polls like the UI thread does until every job has ended, collecting the reports.
-std::vector<JobReport> drain(Jobs& jobs, Workspace& ws) {
-  std::vector<JobReport> all;
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  while (!jobs.idle() && std::chrono::steady_clock::now() < deadline) {
-    for (auto& r : jobs.poll(ws)) all.push_back(std::move(r));
-    std::this_thread::sleep_for(1ms);
-  }
-  for (auto& r : jobs.poll(ws)) all.push_back(std::move(r));
-  return all;
-}
+using test::drain;
 
 Asset named(const std::string& name) {
   Asset a;

@@ -2,11 +2,10 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
-#include <thread>
 
 #include "commands.h"
+#include "drain.h"
 #include "jobs.h"
 
 namespace meshreel::app {
@@ -87,11 +86,7 @@ TEST(Commands, OpenMeshJobAddsTheImportedAsset) {
   Jobs jobs;
   Workspace ws;
   open_mesh(jobs, path);
-  std::vector<JobReport> reports;
-  for (int i = 0; i < 5000 && reports.empty(); ++i) {
-    reports = jobs.poll(ws);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  const std::vector<JobReport> reports = test::drain(jobs, ws);
   ASSERT_EQ(reports.size(), 1u);
   ASSERT_EQ(reports[0].state, JobState::Done) << reports[0].message;
   ASSERT_EQ(ws.assets().size(), 1u);
@@ -110,11 +105,7 @@ TEST(Commands, OpenMeshJobReportsAMissingFile) {
   Jobs jobs;
   Workspace ws;
   open_mesh(jobs, "/nonexistent/nothing.obj");
-  std::vector<JobReport> reports;
-  for (int i = 0; i < 5000 && reports.empty(); ++i) {
-    reports = jobs.poll(ws);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+  const std::vector<JobReport> reports = test::drain(jobs, ws);
   ASSERT_EQ(reports.size(), 1u);
   EXPECT_EQ(reports[0].state, JobState::Failed);
   EXPECT_NE(reports[0].message.find("nothing.obj"), std::string::npos) << reports[0].message;

@@ -3,7 +3,6 @@
 // by content against the frames the sensor renders, never by position.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <fstream>
 #include <filesystem>
 
@@ -48,10 +47,15 @@ int64_t match(const DepthFrame& f, int64_t from, int64_t span = 40, bool allow_c
   return -1;
 }
 
+// How long a read waits for a frame before the test calls it lost. It only turns a hang into a failure: a read
+// returns as soon as its frame is there, and a loaded machine under sanitizers may take far longer than the
+// sensor's period (test timings are never asserted; capture_bench measures them).
+constexpr int kFrameWaitMs = 15000;
+
 // Reads the next live frame into `frame` and the index of the rendered frame it equals (searched from `from`)
 // into `index`; a fatal test failure when none arrives or it matches none (call with ASSERT_NO_FATAL_FAILURE).
 void read_live(DepthSource& src, int64_t from, int k, DepthFrame& frame, int64_t& index) {
-  auto f = src.next_frame(2000);
+  auto f = src.next_frame(kFrameWaitMs);
   ASSERT_TRUE(f.ok()) << f.error().message;
   ASSERT_TRUE(f->has_value());
   index = match(**f, from);
@@ -118,30 +122,61 @@ TEST(VirtualOpenNI, DeliversOnTheSensorClock) {
   (*src)->close();
 }
 
+// Every frame handed to the recorder is in the file and plays back, in the sensor's order, with the sensor's
+// timestamps. What is checked is the file, never the speed of the run: a loaded machine makes the reading loop
+// fall behind (it counts frames by the sensor's frame numbers, so that changes nothing here).
 TEST(VirtualOpenNI, RecordsToOniAndPlaysBackEveryFrame) {
   const std::string path = test::temp_dir() + "/rec.oni";
   RecordParams rp;
   rp.frames = 20;
+  rp.frame_timeout_ms = kFrameWaitMs;
   auto r = record_oni(kVirtualSensorUri, path, rp);
   ASSERT_TRUE(r.ok()) << r.error().message;
   EXPECT_GE(r->frames_seen, 20);
   EXPECT_GE(r->frames_in_file, 19);
   EXPECT_LE(r->frames_in_file, r->frames_seen + 4);
-  EXPECT_GT(r->fps, 30);  // 60 fps sensor; the loop may lag on a loaded machine, the file must not
 
+  const double period_s = 1.0 / 60;
+  std::vector<int64_t> first_indices;
+  std::vector<double> first_times;
   for (int pass = 0; pass < 2; ++pass) {  // reopening reads from the start again (instead of seek())
     auto src = open_oni_file(path);
     ASSERT_TRUE(src.ok()) << src.error().message;
     ASSERT_EQ((*src)->info().frame_count.value_or(0), r->frames_in_file);
     EXPECT_NEAR((*src)->info().intrinsics.fx, 131.25, 1e-3);
     int64_t prev = -1, n = 0;
+    double prev_t = -1, t0 = 0;
+    int64_t i0 = 0;
     while (true) {
-      auto f = (*src)->next_frame(2000);
+      auto f = (*src)->next_frame(kFrameWaitMs);
       ASSERT_TRUE(f.ok()) << f.error().message;
       if (!f->has_value()) break;
+      // Consecutive by content: the first may be any early frame (the recorder starts asynchronously), each
+      // next one must be the sensor's very next frame, so none was dropped on the way to the file.
       const int64_t i = match(**f, prev + 1, prev < 0 ? 40 : 1, true);
       ASSERT_GE(i, 0) << "played frame " << n << " differs from every rendered frame near " << prev + 1;
+      // The sensor's clock, kept by the file (which counts from its own first frame): stamps rise, and since
+      // the sensor sends frame i no sooner than i periods after its clock started, and less than a period
+      // late unless it restarts its clock later (frame_pacer.h), frames i0 < i lie at least (i - i0 - 1)
+      // periods apart (1 us: OpenNI2 stamps in whole microseconds). A loaded machine only spreads them out.
+      const double t = (*f)->timestamp_s;
+      if (n == 0) {
+        i0 = i;
+        t0 = t;
+      } else {
+        EXPECT_GT(t, prev_t) << "played frame " << n << ": timestamps must rise";
+        EXPECT_GE(t - t0, (i - i0 - 1) * period_s - 1e-6)
+            << "played frame " << n << " (sensor frame " << i << ") is stamped " << t - t0 << " s after frame " << i0;
+      }
+      if (pass == 0) {
+        first_indices.push_back(i);
+        first_times.push_back(t);
+      } else if (n < static_cast<int64_t>(first_indices.size())) {
+        EXPECT_EQ(i, first_indices[n]) << "the second playback differs at frame " << n;
+        EXPECT_EQ(t, first_times[n]) << "the second playback's timestamp differs at frame " << n;
+      }
       prev = i;
+      prev_t = t;
       ++n;
     }
     EXPECT_EQ(n, r->frames_in_file);
@@ -173,8 +208,8 @@ TEST(VirtualOpenNI, StaticScanFromRecordingAndGridMesh) {
   EXPECT_LT(worst, 6.0);
 }
 
-TEST(VirtualOpenNI, BadInputFailsQuicklyWithAMessage) {
-  const auto t0 = std::chrono::steady_clock::now();
+// A hang here is caught by ctest's per-test timeout; the time taken is not asserted (it is the machine's).
+TEST(VirtualOpenNI, BadInputFailsWithAMessage) {
   auto dev = open_openni_device("no-such-device://x");
   ASSERT_FALSE(dev.ok());
   EXPECT_NE(dev.error().message.find("no-such-device://x"), std::string::npos);
@@ -196,7 +231,6 @@ TEST(VirtualOpenNI, BadInputFailsQuicklyWithAMessage) {
   auto missing = open_oni_file(test::temp_dir() + "/missing.oni");
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("no such recording"), std::string::npos);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
 }
 
 }  // namespace

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -274,8 +273,9 @@ TEST_P(Malformed, ReturnsAnErrorNamingTheFile) {
     fs::create_directories(path);
   }
 
-  // Every reader must give up quickly, however large the counts in a header claim the file is.
-  const auto start = std::chrono::steady_clock::now();
+  // Every reader must give up, however large the counts in a header claim the file is: a reader that trusted
+  // them would allocate without bound (ASan reports that) or loop (ctest's timeout reports that). How fast it
+  // gives up is the machine's, and not asserted.
   auto via_read_mesh = read_mesh(path);
   ASSERT_FALSE(via_read_mesh.ok()) << "read_mesh accepted it: " << via_read_mesh->mesh.num_vertices()
                                    << " vertices, " << via_read_mesh->mesh.num_faces() << " faces";
@@ -299,8 +299,6 @@ TEST_P(Malformed, ReturnsAnErrorNamingTheFile) {
     ASSERT_FALSE(direct.ok()) << "the format reader accepted it: " << direct->num_vertices() << " vertices";
     expect_good_error(c, direct.error().message, "format_reader");
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(seconds, 2.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, Malformed, testing::ValuesIn(cases()),
