@@ -1,11 +1,11 @@
 #include <cstdio>
 #include <filesystem>
-#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "args.h"
 #include "commands.h"
 #include "meshreel/boundary_loops.h"
-#include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/point_file.h"
 #include "meshreel/merge_scans.h"
@@ -103,12 +103,6 @@ LoadedScan load_scan(const std::string& path, const std::optional<Unit>& units) 
 }
 
 std::string stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
-
-void put_matrix(std::ostream& os, const Eigen::Matrix4d& T) {
-  os << "[";
-  for (int i = 0; i < 16; ++i) os << (i ? ", " : "") << T(i / 4, i % 4);
-  os << "]";
-}
 
 }  // namespace
 
@@ -209,38 +203,33 @@ int cmd_merge(const Argv& argv) {
               (long long)res->duplicates_removed, res->seconds);
 
   if (auto path = args.get("report")) {
-    std::ostringstream os;
-    os.precision(10);
-    os << "{\n  \"merged_points\": " << res->merged.size()
-       << ",\n  \"success\": " << (res->success ? "true" : "false") << ",\n  \"message\": \""
-       << json_escape(res->message) << "\",\n  \"unit\": \"" << unit_name(loaded[0].unit)
-       << "\",\n  \"duplicates_removed\": " << res->duplicates_removed << ",\n  \"seconds\": " << res->seconds
-       << ",\n  \"scans\": [";
+    nlohmann::ordered_json scans = nlohmann::ordered_json::array();
     for (size_t k = 0; k < paths.size(); ++k) {
       const MergedScanReport& s = res->scans[k];
-      os << (k ? "," : "") << "\n    {\"file\": \"" << json_escape(paths[k])
-         << "\", \"merged\": " << (s.merged ? "true" : "false")
-         << ", \"reference\": " << (s.reference ? "true" : "false") << ", \"message\": \"" << json_escape(s.message)
-         << "\",\n     \"T_merged_scan\": ";
-      put_matrix(os, transform_from_mm(s.T_merged_scan, mm_per_unit(loaded[k].unit), s_merged));
-      os << ",\n     \"converged\": " << (s.converged ? "true" : "false")
-         << ", \"iterations\": " << s.iterations << ", \"attempts\": " << s.attempts
-         << ", \"rms_mm\": " << s.rms_mm << ", \"inlier_fraction\": " << s.inlier_fraction
-         << ", \"overlap_fraction\": " << s.overlap_fraction << ",\n     \"points_in\": " << s.points_in
-         << ", \"points_kept\": " << s.points_kept << ", \"duplicates_dropped\": " << s.duplicates_dropped
-         << ", \"points_replaced\": " << s.points_replaced << ", \"seconds\": " << s.seconds << "}";
+      scans.push_back({{"file", paths[k]},
+                       {"merged", s.merged},
+                       {"reference", s.reference},
+                       {"message", s.message},
+                       {"T_merged_scan", matrix_json(transform_from_mm(s.T_merged_scan, mm_per_unit(loaded[k].unit), s_merged))},
+                       {"converged", s.converged},
+                       {"iterations", s.iterations},
+                       {"attempts", s.attempts},
+                       {"rms_mm", s.rms_mm},
+                       {"inlier_fraction", s.inlier_fraction},
+                       {"overlap_fraction", s.overlap_fraction},
+                       {"points_in", s.points_in},
+                       {"points_kept", s.points_kept},
+                       {"duplicates_dropped", s.duplicates_dropped},
+                       {"points_replaced", s.points_replaced},
+                       {"seconds", s.seconds}});
     }
-    os << "\n  ]\n}\n";
-    const std::string text = os.str();
-    if (Status st = write_file_atomically(
-            *path,
-            [&](std::ostream& f) -> Status {
-              f << text;
-              return Status::Ok();
-            },
-            false);
-        !st)
-      throw UsageError(st.error().message);
+    write_report(*path, {{"merged_points", res->merged.size()},
+                         {"success", res->success},
+                         {"message", res->message},
+                         {"unit", unit_name(loaded[0].unit)},
+                         {"duplicates_removed", res->duplicates_removed},
+                         {"seconds", res->seconds},
+                         {"scans", scans}});
   }
   if (!res->success) {
     bar.finish();

@@ -1,5 +1,8 @@
+// meshreel register: the base model onto one scan through the registration pipeline (register_pipeline.h):
+// the start, the rigid stage, then the chosen method; the output keeps the source's layout and unit.
 #include <cstdio>
-#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "args.h"
 #include "commands.h"
@@ -52,7 +55,8 @@ int cmd_register(const Argv& argv) {
   const auto src_path = args.get("source");
   const auto tgt_path = args.get("target");
   if (!src_path || !tgt_path) throw UsageError("needs --source and --target (see --help)");
-  const Method method = parse_method(args.get("method").value_or("rigid"));
+  const RegisterMethod method = method_option(args, RegisterMethod::Rigid);
+  RegisterPlan plan = plan_from_args(args, method);
   ReadMeshParams rp;
   rp.units = unit_option(args, "source-units");
   if (!rp.units) rp.units = unit_option(args, "units");
@@ -62,28 +66,30 @@ int cmd_register(const Argv& argv) {
   LoadedTarget tgt = load_target(*tgt_path, args);
   const double s_src = mm_per_unit(src->file_unit), s_tgt = tgt.mm_per_unit;
 
-  std::optional<Eigen::Matrix4d> init;
   if (auto p = args.get("init")) {
     auto T = read_transform(*p);
     if (!T) throw UsageError(T.error().message);
-    init = transform_to_mm(*T, s_src, s_tgt);
+    plan.start.kind = StartKind::Given;
+    plan.start.T_target_source_mm = transform_to_mm(*T, s_src, s_tgt);
   } else if (auto p = args.get("landmarks")) {
     auto L = read_landmarks(*p);
     if (!L) throw UsageError(L.error().message);
-    auto T = transform_from_landmarks(L->source * s_src, L->target * s_tgt);
-    if (!T) throw UsageError(*p + ": " + T.error().message);
-    init = *T;
+    plan.start.kind = StartKind::Landmarks;
+    plan.start.source_landmarks_mm = L->source * s_src;
+    plan.start.target_landmarks_mm = L->target * s_tgt;
   }
   ProgressBar bar("register");
-  const StageReport rep = run_registration(tgt.target, src->mesh, method, init, args, bar.callback());
+  auto result = register_mesh(tgt.target, src->mesh, plan, bar.callback());
   bar.finish();
+  if (!result) throw UsageError(*src_path + " -> " + *tgt_path + ": " + result.error().message);
+  const RegisterResult& rep = *result;
   std::printf("%s -> %s: %s, start %s\n  rigid: %s after %d iterations, RMS %.3f mm, inliers %.1f%%\n", src_path->c_str(),
               tgt_path->c_str(), method_name(method), rep.start.c_str(), rep.rigid.converged ? "converged" : "NOT converged",
               rep.rigid.iterations, rep.rigid.rms_mm, 100 * rep.rigid.inlier_fraction);
-  if (method != Method::Rigid)
+  if (method != RegisterMethod::Rigid)
     std::printf("  %s: %s after %d iterations, RMS %.3f mm, inliers %.1f%% (%s)\n", method_name(method),
-                rep.converged ? "converged" : "NOT converged", rep.iterations, rep.rms_mm, 100 * rep.inlier_fraction,
-                rep.message.c_str());
+                rep.converged ? "converged" : "NOT converged", rep.iterations - rep.rigid.iterations, rep.rms_mm,
+                100 * rep.inlier_fraction, rep.message.c_str());
   else if (!rep.rigid.converged)
     std::printf("  (%s)\n", rep.rigid.message.c_str());
   if (auto out = args.get("out"))
@@ -94,9 +100,10 @@ int cmd_register(const Argv& argv) {
         !st)
       throw UsageError(st.error().message);
   if (auto out = args.get("report")) {
-    std::ofstream os(*out);
-    if (!os) throw UsageError(*out + ": cannot write");
-    os << report_json(rep, *src_path, *tgt_path);
+    nlohmann::ordered_json j = result_json(rep);
+    j["source"] = *src_path;
+    j["target"] = *tgt_path;
+    write_report(*out, j);
   }
   return 0;
 }

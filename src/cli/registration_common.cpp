@@ -6,30 +6,18 @@
 #include <fstream>
 #include <sstream>
 
-#include "meshreel/affine_icp.h"
-#include "meshreel/deformation_graph.h"
+#include <nlohmann/json.hpp>
+
 #include "meshreel/depth_frame.h"
 #include "meshreel/io/atomic_file.h"
-#include "meshreel/rbf_deform.h"
 
 namespace meshreel::cli {
 
-Method parse_method(const std::string& s) {
-  if (s == "rigid") return Method::Rigid;
-  if (s == "affine") return Method::Affine;
-  if (s == "rbf") return Method::Rbf;
-  if (s == "graph") return Method::Graph;
-  throw UsageError("--method must be rigid, affine, rbf or graph, got '" + s + "'");
-}
-
-const char* method_name(Method m) {
-  switch (m) {
-    case Method::Rigid: return "rigid";
-    case Method::Affine: return "affine";
-    case Method::Rbf: return "rbf";
-    case Method::Graph: return "graph";
-  }
-  return "?";
+RegisterMethod method_option(const Args& args, RegisterMethod fallback) {
+  const auto name = args.get("method");
+  if (!name) return fallback;
+  if (auto m = parse_method(*name)) return *m;
+  throw UsageError(std::string("--method must be ") + kMethodChoices + ", got '" + *name + "'");
 }
 
 namespace {
@@ -101,33 +89,10 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   return lt;
 }
 
-// Every stage's Result has these fields; the report keeps the last stage's outcome and the total time.
-template <class StageResult>
-void take_outcome(StageReport& rep, const StageResult& r) {
-  rep.converged = r.converged;
-  rep.iterations = r.iterations;
-  rep.rms_mm = r.rms_mm;
-  rep.inlier_fraction = r.inlier_fraction;
-  rep.seconds += r.seconds;
-  rep.message = r.message;
-}
-
-StageReport run_registration(const RegistrationTarget& target, const Mesh& source, Method method,
-                             const std::optional<Eigen::Matrix4d>& init_mm, const Args& args, const ProgressFn& progress,
-                             bool skip_rigid_refine) {
-  StageReport rep;
-  rep.method = method;
-  const PointCloud sp = registration_source(source);
-  Eigen::Matrix4d T0;
-  if (init_mm) {
-    T0 = *init_mm;
-    rep.start = "given";
-  } else {
-    const AutoOrientResult o = find_initial_orientation(target, sp, {}, progress);
-    T0 = o.T_target_source;
-    rep.start = "automatic orientation (start " + std::to_string(o.best_start) + " of 24, score " + std::to_string(o.best_score) + ")";
-  }
-  RigidIcpParams rp;
+RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
+  RegisterPlan plan;
+  plan.method = method;
+  RigidIcpParams& rp = plan.rigid;
   rp.max_iterations = args.get_int("max-iterations", rp.max_iterations);
   if (auto m = args.get("metric")) {
     if (*m == "p2p") rp.metric = IcpMetric::PointToPoint;
@@ -140,37 +105,14 @@ StageReport run_registration(const RegistrationTarget& target, const Mesh& sourc
     else if (*c == "projective") rp.correspondence.search = CorrespondenceSearch::Projective;
     else throw UsageError("--correspondence must be kdtree, brute or projective");
   }
-  rp.correspondence.max_correspondence_dist_mm = args.get_double("max-dist-mm", 0.0);
-  if (skip_rigid_refine) rp.max_iterations = std::min(rp.max_iterations, 30);
-  rep.rigid = align_rigid(target, sp, T0, rp, progress);
-  rep.T_target_source = rep.rigid.T_target_source;
-  rep.seconds = 0.0;  // the stages' own times add up from here
-  take_outcome(rep, rep.rigid);
-  Mesh moved = source;
-  const Eigen::Matrix4d& T = rep.T_target_source;
-  moved.V = ((source.V.cast<double>() * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose()).cast<float>();
-  rep.V = moved.V;
-  if (method == Method::Rigid) return rep;
-  if (method == Method::Affine) {
-    AffineIcpParams ap;
-    const AffineIcpResult r = align_affine(target, sp, T, ap, progress);
-    rep.T_target_source = r.T_target_source;
-    rep.V = r.V;
-    take_outcome(rep, r);
-  } else if (method == Method::Rbf) {
-    RbfDeformParams bp;
-    bp.rbf.regularization = 1e-3;
-    const RbfDeformResult r = rbf_deform(target, moved, bp, progress);
-    rep.V = r.V;
-    take_outcome(rep, r);
-  } else {
-    DeformationGraphParams gp;
-    gp.node_spacing_mm = args.get_double("node-spacing-mm", gp.node_spacing_mm);
-    const DeformationGraphResult r = deformation_graph_register(target, moved, gp, progress);
-    rep.V = r.V;
-    take_outcome(rep, r);
-  }
-  return rep;
+  const double max_dist = args.get_double("max-dist-mm", 0.0);
+  if (!(max_dist >= 0)) throw UsageError("--max-dist-mm must be >= 0 (0: adaptive only)");
+  for (CorrespondenceParams* c : {&rp.correspondence, &plan.affine.correspondence, &plan.rbf.correspondence,
+                                  &plan.graph.correspondence})
+    c->max_correspondence_dist_mm = max_dist;
+  plan.graph.node_spacing_mm = args.get_double("node-spacing-mm", plan.graph.node_spacing_mm);
+  if (!(plan.graph.node_spacing_mm > 0)) throw UsageError("--node-spacing-mm must be > 0");
+  return plan;
 }
 
 Status write_like_source(const std::string& out_path, const std::string& source_path, const ImportedMesh& source,
@@ -207,42 +149,39 @@ Status write_like_source(const std::string& out_path, const std::string& source_
   return write_mesh(out_path, m, wp);
 }
 
-std::string json_escape(const std::string& s) {
-  std::string o;
-  o.reserve(s.size());
-  for (char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (c == '\n') {
-      o += "\\n";
-    } else if (u < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", u);
-      o += buf;
-    } else {
-      o += c;
-    }
-  }
-  return o;
+nlohmann::ordered_json matrix_json(const Eigen::Matrix4d& T) {
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+  for (int i = 0; i < 4; ++i) rows.push_back({T(i, 0), T(i, 1), T(i, 2), T(i, 3)});
+  return rows;
 }
 
-std::string report_json(const StageReport& r, const std::string& source, const std::string& target) {
-  std::ostringstream os;
-  os.precision(10);
-  const auto esc = json_escape;
-  os << "{\n  \"source\": \"" << esc(source) << "\",\n  \"target\": \"" << esc(target) << "\",\n  \"method\": \""
-     << method_name(r.method) << "\",\n  \"start\": \"" << esc(r.start) << "\",\n  \"T_target_source_mm\": [";
-  for (int i = 0; i < 16; ++i) os << (i ? ", " : "") << r.T_target_source(i / 4, i % 4);
-  os << "],\n  \"rigid\": {\"converged\": " << (r.rigid.converged ? "true" : "false") << ", \"iterations\": " << r.rigid.iterations
-     << ", \"rms_mm\": " << r.rigid.rms_mm << ", \"inlier_fraction\": " << r.rigid.inlier_fraction << ", \"message\": \""
-     << esc(r.rigid.message) << "\", \"rms_history_mm\": [";
-  for (size_t i = 0; i < r.rigid.rms_history_mm.size(); ++i) os << (i ? ", " : "") << r.rigid.rms_history_mm[i];
-  os << "]},\n  \"converged\": " << (r.converged ? "true" : "false") << ",\n  \"iterations\": " << r.iterations
-     << ",\n  \"rms_mm\": " << r.rms_mm << ",\n  \"inlier_fraction\": " << r.inlier_fraction << ",\n  \"seconds\": " << r.seconds
-     << ",\n  \"message\": \"" << esc(r.message) << "\"\n}\n";
-  return os.str();
+nlohmann::ordered_json result_json(const RegisterResult& r) {
+  return {{"method", method_name(r.method)},
+          {"start", r.start},
+          {"T_target_source_mm", matrix_json(r.T_target_source)},
+          {"rigid",
+           {{"converged", r.rigid.converged},
+            {"iterations", r.rigid.iterations},
+            {"rms_mm", r.rigid.rms_mm},
+            {"inlier_fraction", r.rigid.inlier_fraction},
+            {"message", r.rigid.message},
+            {"rms_history_mm", r.rigid.rms_history_mm}}},
+          {"converged", r.converged},
+          {"iterations", r.iterations},
+          {"rms_mm", r.rms_mm},
+          {"inlier_fraction", r.inlier_fraction},
+          {"seconds", r.seconds},
+          {"message", r.message}};
+}
+
+void write_report(const std::string& path, const nlohmann::ordered_json& report) {
+  // Invalid UTF-8 in a file name is replaced, not thrown at the end of a long run.
+  const std::string text = report.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+  Status st = write_file_atomically(path, [&](std::ostream& os) -> Status {
+    os << text;
+    return Status::Ok();
+  }, false);
+  if (!st) throw UsageError(st.error().message);
 }
 
 }  // namespace meshreel::cli

@@ -1,6 +1,7 @@
-// meshreel track: registers the base model to every frame of a sequence in order, each frame starting from the
-// previous good result (a rigid step from the previous deformed shape, then the deformation graph warm-started
-// with the previous node transforms composed with that rigid step). One OBJ per frame in the base model's
+// meshreel track: registers the base model to every frame of a sequence in order through the pipeline's
+// Tracker (register_pipeline.h): each frame starts from the previous good result (a rigid step from the
+// previous deformed shape, then the method, the deformation graph warm-started with the previous node
+// transforms composed with that rigid step). One OBJ per frame in the base model's
 // layout, plus a small status file per frame, written after the OBJ, so that --resume can skip finished frames.
 #include <glob.h>
 
@@ -11,9 +12,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "args.h"
 #include "commands.h"
-#include "meshreel/deformation_graph.h"
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/registration_io.h"
@@ -33,7 +35,7 @@ previous good result. Writes DIR/<frame>.obj (the source's vertex order, polygon
 and DIR/<frame>.status for every frame.
   --source S            OBJ/PLY/glTF base model
   --targets T           a folder (its .ply/.obj/.png/.tif files) or a quoted glob ("scans/*.png")
-  --method M            graph (default) or rigid
+  --method M            graph (default), rigid, affine or rbf
   --out-dir DIR         output folder (created)
   --report R.json       per-frame status, RMS, iterations, times
   --resume              skip frames whose output and status file exist (an interrupted run goes on)
@@ -72,13 +74,6 @@ std::vector<std::string> list_targets(const std::string& spec) {
   std::sort(out.begin(), out.end());
   return out;
 }
-
-// What a good frame leaves for the next one: the rest pose (base model in the first frame's target frame) and
-// the graph's node parameters (empty for rigid tracking: then T is the whole motion).
-struct TrackState {
-  Eigen::Matrix4d T_rest = Eigen::Matrix4d::Identity();  // rigid part, mm
-  Eigen::VectorXd node_params;
-};
 
 struct FrameStatus {
   std::string name;
@@ -140,11 +135,6 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
   return complete;
 }
 
-MatrixX3f transformed(const MatrixX3f& V, const Eigen::Matrix4d& T) {
-  return ((V.cast<double>() * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose())
-      .cast<float>();
-}
-
 }  // namespace
 
 int cmd_track(const Argv& argv) {
@@ -161,10 +151,13 @@ int cmd_track(const Argv& argv) {
   const auto tgt_spec = args.get("targets");
   const auto out_dir = args.get("out-dir");
   if (!src_path || !tgt_spec || !out_dir) throw UsageError("needs --source, --targets and --out-dir (see --help)");
-  const Method method = parse_method(args.get("method").value_or("graph"));
-  if (method != Method::Graph && method != Method::Rigid) throw UsageError("track supports --method graph or rigid");
-  const double max_rms = args.get_double("max-rms-mm", 3.0);
-  const double min_inliers = args.get_double("min-inliers", 0.2);
+  const RegisterMethod method = method_option(args, RegisterMethod::Graph);
+  TrackParams tp;
+  tp.plan = plan_from_args(args, method);
+  tp.max_rms_mm = args.get_double("max-rms-mm", tp.max_rms_mm);
+  tp.min_inlier_fraction = args.get_double("min-inliers", tp.min_inlier_fraction);
+  if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
+  if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");
   ReadMeshParams rp;
   rp.units = unit_option(args, "source-units");
@@ -179,14 +172,7 @@ int cmd_track(const Argv& argv) {
   if (ec) throw UsageError(*out_dir + ": " + ec.message());
   const double s_src = mm_per_unit(src->file_unit);
 
-  DeformationGraphParams gp;
-  gp.node_spacing_mm = args.get_double("node-spacing-mm", gp.node_spacing_mm);
-  // After the first frame the shape is already close: a short, softer schedule.
-  DeformationGraphParams gp_warm = gp;
-  gp_warm.w_rigid_start = 10 * gp.w_rigid_end;
-  gp_warm.w_smooth_start = 10 * gp.w_smooth_end;
-
-  std::optional<TrackState> good;  // the last good frame
+  Tracker tracker(src->mesh, tp);
   std::vector<FrameStatus> statuses;
   ProgressBar bar("track");
   int failed = 0;
@@ -202,78 +188,41 @@ int cmd_track(const Argv& argv) {
       old.name = fst.name;
       if (read_status(stf, old, st) && (!old.ok || fs::exists(obj))) {
         old.skipped = true;
-        if (old.ok) good = st;
+        if (old.ok) tracker.resume(st);
         else ++failed;
         statuses.push_back(old);
         continue;
       }
     }
     LoadedTarget tgt = load_target(frames[k], args);
-    TrackState st;
-    Mesh rest = src->mesh;
-    MatrixX3f V;
-    if (!good) {
-      std::optional<Eigen::Matrix4d> init;
+    if (!tracker.last_good()) {
+      // The first frame's start: --init in the files' units, else the automatic orientation search.
       if (auto p = args.get("init")) {
         auto T = read_transform(*p);
         if (!T) throw UsageError(T.error().message);
-        init = transform_to_mm(*T, s_src, tgt.mm_per_unit);
+        TrackParams first = tp;
+        first.plan.start.kind = StartKind::Given;
+        first.plan.start.T_target_source_mm = transform_to_mm(*T, s_src, tgt.mm_per_unit);
+        tracker = Tracker(src->mesh, first);
       }
-      const StageReport r = run_registration(tgt.target, src->mesh, Method::Rigid, init, args, {});
-      st.T_rest = r.T_target_source;
-      fst.rms_mm = r.rms_mm;
-      fst.inlier_fraction = r.inlier_fraction;
-      fst.iterations = r.iterations;
-      fst.seconds = r.seconds;
-      fst.message = r.message;
-      V = r.V;
-    } else {
-      // Rigid step from the previous deformed shape onto this frame, composed with the previous state.
-      rest.V = transformed(src->mesh.V, good->T_rest);
-      Mesh prev_mesh = rest;
-      DeformationGraphSolver replay;
-      const bool warm = good->node_params.size() > 0 && replay.init(tgt.target, rest, gp, good->node_params).ok();
-      if (warm) prev_mesh.V = replay.result().V;
-      RigidIcpParams ip;
-      ip.max_iterations = 30;
-      const RigidIcpResult rr = align_rigid(tgt.target, registration_source(prev_mesh), Eigen::Matrix4d::Identity(), ip);
-      if (warm) {
-        st.T_rest = good->T_rest;
-        st.node_params = compose_rigid(rr.T_target_source, replay.node_positions(), good->node_params);
-      } else {
-        st.T_rest = rr.T_target_source * good->T_rest;
-      }
-      fst.rms_mm = rr.rms_mm;
-      fst.inlier_fraction = rr.inlier_fraction;
-      fst.iterations = rr.iterations;
-      fst.seconds = rr.seconds;
-      fst.message = rr.message;
-      V = transformed(src->mesh.V, st.T_rest);
     }
-    if (method == Method::Graph) {
-      rest.V = transformed(src->mesh.V, st.T_rest);
-      const DeformationGraphResult r =
-          deformation_graph_register(tgt.target, rest, good ? gp_warm : gp, {}, st.node_params);
-      st.node_params = r.node_params;
-      V = r.V;
-      fst.rms_mm = r.rms_mm;
-      fst.inlier_fraction = r.inlier_fraction;
-      fst.iterations += r.iterations;
-      fst.seconds += r.seconds;
-      fst.message = r.message;
-    }
-    fst.ok = V.allFinite() && std::isfinite(fst.rms_mm) && fst.rms_mm <= max_rms && fst.inlier_fraction >= min_inliers;
+    const double k0 = double(k) / double(frames.size()), k1 = double(k + 1) / double(frames.size());
+    const TrackFrameResult r = tracker.track(tgt.target, [&](double f, std::string_view) {
+      bar.update(k0 + (k1 - k0) * f, fst.name);
+      return true;
+    });
+    fst.ok = r.ok;
+    fst.rms_mm = r.rms_mm;
+    fst.inlier_fraction = r.inlier_fraction;
+    fst.iterations = r.iterations;
+    fst.seconds = r.seconds;
+    fst.message = r.message;
     if (!fst.ok) {
-      char buf[160];
-      std::snprintf(buf, sizeof(buf), "failed: RMS %.3f mm (bound %.3f), inliers %.1f%% (bound %.1f%%); ", fst.rms_mm,
-                    max_rms, 100 * fst.inlier_fraction, 100 * min_inliers);
-      fst.message = buf + fst.message;
       ++failed;
-    } else {
-      if (Status s = write_like_source(obj, *src_path, *src, V); !s) throw UsageError(s.error().message);
-      good = st;
+    } else if (Status s = write_like_source(obj, *src_path, *src, r.V); !s) {
+      throw UsageError(s.error().message);
     }
-    if (Status s = write_status(stf, fst, st); !s) throw UsageError(s.error().message);
+    if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);
     statuses.push_back(fst);
   }
   bar.finish();
@@ -284,21 +233,21 @@ int cmd_track(const Argv& argv) {
   for (const auto& f : statuses)
     if (!f.ok) std::printf("  %s: %s\n", f.name.c_str(), f.message.c_str());
   if (auto rpath = args.get("report")) {
-    Status s = write_file_atomically(*rpath, [&](std::ostream& os) -> Status {
-      os.precision(10);
-      os << "{\n  \"source\": \"" << json_escape(*src_path) << "\",\n  \"method\": \"" << method_name(method)
-         << "\",\n  \"frames_ok\": " << done << ",\n  \"frames_failed\": " << failed << ",\n  \"frames\": [";
-      for (size_t i = 0; i < statuses.size(); ++i) {
-        const auto& f = statuses[i];
-        os << (i ? "," : "") << "\n    {\"name\": \"" << json_escape(f.name) << "\", \"status\": \"" << (f.ok ? "ok" : "failed")
-           << "\", \"resumed\": " << (f.skipped ? "true" : "false") << ", \"rms_mm\": " << f.rms_mm
-           << ", \"inlier_fraction\": " << f.inlier_fraction << ", \"iterations\": " << f.iterations
-           << ", \"seconds\": " << f.seconds << ", \"message\": \"" << json_escape(f.message) << "\"}";
-      }
-      os << "\n  ]\n}\n";
-      return Status::Ok();
-    }, false);
-    if (!s) throw UsageError(s.error().message);
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& f : statuses)
+      list.push_back({{"name", f.name},
+                      {"status", f.ok ? "ok" : "failed"},
+                      {"resumed", f.skipped},
+                      {"rms_mm", f.rms_mm},
+                      {"inlier_fraction", f.inlier_fraction},
+                      {"iterations", f.iterations},
+                      {"seconds", f.seconds},
+                      {"message", f.message}});
+    write_report(*rpath, {{"source", *src_path},
+                          {"method", method_name(method)},
+                          {"frames_ok", done},
+                          {"frames_failed", failed},
+                          {"frames", list}});
   }
   return failed > 0 ? 2 : 0;
 }

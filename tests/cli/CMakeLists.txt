@@ -1,7 +1,7 @@
 file(GLOB MESHREEL_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 if(MESHREEL_CLI_TEST_SOURCES)
   add_executable(meshreel_cli_tests ${MESHREEL_CLI_TEST_SOURCES})
-  target_link_libraries(meshreel_cli_tests PRIVATE meshreel_core meshreel_opencv GTest::gtest_main)
+  target_link_libraries(meshreel_cli_tests PRIVATE meshreel_core meshreel_opencv nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(meshreel_cli_tests PRIVATE
     MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>"
     MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}"

@@ -1,6 +1,8 @@
 // Runs the real `meshreel` executable: exit codes, messages and outputs as a user sees them.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <array>
 #include <cmath>
 #include <iterator>
@@ -194,9 +196,18 @@ TEST(Cli, TrackFollowsABendingStripAndResumes) {
   ASSERT_EQ(again.exit_code, 0) << again.out;
   EXPECT_TRUE(fs::exists(d / "out" / "f2.obj"));
   std::ifstream rep(d / "report.json");
-  const std::string json((std::istreambuf_iterator<char>(rep)), std::istreambuf_iterator<char>());
-  EXPECT_NE(json.find("\"name\": \"f1\", \"status\": \"ok\", \"resumed\": true"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"name\": \"f2\", \"status\": \"ok\", \"resumed\": false"), std::string::npos) << json;
+  const nlohmann::json report = nlohmann::json::parse(rep, nullptr, false);
+  ASSERT_FALSE(report.is_discarded()) << "report.json is not JSON";
+  ASSERT_EQ(report["frames"].size(), 4u) << report.dump(2);
+  const nlohmann::json& f1 = report["frames"][1];
+  const nlohmann::json& f2 = report["frames"][2];
+  EXPECT_EQ(f1["name"], "f1");
+  EXPECT_EQ(f1["status"], "ok");
+  EXPECT_EQ(f1["resumed"], true);
+  EXPECT_EQ(f2["name"], "f2");
+  EXPECT_EQ(f2["status"], "ok");
+  EXPECT_EQ(f2["resumed"], false);
+  EXPECT_EQ(report["frames_ok"], 4);
   EXPECT_NE(run("track --source " + (d / "base.obj").string() + " --targets " + (d / "none").string() + " --out-dir " +
                 (d / "o2").string()).exit_code, 0);
 }

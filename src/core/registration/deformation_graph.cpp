@@ -489,7 +489,8 @@ bool DeformationGraphSolver::step() {
   ++s.result.iterations;
   ++s.stage_iterations;
   const double queried = subset.empty() ? double(Vd.rows()) : double(subset.size());
-  s.result.inlier_fraction = double(pairs.size()) / std::max(1.0, queried);
+  // Paired source vertices only: the reverse pairs are scan points, and counting them gave fractions over 1.
+  s.result.inlier_fraction = double(forward_pairs) / std::max(1.0, queried);
   auto finish_timing = [&] {
     s.result.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     s.result.cpu_seconds += double(std::clock() - c0) / CLOCKS_PER_SEC;

@@ -1,0 +1,165 @@
+// The registration pipeline: every caller (meshreel register / track / demo, the Register tab, the
+// benchmarks) builds a RegisterPlan and runs it here, so they cannot disagree.
+//
+//   start     given transform, landmark pairs (Kabsch, Arun et al. 1987), centroid onto centroid, or the
+//             automatic search over the 24 axis-aligned orientations (rigid_icp.h)
+//   rigid     ICP from that start (Besl & McKay 1992; point-to-plane, Chen & Medioni 1991)
+//   method    nothing more (rigid), one global affine map, the thesis's RBF warp of control-point corrections,
+//             or the embedded deformation graph (Sumner et al. 2007, as used by Li, Sumner & Pauly 2008)
+//
+// RegisterSession runs those stages one iteration per step() (the UI shows every iteration); register_mesh()
+// runs it to the end. Tracker carries a take frame by frame after Li et al. 2008, section 5: each frame starts
+// from the last good one (a short rigid step from its deformed shape, then the method warm-started with its
+// node transforms composed with that step); a frame that fails its bounds is reported and tracking goes on
+// from the last good frame; a run can be resumed from a saved TrackState.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "meshreel/affine_icp.h"
+#include "meshreel/deformation_graph.h"
+#include "meshreel/mesh.h"
+#include "meshreel/progress.h"
+#include "meshreel/rbf_deform.h"
+#include "meshreel/registration_target.h"
+#include "meshreel/rigid_icp.h"
+#include "meshreel/status.h"
+
+namespace meshreel {
+
+enum class RegisterMethod { Rigid, Affine, Rbf, Graph };
+inline constexpr RegisterMethod kRegisterMethods[] = {RegisterMethod::Rigid, RegisterMethod::Affine,
+                                                      RegisterMethod::Rbf, RegisterMethod::Graph};
+// "rigid", "affine", "rbf", "graph": the one name table (CLI --method, --set register.method, reports).
+const char* method_name(RegisterMethod method);
+std::optional<RegisterMethod> parse_method(std::string_view name);
+inline constexpr const char* kMethodChoices = "rigid, affine, rbf or graph";
+
+enum class StartKind { Automatic, Centroid, Given, Landmarks };
+const char* start_kind_name(StartKind kind);
+
+struct RegisterStart {
+  StartKind kind = StartKind::Automatic;
+  Eigen::Matrix4d T_target_source_mm = Eigen::Matrix4d::Identity();  // Given
+  MatrixX3d source_landmarks_mm, target_landmarks_mm;                 // Landmarks: 3+ pairs, row for row
+  AutoOrientParams orient;                                            // Automatic
+};
+
+struct RegisterPlan {
+  RegisterStart start;
+  RegisterMethod method = RegisterMethod::Rigid;
+  RigidIcpParams rigid;           // the rigid stage, run for every method
+  AffineIcpParams affine;
+  RbfDeformParams rbf;
+  DeformationGraphParams graph;
+  Eigen::VectorXd graph_initial_node_params;  // warm start for the graph (12 per node); empty: identity
+};
+
+enum class RegisterStage { Rigid, Method, Done };
+
+struct RegisterResult {
+  RegisterMethod method = RegisterMethod::Rigid;
+  std::string start;              // how the rigid stage was started, in words
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  // rigid stage (affine: the affine map), mm
+  MatrixX3f V;                    // the source in the target frame after the stages run so far (mm)
+  RigidIcpResult rigid;           // the rigid stage's own result
+  // The last stage run (the rigid stage for Method::Rigid):
+  bool converged = false;
+  int iterations = 0;             // all stages
+  std::vector<double> rms_history_mm;  // per iteration, all stages in order
+  double rms_mm = 0.0;
+  double inlier_fraction = 0.0;
+  double seconds = 0.0;           // all stages, the start search included
+  std::string message;            // why the last stage stopped
+  Eigen::VectorXd node_params;    // graph: the node transforms (warm start for the next frame)
+  int num_nodes = 0;              // graph: nodes; RBF: control points
+};
+
+class RegisterSession {
+ public:
+  RegisterSession();
+  ~RegisterSession();
+  RegisterSession(const RegisterSession&) = delete;
+  RegisterSession& operator=(const RegisterSession&) = delete;
+
+  // Finds the start (the automatic search reports progress and may be cancelled: then an error) and sets up
+  // the rigid stage. `target` must outlive the session; `source` is copied. Errors: a source with fewer than 3
+  // finite vertices, bad landmarks, or what a stage's solver rejects.
+  Status init(const RegistrationTarget& target, const Mesh& source, const RegisterPlan& plan,
+              const ProgressFn& progress = {});
+  // One iteration of the current stage; moves on to the next stage when one ends. False once done.
+  bool step();
+  bool done() const;
+  RegisterStage stage() const;
+  // Upper bound on the iterations left to run, for progress bars.
+  int iteration_budget() const;
+  const RegisterResult& result() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Runs a session to the end; progress over the iteration budget, cancel keeps the result so far (converged
+// false, message "cancelled"). An init error comes back as message with converged false and V empty.
+Expected<RegisterResult> register_mesh(const RegistrationTarget& target, const Mesh& source,
+                                       const RegisterPlan& plan, const ProgressFn& progress = {});
+
+// ---- Tracking a take -------------------------------------------------------------------------------------
+
+struct TrackParams {
+  RegisterPlan plan;               // the first frame's start, rigid stage, method and its parameters
+  int warm_rigid_iterations = 30;  // later frames: rigid ICP from the last good deformed shape
+  // Later frames' graph stiffness starts at this multiple of its floor (the shape is already close), so a
+  // frame runs a short, soft schedule instead of the first frame's full one.
+  double warm_stiffness_factor = 10.0;
+  double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
+  double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails
+};
+
+// What a good frame leaves for the next one; enough to resume a run.
+struct TrackState {
+  Eigen::Matrix4d T_rest = Eigen::Matrix4d::Identity();  // rigid (affine for Affine) part, source to target, mm
+  Eigen::VectorXd node_params;     // graph: node transforms about T_rest-moved rest positions (else empty)
+};
+
+struct TrackFrameResult {
+  bool ok = false;                 // registered within the bounds; else the tracker keeps its last good state
+  MatrixX3f V;                     // the registered source (target frame, mm); empty when it did not run
+  TrackState state;                // the state this frame reached (the next frame's start when ok)
+  double rms_mm = 0.0;
+  double inlier_fraction = 0.0;
+  int iterations = 0;
+  double seconds = 0.0;
+  std::string start;               // "first frame: ..." or "from frame k"
+  std::string message;             // why it stopped, or why it failed
+};
+
+class Tracker {
+ public:
+  Tracker(Mesh source, TrackParams params);
+  // Carries on as if a frame had just ended in `last_good` (a resumed run).
+  void resume(const TrackState& last_good);
+  // Registers the source onto the next frame of the take. Progress covers this frame; a cancel returns a
+  // failed frame with message "cancelled" and leaves the state as it was.
+  TrackFrameResult track(const RegistrationTarget& target, const ProgressFn& progress = {});
+  const std::optional<TrackState>& last_good() const { return good_; }
+  const Mesh& source() const { return source_; }
+  const TrackParams& params() const { return params_; }
+
+ private:
+  Mesh source_;
+  TrackParams params_;
+  std::optional<TrackState> good_;
+};
+
+// Rows of V moved by T (4 x 4, mm); double inside.
+MatrixX3f transform_points(const MatrixX3f& V, const Eigen::Matrix4d& T);
+
+}  // namespace meshreel

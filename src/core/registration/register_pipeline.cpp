@@ -1,0 +1,424 @@
+// The registration pipeline (register_pipeline.h): start, rigid stage, method; and frame-by-frame tracking
+// after H. Li, R. W. Sumner, M. Pauly, "Global Correspondence Optimization for Non-Rigid Registration of Depth
+// Scans", SGP 2008 (each frame warm-started from the previous one's node transforms).
+#include "meshreel/register_pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace meshreel {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct NamedMethod {
+  RegisterMethod method;
+  const char* name;
+};
+constexpr NamedMethod kNames[] = {{RegisterMethod::Rigid, "rigid"},
+                                  {RegisterMethod::Affine, "affine"},
+                                  {RegisterMethod::Rbf, "rbf"},
+                                  {RegisterMethod::Graph, "graph"}};
+
+// Every stage's Result has these fields.
+template <class StageResult>
+void take_outcome(RegisterResult& r, const StageResult& s, int iterations_before) {
+  r.converged = s.converged;
+  r.iterations = iterations_before + s.iterations;
+  r.rms_mm = s.rms_mm;
+  r.inlier_fraction = s.inlier_fraction;
+  r.message = s.message;
+}
+
+}  // namespace
+
+const char* method_name(RegisterMethod method) {
+  for (const NamedMethod& n : kNames)
+    if (n.method == method) return n.name;
+  return "?";
+}
+
+std::optional<RegisterMethod> parse_method(std::string_view name) {
+  for (const NamedMethod& n : kNames)
+    if (name == n.name) return n.method;
+  return std::nullopt;
+}
+
+const char* start_kind_name(StartKind kind) {
+  switch (kind) {
+    case StartKind::Automatic: return "automatic";
+    case StartKind::Centroid: return "centroid";
+    case StartKind::Given: return "given";
+    case StartKind::Landmarks: return "landmarks";
+  }
+  return "?";
+}
+
+MatrixX3f transform_points(const MatrixX3f& V, const Eigen::Matrix4d& T) {
+  return ((V.cast<double>() * T.topLeftCorner<3, 3>().transpose()).rowwise() + T.topRightCorner<3, 1>().transpose())
+      .cast<float>();
+}
+
+// ---- RegisterSession --------------------------------------------------------------------------------------
+
+struct RegisterSession::Impl {
+  const RegistrationTarget* target = nullptr;
+  RegisterPlan plan;
+  Mesh source;
+  PointCloud source_cloud;  // positions and normals the rigid and affine stages use
+  Mesh moved;               // the source after the rigid stage (the non-rigid methods start from it)
+  RegisterStage stage = RegisterStage::Done;
+  RigidIcpSolver rigid;
+  AffineIcpSolver affine;
+  RbfDeformSolver rbf;
+  DeformationGraphSolver graph;
+  RegisterResult result;
+  double start_seconds = 0.0;  // the start search's time; the stages' own times are added to it
+
+  // Moves the result on from the rigid stage to the method's.
+  Status begin_method() {
+    result.rigid = rigid.result();
+    result.T_target_source = result.rigid.T_target_source;
+    result.V = transform_points(source.V, result.T_target_source);
+    take_outcome(result, result.rigid, 0);
+    moved = source;
+    moved.V = result.V;
+    moved.N.resize(0, 3);
+    Status st = Status::Ok();
+    switch (plan.method) {
+      case RegisterMethod::Rigid: stage = RegisterStage::Done; return st;
+      case RegisterMethod::Affine: st = affine.init(*target, source_cloud, result.T_target_source, plan.affine); break;
+      case RegisterMethod::Rbf: st = rbf.init(*target, moved, plan.rbf); break;
+      case RegisterMethod::Graph:
+        st = graph.init(*target, moved, plan.graph, plan.graph_initial_node_params);
+        // A warm start whose node count does not fit this source (another mesh, other params) starts cold.
+        if (!st && plan.graph_initial_node_params.size() > 0) st = graph.init(*target, moved, plan.graph);
+        break;
+    }
+    if (!st) {
+      stage = RegisterStage::Done;
+      return st;
+    }
+    stage = RegisterStage::Method;
+    return Status::Ok();
+  }
+
+  void refresh_method_result() {
+    const int before = result.rigid.iterations;
+    auto merge_history = [&](const std::vector<double>& h) {
+      result.rms_history_mm = result.rigid.rms_history_mm;
+      result.rms_history_mm.insert(result.rms_history_mm.end(), h.begin(), h.end());
+    };
+    double stage_seconds = 0.0;
+    switch (plan.method) {
+      case RegisterMethod::Rigid: break;
+      case RegisterMethod::Affine: {
+        const AffineIcpResult& r = affine.result();
+        take_outcome(result, r, before);
+        result.T_target_source = r.T_target_source;
+        if (r.V.rows() == source.V.rows()) result.V = r.V;
+        merge_history(r.rms_history_mm);
+        stage_seconds = r.seconds;
+        break;
+      }
+      case RegisterMethod::Rbf: {
+        const RbfDeformResult& r = rbf.result();
+        take_outcome(result, r, before);
+        if (r.V.rows() == source.V.rows()) result.V = r.V;
+        result.num_nodes = r.num_control_points;
+        merge_history(r.rms_history_mm);
+        stage_seconds = r.seconds;
+        break;
+      }
+      case RegisterMethod::Graph: {
+        const DeformationGraphResult& r = graph.result();
+        take_outcome(result, r, before);
+        if (r.V.rows() == source.V.rows()) result.V = r.V;
+        result.node_params = r.node_params;
+        result.num_nodes = r.num_nodes;
+        merge_history(r.rms_history_mm);
+        stage_seconds = r.seconds;
+        break;
+      }
+    }
+    result.seconds = start_seconds + result.rigid.seconds + stage_seconds;
+  }
+};
+
+RegisterSession::RegisterSession() : impl_(std::make_unique<Impl>()) {}
+RegisterSession::~RegisterSession() = default;
+
+Status RegisterSession::init(const RegistrationTarget& target, const Mesh& source, const RegisterPlan& plan,
+                             const ProgressFn& progress) {
+  const auto t0 = Clock::now();
+  impl_ = std::make_unique<Impl>();  // a session can be initialised again
+  Impl& s = *impl_;
+  s.target = &target;
+  s.plan = plan;
+  s.source = source;
+  s.result.method = plan.method;
+  if (source.num_vertices() < 3 || !source.V.allFinite())
+    return Error{"the source needs 3 or more vertices, all finite (has " + std::to_string(source.num_vertices()) + ")"};
+  if (target.size() < 3) return Error{"the target has fewer than 3 points"};
+  s.source_cloud = registration_source(source);
+
+  Eigen::Matrix4d T0 = Eigen::Matrix4d::Identity();
+  switch (plan.start.kind) {
+    case StartKind::Given:
+      T0 = plan.start.T_target_source_mm;
+      if (!T0.allFinite()) return Error{"the given start transform is not finite"};
+      s.result.start = "given";
+      break;
+    case StartKind::Landmarks: {
+      const auto& A = plan.start.source_landmarks_mm;
+      const auto& B = plan.start.target_landmarks_mm;
+      if (A.rows() != B.rows()) return Error{"landmarks: the source and target lists differ in length"};
+      auto T = transform_from_landmarks(A, B);
+      if (!T) return Error{"landmarks: " + T.error().message};
+      T0 = *T;
+      s.result.start = "landmarks (" + std::to_string(A.rows()) + " pairs)";
+      break;
+    }
+    case StartKind::Centroid:
+      T0 = centroid_alignment(target.cloud.P, source.V);
+      s.result.start = "centroid";
+      break;
+    case StartKind::Automatic: {
+      bool cancelled = false;
+      const AutoOrientResult o = find_initial_orientation(target, s.source_cloud, plan.start.orient,
+                                                          [&](double f, std::string_view stage) {
+                                                            cancelled = !report(progress, f, stage);
+                                                            return !cancelled;
+                                                          });
+      if (cancelled) return Error{"cancelled"};
+      if (o.best_start < 0) return Error{"the automatic orientation search found no start"};
+      T0 = o.T_target_source;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "automatic orientation (start %d of 24, score %.4f)", o.best_start, o.best_score);
+      s.result.start = buf;
+      break;
+    }
+  }
+  if (Status st = s.rigid.init(target, s.source_cloud, T0, plan.rigid); !st) return st;
+  s.start_seconds = seconds_since(t0);
+  s.result.T_target_source = T0;
+  s.result.V = transform_points(source.V, T0);
+  s.result.seconds = s.start_seconds;
+  s.stage = RegisterStage::Rigid;
+  return Status::Ok();
+}
+
+bool RegisterSession::step() {
+  Impl& s = *impl_;
+  switch (s.stage) {
+    case RegisterStage::Done: return false;
+    case RegisterStage::Rigid: {
+      const bool more = s.rigid.step();
+      const RigidIcpResult& r = s.rigid.result();
+      s.result.rigid = r;
+      s.result.T_target_source = r.T_target_source;
+      s.result.V = transform_points(s.source.V, r.T_target_source);
+      s.result.rms_history_mm = r.rms_history_mm;
+      take_outcome(s.result, r, 0);
+      s.result.seconds = s.start_seconds + r.seconds;
+      if (!more || s.rigid.done()) {
+        if (Status st = s.begin_method(); !st) {
+          s.result.converged = false;
+          s.result.message = std::string(method_name(s.plan.method)) + ": " + st.error().message;
+        }
+      }
+      return s.stage != RegisterStage::Done || more;
+    }
+    case RegisterStage::Method: {
+      bool more = false;
+      switch (s.plan.method) {
+        case RegisterMethod::Rigid: break;
+        case RegisterMethod::Affine: more = s.affine.step() && !s.affine.done(); break;
+        case RegisterMethod::Rbf: more = s.rbf.step() && !s.rbf.done(); break;
+        case RegisterMethod::Graph: more = s.graph.step() && !s.graph.done(); break;
+      }
+      s.refresh_method_result();
+      if (!more) s.stage = RegisterStage::Done;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool RegisterSession::done() const { return impl_->stage == RegisterStage::Done; }
+RegisterStage RegisterSession::stage() const { return impl_->stage; }
+const RegisterResult& RegisterSession::result() const { return impl_->result; }
+
+int RegisterSession::iteration_budget() const {
+  const Impl& s = *impl_;
+  int method = 0;
+  switch (s.plan.method) {
+    case RegisterMethod::Rigid: break;
+    case RegisterMethod::Affine: method = s.plan.affine.max_iterations; break;
+    case RegisterMethod::Rbf: method = s.plan.rbf.outer_iterations; break;
+    case RegisterMethod::Graph: method = s.plan.graph.max_iterations; break;
+  }
+  switch (s.stage) {
+    case RegisterStage::Rigid:
+      return std::max(0, s.plan.rigid.max_iterations - s.result.rigid.iterations) + method;
+    case RegisterStage::Method: return std::max(0, s.result.rigid.iterations + method - s.result.iterations);
+    case RegisterStage::Done: return 0;
+  }
+  return 0;
+}
+
+Expected<RegisterResult> register_mesh(const RegistrationTarget& target, const Mesh& source, const RegisterPlan& plan,
+                                       const ProgressFn& progress) {
+  RegisterSession session;
+  // The start search takes the first tenth of the bar, the stages the rest.
+  const double search_share = plan.start.kind == StartKind::Automatic ? 0.1 : 0.0;
+  Status st = session.init(target, source, plan, [&](double f, std::string_view stage) {
+    return report(progress, search_share * f, stage);
+  });
+  if (!st) return st.error();
+  const double total = std::max(1, session.iteration_budget());
+  while (session.step()) {
+    const RegisterResult& r = session.result();
+    const char* stage = session.stage() == RegisterStage::Rigid ? "rigid ICP" : method_name(plan.method);
+    if (!report(progress, search_share + (1 - search_share) * std::min(1.0, r.iterations / total), stage)) {
+      RegisterResult out = r;
+      out.converged = false;
+      out.message = "cancelled";
+      return out;
+    }
+  }
+  return session.result();
+}
+
+// ---- Tracker ----------------------------------------------------------------------------------------------
+
+Tracker::Tracker(Mesh source, TrackParams params) : source_(std::move(source)), params_(std::move(params)) {}
+
+void Tracker::resume(const TrackState& last_good) { good_ = last_good; }
+
+TrackFrameResult Tracker::track(const RegistrationTarget& target, const ProgressFn& progress) {
+  const auto t0 = Clock::now();
+  TrackFrameResult out;
+  const RegisterMethod method = params_.plan.method;
+  bool cancelled = false;
+  auto sub = [&](double from, double to) {
+    return [&, from, to](double f, std::string_view stage) {
+      cancelled = cancelled || !report(progress, from + (to - from) * f, stage);
+      return !cancelled;
+    };
+  };
+  if (source_.num_vertices() < 3) {
+    out.message = "the source needs 3 or more vertices";
+    return out;
+  }
+  if (!good_) {
+    // The first frame: the whole plan (start search, rigid stage, method).
+    out.start = "first frame";
+    auto r = register_mesh(target, source_, params_.plan, sub(0.0, 1.0));
+    if (!r) {
+      out.message = r.error().message;
+      return out;
+    }
+    out.start += ": " + r->start;
+    out.V = std::move(r->V);
+    out.state.T_rest = r->T_target_source;
+    out.state.node_params = r->node_params;
+    out.rms_mm = r->rms_mm;
+    out.inlier_fraction = r->inlier_fraction;
+    out.iterations = r->iterations;
+    out.message = r->message;
+  } else {
+    // Later frames: a short rigid step from the last good deformed shape onto this frame, composed with that
+    // frame's state, then the method from there (the graph warm-started).
+    out.start = "from the last good frame";
+    const TrackState& prev = *good_;
+    Mesh rest = source_;
+    rest.N.resize(0, 3);
+    rest.V = transform_points(source_.V, prev.T_rest);
+    Mesh prev_shape = rest;
+    DeformationGraphSolver replay;
+    const bool warm_graph = method == RegisterMethod::Graph && prev.node_params.size() > 0 &&
+                            replay.init(target, rest, params_.plan.graph, prev.node_params).ok();
+    if (warm_graph) prev_shape.V = replay.result().V;
+    RigidIcpParams ip = params_.plan.rigid;
+    ip.max_iterations = std::min(ip.max_iterations, params_.warm_rigid_iterations);
+    const RigidIcpResult rr =
+        align_rigid(target, registration_source(prev_shape), Eigen::Matrix4d::Identity(), ip, sub(0.0, 0.2));
+    out.state = prev;
+    if (warm_graph) {
+      out.state.node_params = compose_rigid(rr.T_target_source, replay.node_positions(), prev.node_params);
+    } else {
+      out.state.T_rest = rr.T_target_source * prev.T_rest;
+      out.state.node_params.resize(0);
+    }
+    out.V = transform_points(source_.V, out.state.T_rest);
+    out.rms_mm = rr.rms_mm;
+    out.inlier_fraction = rr.inlier_fraction;
+    out.iterations = rr.iterations;
+    out.message = rr.message;
+    if (!cancelled) {
+      rest.V = transform_points(source_.V, out.state.T_rest);
+      switch (method) {
+        case RegisterMethod::Rigid: break;
+        case RegisterMethod::Affine: {
+          const AffineIcpResult r =
+              align_affine(target, registration_source(source_), out.state.T_rest, params_.plan.affine, sub(0.2, 1.0));
+          out.state.T_rest = r.T_target_source;
+          out.V = r.V;
+          out.rms_mm = r.rms_mm;
+          out.inlier_fraction = r.inlier_fraction;
+          out.iterations += r.iterations;
+          out.message = r.message;
+          break;
+        }
+        case RegisterMethod::Rbf: {
+          const RbfDeformResult r = rbf_deform(target, rest, params_.plan.rbf, sub(0.2, 1.0));
+          if (r.V.rows() == source_.V.rows()) out.V = r.V;
+          out.rms_mm = r.rms_mm;
+          out.inlier_fraction = r.inlier_fraction;
+          out.iterations += r.iterations;
+          out.message = r.message;
+          break;
+        }
+        case RegisterMethod::Graph: {
+          DeformationGraphParams gp = params_.plan.graph;
+          gp.w_rigid_start = std::max(gp.w_rigid_end, params_.warm_stiffness_factor * gp.w_rigid_end);
+          gp.w_smooth_start = std::max(gp.w_smooth_end, params_.warm_stiffness_factor * gp.w_smooth_end);
+          const DeformationGraphResult r =
+              deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
+          if (r.V.rows() == source_.V.rows()) out.V = r.V;
+          out.state.node_params = r.node_params;
+          out.rms_mm = r.rms_mm;
+          out.inlier_fraction = r.inlier_fraction;
+          out.iterations += r.iterations;
+          out.message = r.message;
+          break;
+        }
+      }
+    }
+  }
+  out.seconds = seconds_since(t0);
+  if (cancelled) {
+    out.ok = false;
+    out.message = "cancelled";
+    return out;
+  }
+  out.ok = out.V.rows() == source_.V.rows() && out.V.allFinite() && std::isfinite(out.rms_mm) &&
+           out.rms_mm <= params_.max_rms_mm && out.inlier_fraction >= params_.min_inlier_fraction;
+  if (!out.ok) {
+    char buf[192];
+    std::snprintf(buf, sizeof buf, "failed: RMS %.3f mm (bound %.3f), inliers %.1f%% (bound %.1f%%); ", out.rms_mm,
+                  params_.max_rms_mm, 100 * out.inlier_fraction, 100 * params_.min_inlier_fraction);
+    out.message = buf + out.message;
+  } else {
+    good_ = out.state;
+  }
+  return out;
+}
+
+}  // namespace meshreel
