@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "meshreel/capture/depth_source.h"
 #include "meshreel/depth_frame.h"
 #include "meshreel/io/atomic_file.h"
 
@@ -87,6 +88,26 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   lt.target = std::move(*t);
   lt.mm_per_unit = mm_per_unit(m->file_unit);
   return lt;
+}
+
+capture::TakeParams take_params(const Args& args) {
+  capture::TakeParams tp;
+  tp.units = unit_option(args, "target-units");
+  if (!tp.units) tp.units = unit_option(args, "units");
+  if (auto s = args.get("intrinsics")) {
+    auto K = capture::parse_intrinsics(*s);
+    if (!K) throw UsageError("--intrinsics: " + K.error().message);
+    tp.intrinsics = *K;
+  }
+  tp.depth_units_per_metre = args.get_double("depth-scale", tp.depth_units_per_metre);
+  if (!(tp.depth_units_per_metre > 0)) throw UsageError("--depth-scale must be > 0 (depth units per metre)");
+  tp.min_depth_mm = args.get_double("min-depth-mm", tp.min_depth_mm);
+  tp.max_depth_mm = args.get_double("max-depth-mm", tp.max_depth_mm);
+  if (!(tp.max_depth_mm > tp.min_depth_mm)) throw UsageError("--max-depth-mm must be larger than --min-depth-mm");
+  tp.fps = args.get_double("fps", tp.fps);
+  if (!(tp.fps > 0)) throw UsageError("--fps must be > 0");
+  tp.target = target_params(args);
+  return tp;
 }
 
 RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "args.h"
+#include "meshreel/capture/take.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/register_pipeline.h"
 #include "meshreel/registration_target.h"
@@ -24,6 +25,10 @@ struct LoadedTarget {
 };
 // PLY/OBJ/glTF, or a 16-bit PNG/TIFF depth image (needs --intrinsics fx,fy,cx,cy and --depth-scale).
 LoadedTarget load_target(const std::string& path, const Args& args);
+
+// A take's reading parameters from the command line: --units / --target-units (scans), --intrinsics and
+// --depth-scale (depth images), --min-depth-mm / --max-depth-mm (depth data), --denoise-mm, --fps.
+capture::TakeParams take_params(const Args& args);
 
 // The plan's stages from the command line (--max-iterations, --metric, --correspondence, --max-dist-mm,
 // --node-spacing-mm); the start is the automatic orientation search until the caller sets another.

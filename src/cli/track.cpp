@@ -3,8 +3,6 @@
 // previous deformed shape, then the method, the deformation graph warm-started with the previous node
 // transforms composed with that rigid step). One OBJ per frame in the base model's
 // layout, plus a small status file per frame, written after the OBJ, so that --resume can skip finished frames.
-#include <glob.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -16,6 +14,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "meshreel/capture/take.h"
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/registration_io.h"
@@ -34,7 +33,8 @@ Registers the source mesh (the base model) to each target frame in name order, s
 previous good result. Writes DIR/<frame>.obj (the source's vertex order, polygons and UVs, in the source's unit)
 and DIR/<frame>.status for every frame.
   --source S            OBJ/PLY/glTF base model
-  --targets T           a folder (its .ply/.obj/.png/.tif files) or a quoted glob ("scans/*.png")
+  --targets T           the take: an .oni recording, a folder, or a quoted glob ("scans/*.ply",
+                        "depth/*.png"): depth images or PLY/OBJ scans, in natural name order
   --method M            graph (default), rigid, affine or rbf
   --out-dir DIR         output folder (created)
   --report R.json       per-frame status, RMS, iterations, times
@@ -47,33 +47,12 @@ and DIR/<frame>.status for every frame.
   --node-spacing-mm D   deformation graph node spacing (default 18)
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (a 5-pixel disc at the median depth), off for meshes
+  --min-depth-mm D, --max-depth-mm D
+                        depth data: drop readings outside [D, D] (e.g. the wall behind the face)
+  --fps F               frame rate of an image or scan take (default 30; recordings know theirs)
   --units U             unit of the mesh files (mm, cm, m); --source-units/--target-units
 Exit code 0 when every frame registered, 2 when some frames failed (see the report), 1 on errors.
 )";
-
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return s;
-}
-
-std::vector<std::string> list_targets(const std::string& spec) {
-  std::vector<std::string> out;
-  std::error_code ec;
-  if (fs::is_directory(spec, ec)) {
-    for (const auto& e : fs::directory_iterator(spec)) {
-      const std::string ext = lower(e.path().extension().string());
-      if (e.is_regular_file() && (ext == ".ply" || ext == ".obj" || ext == ".png" || ext == ".tif" || ext == ".tiff"))
-        out.push_back(e.path().string());
-    }
-  } else {
-    glob_t g{};
-    if (glob(spec.c_str(), 0, nullptr, &g) == 0)
-      for (size_t i = 0; i < g.gl_pathc; ++i) out.emplace_back(g.gl_pathv[i]);
-    globfree(&g);
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 struct FrameStatus {
   std::string name;
@@ -141,7 +120,7 @@ int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
-             "metric", "correspondence", "max-dist-mm"},
+             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
             {"help", "resume"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
@@ -165,8 +144,9 @@ int cmd_track(const Argv& argv) {
   auto src = read_mesh(*src_path, rp);
   if (!src) throw UsageError(src.error().message);
   if (src->mesh.num_vertices() < 4) throw UsageError(*src_path + ": source has fewer than 4 vertices");
-  const std::vector<std::string> frames = list_targets(*tgt_spec);
-  if (frames.empty()) throw UsageError(*tgt_spec + ": no target frames (.ply, .obj, .png, .tif)");
+  auto take = capture::open_take(*tgt_spec, take_params(args));
+  if (!take) throw UsageError(take.error().message);
+  const int64_t frame_count = (*take)->frame_count();
   std::error_code ec;
   fs::create_directories(*out_dir, ec);
   if (ec) throw UsageError(*out_dir + ": " + ec.message());
@@ -176,12 +156,12 @@ int cmd_track(const Argv& argv) {
   std::vector<FrameStatus> statuses;
   ProgressBar bar("track");
   int failed = 0;
-  for (size_t k = 0; k < frames.size(); ++k) {
+  for (int64_t k = 0; k < frame_count; ++k) {
     FrameStatus fst;
-    fst.name = fs::path(frames[k]).stem().string();
+    fst.name = (*take)->frame_name(k);
     const std::string obj = (fs::path(*out_dir) / (fst.name + ".obj")).string();
     const std::string stf = (fs::path(*out_dir) / (fst.name + ".status")).string();
-    bar.update(double(k) / double(frames.size()), fst.name);
+    bar.update(double(k) / double(frame_count), fst.name);
     if (resume) {
       FrameStatus old;
       TrackState st;
@@ -191,10 +171,14 @@ int cmd_track(const Argv& argv) {
         if (old.ok) tracker.resume(st);
         else ++failed;
         statuses.push_back(old);
+        if (auto sk = (*take)->skip(); !sk) throw UsageError(sk.error().message);
         continue;
       }
     }
-    LoadedTarget tgt = load_target(frames[k], args);
+    auto frame = (*take)->next();
+    if (!frame) throw UsageError(frame.error().message);
+    if (!*frame) break;  // the recording ended early
+    const capture::TakeFrame& tgt = **frame;
     if (!tracker.last_good()) {
       // The first frame's start: --init in the files' units, else the automatic orientation search.
       if (auto p = args.get("init")) {
@@ -206,7 +190,7 @@ int cmd_track(const Argv& argv) {
         tracker = Tracker(src->mesh, first);
       }
     }
-    const double k0 = double(k) / double(frames.size()), k1 = double(k + 1) / double(frames.size());
+    const double k0 = double(k) / double(frame_count), k1 = double(k + 1) / double(frame_count);
     const TrackFrameResult r = tracker.track(tgt.target, [&](double f, std::string_view) {
       bar.update(k0 + (k1 - k0) * f, fst.name);
       return true;
@@ -228,7 +212,7 @@ int cmd_track(const Argv& argv) {
   bar.finish();
   int done = 0;
   for (const auto& f : statuses) done += f.ok;
-  std::printf("%s: %d of %zu frames registered (%d failed) into %s\n", src_path->c_str(), done, frames.size(), failed,
+  std::printf("%s: %d of %lld frames registered (%d failed) into %s\n", src_path->c_str(), done, static_cast<long long>(frame_count), failed,
               out_dir->c_str());
   for (const auto& f : statuses)
     if (!f.ok) std::printf("  %s: %s\n", f.name.c_str(), f.message.c_str());
