@@ -35,7 +35,7 @@ struct RegistrationTarget {
 };
 
 struct TargetParams {
-  int normal_neighbours = 12;          // for PCA normals when the input has none
+  int normal_neighbours = 12;          // for PCA normals (estimate_normals) when the input has none
   bool detect_boundary = true;         // for unorganized clouds: angular-gap test on the k neighbours
   int boundary_neighbours = 16;
   double boundary_gap_deg = 90.0;      // a point whose neighbours leave a gap wider than this is on the boundary
@@ -63,10 +63,6 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& organized, c
 // surfaces", 2003, with the polynomial fit of Levin 2003). N (#P x 3, or empty) gives the orientation and
 // receives the fitted normals. Returns how many points moved.
 int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm);
-// PCA normals from the k nearest neighbours, oriented away from the centroid (or towards `viewpoint_mm`).
-MatrixX3f estimate_normals(const MatrixX3f& P, int k,
-                           const Eigen::Vector3d& viewpoint_mm = Eigen::Vector3d::Constant(
-                               std::numeric_limits<double>::quiet_NaN()));
 // 1 for vertices on an edge used by exactly one triangle.
 std::vector<uint8_t> mesh_boundary_vertices(const MatrixX3i& F, int64_t num_vertices);
 

@@ -21,6 +21,16 @@ struct AlignedBox3 {
   Eigen::Vector3f size() const { return empty ? Eigen::Vector3f::Zero() : Eigen::Vector3f(max - min); }
   Eigen::Vector3f center() const { return empty ? Eigen::Vector3f::Zero() : Eigen::Vector3f(0.5f * (max + min)); }
   float largest_extent() const { return size().maxCoeff(); }
+  // Grows to hold `other` too (an empty box is the identity).
+  void extend(const AlignedBox3& other) {
+    if (other.empty) return;
+    if (empty) {
+      *this = other;
+      return;
+    }
+    min = min.cwiseMin(other.min);
+    max = max.cwiseMax(other.max);
+  }
 };
 
 // Bounding box of a #N x 3 list of points; empty when N == 0.

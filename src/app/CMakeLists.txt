@@ -10,7 +10,8 @@ add_library(meshreel_app_model STATIC
   options.cpp
   workspace.cpp)
 target_include_directories(meshreel_app_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshreel_app_model PUBLIC meshreel_core Threads::Threads)
+# meshreel_capture: the Track job reads a take (.oni, depth images, scans) frame by frame (capture/take.h).
+target_link_libraries(meshreel_app_model PUBLIC meshreel_core meshreel_capture Threads::Threads)
 
 # Debian's libimgui-dev ships a static library with every backend inside but no CMake config; only the
 # objects referenced (core, GLFW and OpenGL3 backends, std::string helpers) get linked.

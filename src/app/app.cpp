@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "commands.h"
+#include "meshreel/capture/depth_source.h"
 
 namespace meshreel::app {
 
@@ -143,7 +144,7 @@ int App::run() {
     capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = options_.capture_frames;
   }
   if (!options_.capture_record_to.empty()) capture_.record_path = options_.capture_record_to;
-  capture_.pending_actions.assign(options_.capture_actions.begin(), options_.capture_actions.end());
+  steps_.assign(options_.steps.begin(), options_.steps.end());
   if (!options_.capture_source.empty()) {
     PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
     capture_.open_spec(ctx, options_.capture_source);
@@ -162,7 +163,7 @@ int App::run() {
     capture_.close(ctx);  // stops the reader thread and frees its texture while GL is still there
   }
   if (options_.list_assets) print_assets();
-  return 0;
+  return exit_code_;
 }
 
 void App::print_assets() const {
@@ -184,7 +185,10 @@ void App::apply_job_reports() {
     switch (r.state) {
       case JobState::Done: log_.info(r.name + ": " + r.message + timing); break;
       case JobState::Cancelled: log_.warning(r.name + ": cancelled"); break;
-      default: log_.error(r.name + " failed: " + r.message); break;
+      default:
+        log_.error(r.name + " failed: " + r.message);
+        if (automation_started_) fail_automation(r.name + " failed: " + r.message);
+        break;
     }
   }
   // A new asset is what the user wants to look at: frame the view on it.
@@ -352,7 +356,18 @@ void App::render_scene(int framebuffer_w, int framebuffer_h, float scale_x, floa
     item.revision = a.revision;
     item.mesh = a.mesh();
     item.cloud = a.point_cloud();
-    if (!item.mesh && !item.cloud) continue;  // recordings have nothing to draw yet
+    if (const TakeFrames* take = a.take(); take && !take->frames.empty()) {
+      // A take shows one frame: the played animation's frame when it was tracked from this take, else the first.
+      const Asset* played = view_.playback.asset ? workspace_.find(*view_.playback.asset) : nullptr;
+      int64_t f = 0;
+      if (played && played->tracked_take && played->tracked_take->frames.size() == take->frames.size() &&
+          played->tracked_take->frames.front() == take->frames.front()) {
+        f = std::min<int64_t>(view_.playback.shown_frame, static_cast<int64_t>(take->frames.size()) - 1);
+      }
+      item.cloud = take->frames[static_cast<size_t>(f)].get();
+      item.revision = a.revision * 1000003ull + static_cast<uint64_t>(f);
+    }
+    if (!item.mesh && !item.cloud) continue;
     item.visible = a.visible;
     item.color = static_cast<render::ColorMode>(a.coloring);
     Playback& pb = view_.playback;
@@ -373,6 +388,18 @@ void App::render_scene(int framebuffer_w, int framebuffer_h, float scale_x, floa
       }
     }
     items.push_back(item);
+    // The scan of the shown frame beside a tracked animation, so the fit can be judged frame by frame.
+    if (pb.asset == a.id && pb.show_take && a.tracked_take && !a.tracked_take->frames.empty() && a.visible) {
+      const auto& frames = a.tracked_take->frames;
+      const int64_t f = std::clamp<int64_t>(pb.shown_frame, 0, static_cast<int64_t>(frames.size()) - 1);
+      render::SceneItem scan;
+      scan.key = a.id | (1ull << 62);  // asset ids never reach bit 62
+      scan.revision = a.revision * 1000003ull + static_cast<uint64_t>(f);
+      scan.cloud = frames[static_cast<size_t>(f)].get();
+      scan.visible = true;
+      scan.color = render::ColorMode::Plain;
+      items.push_back(scan);
+    }
   }
   const render::PixelRect rect{static_cast<int>(view_.rect.x * scale_x), static_cast<int>(view_.rect.y * scale_y),
                                static_cast<int>(view_.rect.w * scale_x), static_cast<int>(view_.rect.h * scale_y)};
@@ -414,8 +441,10 @@ void App::frame() {
     ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
   }
 
-  // Counting starts on the first frame drawn with every load applied.
-  if (frames_since_idle_ < 0 && jobs_.idle() && !capture_.opening()) frames_since_idle_ = 0;
+  run_automation();
+  // Counting starts on the first frame drawn with every load applied and every step done.
+  if (frames_since_idle_ < 0 && jobs_.idle() && !capture_.opening() && steps_.empty() && opening_.empty())
+    frames_since_idle_ = 0;
   if (frames_since_idle_ >= 0) ++frames_since_idle_;
   if (options_.frames > 0 && !options_.screenshot.empty() && frames_since_idle_ == options_.frames) {
     // The back buffer holds the finished frame until the swap.
@@ -432,12 +461,227 @@ void App::frame() {
 
 bool App::automation_done() {
   if (options_.frames <= 0) return false;
-  if (frames_since_idle_ < 0 && glfwGetTime() - automation_start_s_ > kAutomationTimeoutS) {
+  // The time limit is for the --open loads only: a --press may start a long job (a take of many frames).
+  if (frames_since_idle_ < 0 && !automation_started_ && glfwGetTime() - automation_start_s_ > kAutomationTimeoutS) {
     log_.error("loading did not finish in time; cancelling and going on without it");
     jobs_.cancel_all();
     frames_since_idle_ = 0;  // a read cannot be interrupted, so do not wait for it to notice
   }
   return frames_since_idle_ >= options_.frames;
+}
+
+void App::fail_automation(const std::string& message) {
+  if (exit_code_ == 0) std::fprintf(stderr, "meshreel-studio: %s\n", message.c_str());
+  exit_code_ = 1;
+  steps_.clear();  // nothing after a failed step runs; --frames still counts, so the run ends
+  step_waiting_ = false;
+  opening_.clear();
+}
+
+void App::run_automation() {
+  // Each step waits for everything before it: the --open loads, the job of the press before, a capture
+  // source's first frame, the files a --set opened.
+  while (!steps_.empty()) {
+    if (!jobs_.idle() || capture_.opening()) return;
+    const AutomationStep& step = steps_.front();
+    automation_started_ = true;
+    if (step_waiting_) {  // its jobs have ended (a failure was reported by apply_job_reports)
+      step_waiting_ = false;
+      steps_.pop_front();
+      continue;
+    }
+    const std::string key = step.tab + "." + step.name;
+    if (step.kind == AutomationStep::Kind::Set) {
+      if (!apply_set(step)) {
+        fail_automation("--set " + key + "=" + step.value + ": " + (log_.entries().empty() ? "" : log_.entries().back().text));
+        return;
+      }
+      if (!opening_.empty()) {  // a file is being opened for it: come back once it has landed
+        step_waiting_ = false;
+        return;
+      }
+      steps_.pop_front();
+      continue;
+    }
+    log_.info("automation: --press " + key);
+    if (!start_press(step)) {
+      fail_automation("--press " + key + " failed: " + (log_.entries().empty() ? "" : log_.entries().back().text));
+      return;
+    }
+    step_waiting_ = true;
+    return;  // the job has only been queued: the next frame sees it running
+  }
+}
+
+std::optional<uint64_t> App::resolve_asset(const std::string& field, const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  auto same_file = [&](const std::string& p) { return !p.empty() && fs::equivalent(p, what, ec); };
+  for (const Asset& a : workspace_.assets()) {
+    if (a.name == what || same_file(a.source_path)) return a.id;
+  }
+  if (std::find(opening_.begin(), opening_.end(), what) != opening_.end()) {
+    log_.error(field + ": " + what + " did not open");  // the open job's own error is logged before this
+    return std::nullopt;
+  }
+  if (fs::exists(what, ec)) {
+    OpenParams p;
+    p.unit = automation_units_;
+    open_file(jobs_, what, p);
+    opening_.push_back(what);
+    return std::nullopt;
+  }
+  log_.error(field + ": no asset named '" + what + "' and no such file");
+  return std::nullopt;
+}
+
+bool App::apply_set(const AutomationStep& step) {
+  const std::string& v = step.value;
+  const std::string key = step.tab + "." + step.name;
+  PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
+  auto number = [&](double& out, double min) {
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !(x >= min)) {
+      log_.error(key + ": '" + v + "' is not a number >= " + std::to_string(min));
+      return false;
+    }
+    out = x;
+    return true;
+  };
+  auto asset_field = [&](std::optional<uint64_t>& slot) {
+    const auto opening = [&] { return std::find(opening_.begin(), opening_.end(), v); };
+    const bool was_opening = opening() != opening_.end();
+    if (auto id = resolve_asset(key, v)) {
+      slot = id;
+      if (was_opening) opening_.erase(opening());
+      return true;
+    }
+    if (was_opening) {
+      opening_.erase(opening());
+      return false;
+    }
+    return opening() != opening_.end();  // being opened now: the step runs again once it has landed
+  };
+  double x = 0;
+  if (key == "capture.source") {
+    capture_.open_spec(ctx, v);
+  } else if (key == "capture.frames") {
+    if (!number(x, 1)) return false;
+    capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = static_cast<int>(x);
+  } else if (key == "capture.record_to") {
+    capture_.record_path = v;
+  } else if (key == "register.source") {
+    return asset_field(register_.source);
+  } else if (key == "register.target") {
+    register_.target_mode = RegisterPanel::TargetMode::Scan;
+    return asset_field(register_.target);
+  } else if (key == "register.take") {
+    register_.target_mode = RegisterPanel::TargetMode::Take;
+    register_.take_asset.reset();
+    register_.take_path.clear();
+    for (const Asset& a : workspace_.assets()) {
+      if (a.take() && a.name == v) register_.take_asset = a.id;
+    }
+    if (!register_.take_asset) register_.take_path = v;
+  } else if (key == "register.method") {
+    auto m = parse_method(v);
+    if (!m) {
+      log_.error(key + ": '" + v + "' is not " + kMethodChoices);
+      return false;
+    }
+    register_.settings.plan.method = *m;
+  } else if (key == "register.start") {
+    bool found = false;
+    for (StartKind k : {StartKind::Automatic, StartKind::Centroid, StartKind::Given, StartKind::Landmarks}) {
+      if (v == start_kind_name(k)) {
+        register_.settings.plan.start.kind = k;
+        found = true;
+      }
+    }
+    if (!found) {
+      log_.error(key + ": '" + v + "' is not automatic, centroid, given or landmarks");
+      return false;
+    }
+  } else if (key == "register.units") {
+    auto u = parse_unit(v);
+    if (!u) {
+      log_.error(key + ": '" + v + "' is not mm, cm or m");
+      return false;
+    }
+    automation_units_ = *u;
+    register_.take_units = *u;
+  } else if (key == "register.node_spacing_mm") {
+    if (!number(x, 0.1)) return false;
+    register_.settings.plan.graph.node_spacing_mm = x;
+  } else if (key == "register.max_rms_mm") {
+    if (!number(x, 0.0)) return false;
+    register_.settings.track.max_rms_mm = x;
+  } else if (key == "register.denoise_mm") {
+    if (!number(x, 0.0)) return false;
+    register_.settings.target.denoise_radius_mm = x;
+  } else if (key == "register.max_depth_mm") {
+    if (!number(x, 1.0)) return false;
+    register_.take_max_depth_mm = x;
+  } else if (key == "register.depth_scale") {
+    if (!number(x, 1.0)) return false;
+    register_.take_units_per_metre = x;
+  } else if (key == "register.intrinsics") {
+    auto K = capture::parse_intrinsics(v);
+    if (!K) {
+      log_.error(key + ": " + K.error().message);
+      return false;
+    }
+    register_.take_intrinsics[0] = static_cast<float>(K->fx);
+    register_.take_intrinsics[1] = static_cast<float>(K->fy);
+    register_.take_intrinsics[2] = static_cast<float>(K->cx);
+    register_.take_intrinsics[3] = static_cast<float>(K->cy);
+  } else if (key == "compress.codec") {
+    if (v != "v1" && v != "legacy") {
+      log_.error(key + ": '" + v + "' is not v1 or legacy");
+      return false;
+    }
+    compress_.codec = v == "v1" ? Codec::V1 : Codec::Legacy;
+  } else if (key == "compress.max_error_mm") {
+    if (!number(x, 0.001)) return false;
+    compress_.bound = CompressPanel::Bound::MaxError;
+    compress_.max_error_mm = static_cast<float>(x);
+  } else if (key == "compress.components") {
+    if (!number(x, 1)) return false;
+    compress_.bound = CompressPanel::Bound::Components;
+    compress_.components = static_cast<int>(x);
+  } else if (key == "compress.save_to") {
+    compress_.save_path = v;
+  } else if (key == "compress.export_to") {
+    compress_.export_path = v;
+  } else if (key == "play.take") {
+    if (v != "on" && v != "off") {
+      log_.error(key + ": '" + v + "' is not on or off");
+      return false;
+    }
+    view_.playback.show_take = v == "on";
+  } else {
+    log_.error(key + ": not a field");  // parse_options knows the same list
+    return false;
+  }
+  return true;
+}
+
+bool App::start_press(const AutomationStep& step) {
+  PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
+  if (step.tab == "capture") {
+    capture_.pending_actions.push_back(step.name);  // started by the tab once its source is ready
+    return true;
+  }
+  std::optional<uint64_t> job;
+  if (step.tab == "register" && step.name == "run") job = register_.start_run(ctx, 0);
+  else if (step.tab == "register" && step.name == "step") job = register_.start_run(ctx, 1);
+  else if (step.tab == "register" && step.name == "track") job = register_.start_track(ctx);
+  else if (step.tab == "compress" && step.name == "run") job = compress_.start_compress(ctx);
+  else if (step.tab == "compress" && step.name == "save") job = compress_.start_save(ctx);
+  else if (step.tab == "compress" && step.name == "export") job = compress_.start_export(ctx);
+  else log_.error(step.tab + "." + step.name + ": not an action");
+  return job.has_value();
 }
 
 }  // namespace meshreel::app

@@ -2,6 +2,7 @@
 // the frame loop. main() only parses the command line and hands over.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,6 +47,13 @@ class App {
   void update_playback(double dt_s);
   void render_scene(int framebuffer_w, int framebuffer_h, float scale_x, float scale_y);
   bool automation_done();
+  // --set / --press: runs the next step once the one before has finished; false when a step failed.
+  void run_automation();
+  bool apply_set(const AutomationStep& step);  // false: the value is wrong (logged)
+  bool start_press(const AutomationStep& step);  // false: the button could not start (logged)
+  // An asset named `what`, or opened from it; empty while the file is being opened (or when it cannot be).
+  std::optional<uint64_t> resolve_asset(const std::string& field, const std::string& what);
+  void fail_automation(const std::string& message);
   void print_assets() const;  // --list-assets: one line per asset on stdout
 
   Options options_;
@@ -74,8 +82,14 @@ class App {
   size_t seen_asset_count_ = 0;
   std::vector<std::string> dropped_;
 
-  // Automation: frames rendered since every --open finished loading; -1 while still loading.
+  // Automation: frames rendered since every --open load and --set/--press step finished; -1 before.
   int frames_since_idle_ = -1;
+  std::deque<AutomationStep> steps_;
+  bool automation_started_ = false;   // the first step has run: failed jobs from here on fail the run
+  bool step_waiting_ = false;         // the front step started and waits for its jobs
+  std::vector<std::string> opening_;  // files a --set asked for that are being opened
+  std::optional<Unit> automation_units_;  // --set register.units: for the files the steps open
+  int exit_code_ = 0;
   double automation_start_s_ = 0.0;
   double last_frame_s_ = 0.0;
 };

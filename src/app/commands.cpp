@@ -219,8 +219,9 @@ double bpfv_of(uint64_t bytes, const Animation& a) {
 
 }  // namespace
 
-JobFn make_compress_job(std::shared_ptr<const Animation> input, std::string name, CompressSettings settings) {
-  return [input, name = std::move(name), settings](const ProgressFn& progress) -> JobOutput {
+JobFn make_compress_job(std::shared_ptr<const Animation> input, std::string name, CompressSettings settings,
+                        std::shared_ptr<const TakeFrames> take) {
+  return [input, name = std::move(name), settings, take](const ProgressFn& progress) -> JobOutput {
     if (!input || input->num_frames() == 0) return JobOutput{{}, Error{"no frames to compress"}, {}};
     if (!report(progress, 0.0, "compressing")) return {};
     const double main_share = settings.rate_distortion ? 0.5 : 1.0;
@@ -306,13 +307,14 @@ JobFn make_compress_job(std::shared_ptr<const Animation> input, std::string name
                   info.error ? info.error->max_mm : 0.0, info.error ? info.error->kg_percent : 0.0);
     JobOutput out;
     out.summary = summary;
-    out.apply = [name, shared, decoded = std::shared_ptr<const Animation>(decoded), info, input](Workspace& ws) {
+    out.apply = [name, shared, decoded = std::shared_ptr<const Animation>(decoded), info, input, take](Workspace& ws) {
       Asset a;
       a.name = name + ".3ba";
       a.data = decoded;
       a.compressed = shared;
       a.compression = info;
       a.original = input;
+      a.tracked_take = take;  // a tracked take's scans stay beside its compressed form
       // The input stays in the store; hide it so the result is what plays.
       for (const Asset& other : ws.assets()) {
         if (other.animation() == input.get()) ws.set_visible(other.id, false);
@@ -357,16 +359,6 @@ JobFn make_export_glb_job(std::shared_ptr<const CompressedAnimation> compressed,
 
 // ---- Registration -------------------------------------------------------------------------------------
 
-const char* register_method_name(RegisterMethod method) {
-  switch (method) {
-    case RegisterMethod::Rigid: return "rigid";
-    case RegisterMethod::Affine: return "affine";
-    case RegisterMethod::Rbf: return "rbf";
-    case RegisterMethod::Graph: return "graph";
-  }
-  return "?";
-}
-
 VectorXf distances_to(const KdTree& tree, const MatrixX3f& V) {
   VectorXf d(V.rows());
   for (Eigen::Index i = 0; i < V.rows(); ++i) {
@@ -383,12 +375,7 @@ struct RegisterSession::Impl {
   bool initialised = false;
   RegistrationTarget target;
   KdTree tree;
-  Mesh start;  // the source after the initial transform (non-rigid methods start from it)
-  Eigen::Matrix4d T_init = Eigen::Matrix4d::Identity();
-  RigidIcpSolver rigid;
-  AffineIcpSolver affine;
-  RbfDeformSolver rbf;
-  DeformationGraphSolver graph;
+  meshreel::RegisterSession pipeline;
 };
 
 RegisterSession::RegisterSession(std::shared_ptr<const Mesh> source, RegisterTargetData target,
@@ -402,15 +389,7 @@ RegisterSession::RegisterSession(std::shared_ptr<const Mesh> source, RegisterTar
 
 RegisterSession::~RegisterSession() = default;
 
-namespace {
-MatrixX3f transformed(const MatrixX3f& V, const Eigen::Matrix4d& T) {
-  const Eigen::Matrix3f A = T.topLeftCorner<3, 3>().cast<float>();
-  const Eigen::RowVector3f b = T.topRightCorner<3, 1>().cast<float>().transpose();
-  return ((V * A.transpose()).rowwise() + b).eval();
-}
-}  // namespace
-
-Status RegisterSession::init() {
+Status RegisterSession::init(const ProgressFn& progress) {
   Impl& s = *impl_;
   if (s.initialised) return Status::Ok();
   if (!s.source || s.source->num_vertices() == 0) return Error{"the source has no vertices"};
@@ -423,85 +402,33 @@ Status RegisterSession::init() {
   if (!target) return target.error();
   s.target = std::move(*target);
   s.tree = KdTree(s.target.cloud.P);
-
-  if (settings_.T_target_source_init) {
-    s.T_init = *settings_.T_target_source_init;
-  } else if (settings_.centroid_start && settings_.method != RegisterMethod::Rbf &&
-             settings_.method != RegisterMethod::Graph) {
-    s.T_init = centroid_alignment(s.target.cloud.P, s.source->V);
-  }
-  s.start = *s.source;
-  s.start.N.resize(0, 3);
-  Status st = Status::Ok();
-  switch (settings_.method) {
-    case RegisterMethod::Rigid:
-      st = s.rigid.init(s.target, registration_source(*s.source), s.T_init, settings_.rigid);
-      break;
-    case RegisterMethod::Affine:
-      st = s.affine.init(s.target, registration_source(*s.source), s.T_init, settings_.affine);
-      break;
-    case RegisterMethod::Rbf:
-      s.start.V = transformed(s.source->V, s.T_init);
-      st = s.rbf.init(s.target, s.start, settings_.rbf);
-      break;
-    case RegisterMethod::Graph:
-      s.start.V = transformed(s.source->V, s.T_init);
-      st = s.graph.init(s.target, s.start, settings_.graph);
-      break;
-  }
-  if (!st) return st;
+  if (Status st = s.pipeline.init(s.target, *s.source, settings_.plan, progress); !st) return st;
   s.initialised = true;
   return Status::Ok();
 }
 
-bool RegisterSession::step() {
-  Impl& s = *impl_;
-  if (!s.initialised) return false;
-  switch (settings_.method) {
-    case RegisterMethod::Rigid: return s.rigid.step();
-    case RegisterMethod::Affine: return s.affine.step();
-    case RegisterMethod::Rbf: return s.rbf.step();
-    case RegisterMethod::Graph: return s.graph.step();
+bool RegisterSession::step() { return impl_->initialised && impl_->pipeline.step(); }
+bool RegisterSession::done() const { return impl_->initialised && impl_->pipeline.done(); }
+int RegisterSession::iteration_budget() const {
+  if (impl_->initialised) return impl_->pipeline.iteration_budget();
+  // Before init: what a whole run would take.
+  int method = 0;
+  switch (settings_.plan.method) {
+    case RegisterMethod::Rigid: break;
+    case RegisterMethod::Affine: method = settings_.plan.affine.max_iterations; break;
+    case RegisterMethod::Rbf: method = settings_.plan.rbf.outer_iterations; break;
+    case RegisterMethod::Graph: method = settings_.plan.graph.max_iterations; break;
   }
-  return false;
+  return settings_.plan.rigid.max_iterations + method;
 }
-
-bool RegisterSession::done() const {
-  const Impl& s = *impl_;
-  if (!s.initialised) return false;
-  switch (settings_.method) {
-    case RegisterMethod::Rigid: return s.rigid.done();
-    case RegisterMethod::Affine: return s.affine.done();
-    case RegisterMethod::Rbf: return s.rbf.done();
-    case RegisterMethod::Graph: return s.graph.done();
-  }
-  return true;
-}
-
-int RegisterSession::max_iterations() const {
-  switch (settings_.method) {
-    case RegisterMethod::Rigid: return settings_.rigid.max_iterations;
-    case RegisterMethod::Affine: return settings_.affine.max_iterations;
-    case RegisterMethod::Rbf: return settings_.rbf.outer_iterations;
-    case RegisterMethod::Graph: return settings_.graph.max_iterations;
-  }
-  return 1;
-}
+const RegisterResult& RegisterSession::result() const { return impl_->pipeline.result(); }
 
 std::shared_ptr<const Mesh> RegisterSession::result_mesh() const {
   const Impl& s = *impl_;
   auto m = std::make_shared<Mesh>(*s.source);
   m->N.resize(0, 3);  // the shape changed: the viewer recomputes normals
-  switch (settings_.method) {
-    case RegisterMethod::Rigid: m->V = transformed(s.source->V, s.rigid.result().T_target_source); break;
-    case RegisterMethod::Affine: m->V = transformed(s.source->V, s.affine.result().T_target_source); break;
-    case RegisterMethod::Rbf:
-      m->V = s.rbf.result().V.rows() == s.source->V.rows() ? s.rbf.result().V : s.start.V;
-      break;
-    case RegisterMethod::Graph:
-      m->V = s.graph.result().V.rows() == s.source->V.rows() ? s.graph.result().V : s.start.V;
-      break;
-  }
+  const RegisterResult& r = s.pipeline.result();
+  if (s.initialised && r.V.rows() == s.source->V.rows()) m->V = r.V;
   if (s.initialised) m->Q = distances_to(s.tree, m->V);
   return m;
 }
@@ -509,36 +436,31 @@ std::shared_ptr<const Mesh> RegisterSession::result_mesh() const {
 std::shared_ptr<const RegistrationInfo> RegisterSession::info() const {
   const Impl& s = *impl_;
   auto info = std::make_shared<RegistrationInfo>();
-  info->method = register_method_name(settings_.method);
+  const RegisterResult& r = s.pipeline.result();
+  info->method = method_name(settings_.plan.method);
   info->source_id = s.source_id;
   info->target_id = s.target_id;
   info->before = s.source;
   info->done = done();
-  auto fill = [&](const auto& r) {
-    info->iterations = r.iterations;
-    info->converged = r.converged;
-    info->rms_history_mm = r.rms_history_mm;
-    info->message = r.message;
-  };
-  switch (settings_.method) {
-    case RegisterMethod::Rigid: fill(s.rigid.result()); break;
-    case RegisterMethod::Affine: fill(s.affine.result()); break;
-    case RegisterMethod::Rbf: fill(s.rbf.result()); break;
-    case RegisterMethod::Graph: fill(s.graph.result()); break;
-  }
+  info->iterations = r.iterations;
+  info->converged = r.converged;
+  info->rms_history_mm = r.rms_history_mm;
+  info->message = r.message;
+  info->start = r.start;
   return info;
 }
 
 JobFn make_register_job(std::shared_ptr<RegisterSession> session, int max_steps) {
   return [session, max_steps](const ProgressFn& progress) -> JobOutput {
     if (!report(progress, 0.0, "building the target")) return {};
-    Status st = session->init();
+    // The start search (the automatic orientation search) takes the first tenth of the bar.
+    Status st = session->init([&](double f, std::string_view stage) { return report(progress, 0.1 * f, stage); });
     if (!st) return JobOutput{{}, st.error(), {}};
-    const int total = max_steps > 0 ? max_steps : std::max(1, session->max_iterations());
+    const int total = max_steps > 0 ? max_steps : std::max(1, session->iteration_budget());
     int steps = 0;
     while (!session->done() && (max_steps <= 0 || steps < max_steps)) {
-      const std::string stage = "iteration " + std::to_string(session->info()->iterations + 1);
-      if (!report(progress, std::min(0.99, static_cast<double>(steps) / total), stage)) return {};
+      const std::string stage = "iteration " + std::to_string(session->result().iterations + 1);
+      if (!report(progress, 0.1 + 0.89 * std::min(1.0, static_cast<double>(steps) / total), stage)) return {};
       if (!session->step()) break;
       ++steps;
     }
@@ -564,6 +486,180 @@ JobFn make_register_job(std::shared_ptr<RegisterSession> session, int max_steps)
       session->result_asset_id = ws.add(std::move(a));
       if (const Asset* src = ws.find(info->source_id)) ws.set_visible(src->id, false);
       ws.select(session->result_asset_id);
+    };
+    report(progress, 1.0, "done");
+    return out;
+  };
+}
+
+// ---- Tracking a take ---------------------------------------------------------------------------------------
+
+namespace {
+
+// Depth data comes in the camera frame (x right, y down, z away); the store shows it turned 180 degrees about
+// x (the Capture tab's convention, docs/capture.md), so a tracked animation sits where its scans are shown.
+const Eigen::Matrix4d kViewFromCamera = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
+
+// A frame of a file take as it is shown beside the animation: every k-th point, in the view frame, so a long
+// take costs a few thousand points per frame instead of the whole scan.
+std::shared_ptr<const PointCloud> display_cloud(const PointCloud& cloud, const Eigen::Matrix4d& T, int64_t max_points) {
+  auto out = std::make_shared<PointCloud>();
+  const int64_t n = cloud.size();
+  const int64_t step = std::max<int64_t>(1, (n + max_points - 1) / std::max<int64_t>(1, max_points));
+  const int64_t m = (n + step - 1) / step;
+  out->P.resize(m, 3);
+  if (cloud.has_normals()) out->N.resize(m, 3);
+  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
+  const Eigen::Vector3f t = T.topRightCorner<3, 1>().cast<float>();
+  for (int64_t i = 0, k = 0; i < n; i += step, ++k) {
+    out->P.row(k) = (R * cloud.P.row(i).transpose() + t).transpose();
+    if (cloud.has_normals()) out->N.row(k) = (R * cloud.N.row(i).transpose()).transpose();
+  }
+  return out;
+}
+
+}  // namespace
+
+JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, RegisterSettings settings, std::string name,
+                     std::shared_ptr<TrackLive> live) {
+  return [source, take = std::move(take), settings = std::move(settings), name = std::move(name),
+          live](const ProgressFn& progress) -> JobOutput {
+    if (!source || source->num_vertices() < 4) return JobOutput{{}, Error{name + ": the base model has fewer than 4 vertices"}, {}};
+    if (source->num_faces() == 0)
+      return JobOutput{{}, Error{name + ": the base model has no faces (a point cloud cannot carry an animation's "
+                                        "polygons and texture; register a mesh)"}, {}};
+    // The frames, one at a time: from the store (already in the view frame) or read from files.
+    std::unique_ptr<capture::TakeReader> reader;
+    int64_t total = 0;
+    Eigen::Matrix4d T_view_take = Eigen::Matrix4d::Identity();
+    double fps = 30.0;
+    std::string take_name;
+    if (take.store) {
+      total = static_cast<int64_t>(take.store->frames.size());
+      fps = take.store->fps;
+      take_name = take.store->source;
+      if (total == 0) return JobOutput{{}, Error{name + ": the take holds no frames"}, {}};
+    } else {
+      capture::TakeParams tp = take.params;
+      auto r = capture::open_take(take.spec, tp);
+      if (!r) return JobOutput{{}, r.error(), {}};
+      reader = std::move(*r);
+      total = reader->frame_count();
+      fps = reader->fps();
+      take_name = take.spec;
+      if (reader->kind() != capture::TakeKind::Scans) T_view_take = kViewFromCamera;
+      if (total <= 0) return JobOutput{{}, Error{take.spec + ": the take holds no frames"}, {}};
+    }
+    {
+      std::lock_guard lock(live->mutex);
+      live->frames.clear();
+      live->total = total;
+      live->newest.reset();
+      ++live->version;
+    }
+    TrackParams tp = settings.track;
+    tp.plan = settings.plan;
+    // Tracking runs in the take's own frame; the result is brought into the view frame.
+    Tracker tracker(*source, tp);
+    auto anim = std::make_shared<Animation>();
+    anim->topology = *source;
+    anim->topology.N.resize(0, 3);
+    anim->topology.Q.resize(0);
+    anim->fps = fps;
+    auto shown = std::make_shared<TakeFrames>();
+    shown->fps = fps;
+    shown->source = take_name;
+    auto info = std::make_shared<TrackingInfo>();
+    info->method = method_name(settings.plan.method);
+    info->take = take_name;
+    std::optional<MatrixX3f> last_good;
+    bool cancelled = false;
+    for (int64_t k = 0; k < total; ++k) {
+      const double k0 = double(k) / double(total), k1 = double(k + 1) / double(total);
+      const std::string stage = "frame " + std::to_string(k + 1) + " of " + std::to_string(total);
+      if (!report(progress, k0, stage)) {
+        cancelled = true;
+        break;
+      }
+      std::string frame_name;
+      RegistrationTarget target;
+      if (take.store) {
+        frame_name = "frame " + std::to_string(k);
+        auto t = make_target(*take.store->frames[static_cast<size_t>(k)], settings.target);
+        if (!t) return JobOutput{{}, Error{take_name + ": " + frame_name + ": " + t.error().message}, {}};
+        target = std::move(*t);
+        shown->frames.push_back(take.store->frames[static_cast<size_t>(k)]);
+      } else {
+        auto f = reader->next();
+        if (!f) return JobOutput{{}, f.error(), {}};
+        if (!*f) break;  // a recording that ends early
+        frame_name = (*f)->name;
+        target = std::move((*f)->target);
+        shown->frames.push_back(display_cloud(target.cloud, T_view_take, 8000));
+      }
+      const TrackFrameResult r = tracker.track(target, [&](double f, std::string_view s) {
+        return report(progress, k0 + (k1 - k0) * f, stage + ": " + std::string(s));
+      });
+      if (r.message == "cancelled") {
+        shown->frames.pop_back();
+        cancelled = true;
+        break;
+      }
+      // A failed frame holds the last good shape (or the base model placed by the start, for a first frame
+      // that failed), so the animation keeps one frame per scan.
+      MatrixX3f V = r.ok ? r.V : last_good ? *last_good : (r.V.rows() == source->V.rows() ? r.V : source->V);
+      if (r.ok) last_good = r.V;
+      V = transform_points(V, T_view_take);
+      info->frame_names.push_back(frame_name);
+      info->ok.push_back(r.ok ? 1 : 0);
+      info->rms_mm.push_back(r.rms_mm);
+      info->inlier_fraction.push_back(r.inlier_fraction);
+      info->frames_failed += r.ok ? 0 : 1;
+      // The newest frame for the viewport, coloured by its distance to the scan.
+      auto newest = std::make_shared<Mesh>(anim->topology);
+      newest->V = V;
+      {
+        KdTree tree(shown->frames.back()->P);
+        newest->Q = distances_to(tree, V);
+      }
+      anim->frames.push_back(std::move(V));
+      {
+        std::lock_guard lock(live->mutex);
+        live->frames.push_back({frame_name, r.ok, r.rms_mm, r.inlier_fraction, r.seconds, r.iterations, r.message});
+        live->newest = std::move(newest);
+        ++live->version;
+      }
+    }
+    info->cancelled = cancelled;
+    if (anim->frames.empty()) {
+      if (cancelled) return {};
+      return JobOutput{{}, Error{name + ": no frame was read from " + take_name}, {}};
+    }
+    char text[160];
+    std::snprintf(text, sizeof text, "%zu of %lld frames tracked (%d failed)", anim->frames.size(),
+                  static_cast<long long>(total), info->frames_failed);
+    JobOutput out;
+    out.summary = text;
+    {
+      // The first failures, with their reasons, so the log says what went wrong without the plot.
+      std::lock_guard lock(live->mutex);
+      int listed = 0;
+      for (const TrackLive::Frame& f : live->frames) {
+        if (f.ok || listed == 3) continue;
+        out.summary += (listed++ ? "; " : ": ") + f.name + " " + f.message;
+      }
+    }
+    out.keep_when_cancelled = true;
+    std::shared_ptr<const Animation> result = anim;
+    std::shared_ptr<const TakeFrames> frames = shown;
+    std::shared_ptr<const TrackingInfo> tracking = info;
+    out.apply = [result, frames, tracking, name](Workspace& ws) {
+      Asset a;
+      a.name = name;
+      a.data = result;
+      a.tracked_take = frames;
+      a.tracking = tracking;
+      ws.select(ws.add(std::move(a)));
     };
     report(progress, 1.0, "done");
     return out;

@@ -3,18 +3,17 @@
 #pragma once
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <variant>
 
 #include "jobs.h"
-#include "meshreel/affine_icp.h"
+#include "meshreel/capture/take.h"
 #include "meshreel/depth_frame.h"
-#include "meshreel/deformation_graph.h"
 #include "meshreel/kdtree.h"
-#include "meshreel/rbf_deform.h"
+#include "meshreel/register_pipeline.h"
 #include "meshreel/registration_target.h"
-#include "meshreel/rigid_icp.h"
 #include "meshreel/units.h"
 #include "workspace.h"
 
@@ -55,33 +54,31 @@ struct CompressSettings {
 };
 // Compresses `input` on the worker; the result (decoded frames, PCA, sizes, errors, curve, and `input` as the
 // original) is added as an Animation asset named "<name>.3ba" and selected.
-JobFn make_compress_job(std::shared_ptr<const Animation> input, std::string name, CompressSettings settings);
+// `take`: the scans a tracked input came from, kept on the result for display beside it (may be null).
+JobFn make_compress_job(std::shared_ptr<const Animation> input, std::string name, CompressSettings settings,
+                        std::shared_ptr<const TakeFrames> take = nullptr);
 // Writes the asset's .3ba (v1 bytes as encoded, legacy through write_legacy_3ba) or .glb.
 JobFn make_save_3ba_job(std::shared_ptr<const CompressedAnimation> compressed,
                         std::shared_ptr<const std::string> v1_bytes, std::string path);
 JobFn make_export_glb_job(std::shared_ptr<const CompressedAnimation> compressed, std::string path);
 
-// ---- Registration -------------------------------------------------------------------------------------
-enum class RegisterMethod { Rigid, Affine, Rbf, Graph };
-const char* register_method_name(RegisterMethod method);
-
+// ---- Registration ----------------------------------------------------------------------------------------
+// The Register tab's settings: a plan for the one pipeline in core (register_pipeline.h: the same defaults as
+// `meshreel register`, so the tab and the CLI give the same result on the same input), how the target is
+// read, and the tracking bounds.
 struct RegisterSettings {
-  RegisterMethod method = RegisterMethod::Rigid;
-  RigidIcpParams rigid;
-  AffineIcpParams affine;
-  RbfDeformParams rbf;
-  DeformationGraphParams graph;
-  // Store targets are meshes or point clouds, never depth images, so denoising starts off (0) and the field
-  // reads "0.0" rather than the library's automatic -1.
+  RegisterPlan plan;
+  // Store targets are meshes or point clouds, so denoising starts off (0) and the field reads "0.0" rather
+  // than the library's automatic -1; a take of depth data (a recording, depth images) denoises by default.
   TargetParams target{.denoise_radius_mm = 0.0};
-  bool centroid_start = true;                 // rigid/affine without landmarks: centroid onto centroid
-  std::optional<Eigen::Matrix4d> T_target_source_init;  // from landmarks (wins over centroid_start)
+  TrackParams track;  // its plan is `plan` when a take is tracked; the rest: warm start and failure bounds
 };
 
 using RegisterTargetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>>;
 
-// A steppable registration shared by the Step and Run jobs. Only one job uses it at a time (the Register tab
-// disables its buttons while one runs); the solver lives on the heap so the target it points to stays put.
+// A steppable registration shared by the Step and Run jobs: the core RegisterSession plus what the tab shows
+// (the result with its distance heatmap). Only one job uses it at a time (the Register tab disables its
+// buttons while one runs); the target lives here so the solver's pointer to it stays valid.
 class RegisterSession {
  public:
   RegisterSession(std::shared_ptr<const Mesh> source, RegisterTargetData target, RegisterSettings settings,
@@ -90,14 +87,16 @@ class RegisterSession {
   RegisterSession(const RegisterSession&) = delete;
   RegisterSession& operator=(const RegisterSession&) = delete;
 
-  // Worker side. init() builds the target and the solver (once); step() runs one iteration.
-  Status init();
+  // Worker side. init() builds the target and finds the start (once; may be cancelled); step() runs one
+  // iteration of the pipeline's current stage.
+  Status init(const ProgressFn& progress = {});
   bool step();
   bool done() const;
-  int max_iterations() const;
+  int iteration_budget() const;
   // The current result as a new mesh (source topology, Q = distance to the target) and its diagnostics.
   std::shared_ptr<const Mesh> result_mesh() const;
   std::shared_ptr<const RegistrationInfo> info() const;
+  const RegisterResult& result() const;
 
   const std::string& name() const { return name_; }
   const RegisterSettings& settings() const { return settings_; }
@@ -111,12 +110,45 @@ class RegisterSession {
   std::string name_;
 };
 
-// Runs `max_steps` iterations (0: until the solver stops) on the worker, with progress and cancel; the apply
+// Runs `max_steps` iterations (0: until the pipeline ends) on the worker, with progress and cancel; the apply
 // step adds the result asset or replaces its data.
 JobFn make_register_job(std::shared_ptr<RegisterSession> session, int max_steps);
 
 // Distance from each row of V to the nearest point of `tree` (mm).
 VectorXf distances_to(const KdTree& tree, const MatrixX3f& V);
+
+// ---- Tracking a take ---------------------------------------------------------------------------------------
+// What the Track job shares with the Register tab while it runs: per-frame figures for the plot and the
+// newest registered frame for the viewport. The job writes under the mutex; the tab copies under it.
+struct TrackLive {
+  struct Frame {
+    std::string name;
+    bool ok = false;
+    double rms_mm = 0.0, inlier_fraction = 0.0, seconds = 0.0;
+    int iterations = 0;
+    std::string message;
+  };
+  mutable std::mutex mutex;
+  std::vector<Frame> frames;
+  int64_t total = 0;
+  std::shared_ptr<const Mesh> newest;  // the newest registered frame (view frame), Q = distance to its scan
+  uint64_t version = 0;                // moves on every change
+};
+
+// A take to track: one in the store (its frames as they are shown), or a recording / folder / glob read one
+// frame at a time (capture/take.h). Depth data is brought into the view frame, as the Capture tab does.
+struct TakeInput {
+  std::shared_ptr<const TakeFrames> store;
+  std::string spec;
+  capture::TakeParams params;
+};
+
+// Tracks `source` through the take with the pipeline's Tracker: progress "frame i of N", cancel keeps the
+// frames done. The result is an Animation asset in the source's vertex order with its polygons, UVs and
+// texture, at the take's frame rate, holding (for display beside it) the take's frames, subsampled for file
+// takes; it is selected, so Compress and Play take it. Errors: a source without faces, an empty take.
+JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, RegisterSettings settings, std::string name,
+                     std::shared_ptr<TrackLive> live);
 
 // ---- Picking ------------------------------------------------------------------------------------------
 // The first surface point hit by the ray (origin + t dir, t > 0): the nearest triangle hit for a mesh with

@@ -128,6 +128,9 @@ std::vector<JobReport> Jobs::poll(Workspace& workspace) {
       r.message = job->output.summary;
     } else if (job->state == JobState::Failed) {
       r.message = job->output.error->message;
+    } else if (job->output.keep_when_cancelled && !job->output.error) {
+      if (job->output.apply) job->output.apply(workspace);
+      r.message = "cancelled; kept " + job->output.summary;
     } else {
       r.message = "cancelled";
     }

@@ -28,6 +28,9 @@ struct JobOutput {
   std::function<void(Workspace&)> apply;
   std::optional<Error> error;
   std::string summary;  // for the log, e.g. "26719 vertices in 0.41 s"
+  // Set by a job whose work so far is worth keeping when it is cancelled (a tracked take: the frames done
+  // stay): its apply still runs after a cancel; the report says Cancelled with the summary.
+  bool keep_when_cancelled = false;
 };
 
 using JobFn = std::function<JobOutput(const ProgressFn& progress)>;

@@ -1,5 +1,6 @@
 #include "options.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdio>
 #include <string_view>
@@ -10,6 +11,35 @@ namespace {
 bool parse_int(std::string_view text, int& out) {
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), out);
   return ec == std::errc() && end == text.data() + text.size();
+}
+}  // namespace
+
+const std::vector<std::string>& known_set_fields() {
+  static const std::vector<std::string> fields = {
+      "capture.source",      "capture.frames",        "capture.record_to",   "register.source",
+      "register.target",     "register.take",         "register.method",     "register.units",
+      "register.start",      "register.node_spacing_mm", "register.max_rms_mm", "register.denoise_mm",
+      "register.max_depth_mm", "register.intrinsics", "register.depth_scale", "compress.codec",
+      "compress.max_error_mm", "compress.components", "compress.save_to",    "compress.export_to",
+      "play.take"};
+  return fields;
+}
+
+const std::vector<std::string>& known_press_actions() {
+  static const std::vector<std::string> actions = {"capture.scan",   "capture.record", "capture.generate",
+                                                   "register.run",   "register.step",  "register.track",
+                                                   "compress.run",   "compress.save",  "compress.export"};
+  return actions;
+}
+
+namespace {
+bool known(const std::vector<std::string>& list, const std::string& key) {
+  return std::find(list.begin(), list.end(), key) != list.end();
+}
+std::string joined(const std::vector<std::string>& list) {
+  std::string out;
+  for (const std::string& s : list) out += (out.empty() ? "" : ", ") + s;
+  return out;
 }
 }  // namespace
 
@@ -29,9 +59,16 @@ std::string usage_text() {
          "  --capture-source SPEC\n"
          "                     open a depth source in the Capture tab at start: device[:URI], oni:FILE,\n"
          "                     images:DIR or virtual:SPEC (with --frames: counted from its first frame)\n"
+         "  --set TAB.FIELD=VALUE\n"
+         "                     set a field, e.g. register.source=base.obj, register.take='scans/*.ply',\n"
+         "                     register.method=graph, register.units=mm, compress.max_error_mm=0.5,\n"
+         "                     compress.save_to=out.3ba (docs/gui.md lists them all); in order with --press\n"
+         "  --press TAB.ACTION press a button: capture.scan|record|generate, register.run|step|track,\n"
+         "                     compress.run|save|export; repeatable, in order, each once the job before it\n"
+         "                     has finished; a failed one exits 1 with the error (with --frames: counted\n"
+         "                     after them)\n"
          "  --capture-action NAME\n"
-         "                     press a Capture tab button: scan, record or generate; repeatable, in order,\n"
-         "                     each once the one before has finished (with --frames: counted after them)\n"
+         "                     the same as --press capture.NAME\n"
          "  --capture-frames N frames for those actions: scan combines N, record records N, generate\n"
          "                     converts at most N (default: the tab's fields)\n"
          "  --capture-record-to FILE\n"
@@ -78,7 +115,24 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       if (!value(v) || (v != "scan" && v != "record" && v != "generate")) {
         return std::string("--capture-action needs scan, record or generate");
       }
-      o.capture_actions.push_back(v);
+      o.steps.push_back({AutomationStep::Kind::Press, "capture", v, {}});
+    } else if (arg == "--press") {
+      if (!value(v)) return std::string("--press needs TAB.ACTION");
+      const size_t dot = v.find('.');
+      if (dot == std::string::npos || !known(known_press_actions(), v)) {
+        return "--press: unknown action '" + v + "' (known: " + joined(known_press_actions()) + ")";
+      }
+      o.steps.push_back({AutomationStep::Kind::Press, v.substr(0, dot), v.substr(dot + 1), {}});
+    } else if (arg == "--set") {
+      if (!value(v)) return std::string("--set needs TAB.FIELD=VALUE");
+      const size_t eq = v.find('=');
+      const std::string key = v.substr(0, eq);
+      const size_t dot = key.find('.');
+      if (eq == std::string::npos || dot == std::string::npos) return "--set: '" + v + "' is not TAB.FIELD=VALUE";
+      if (!known(known_set_fields(), key)) {
+        return "--set: unknown field '" + key + "' (known: " + joined(known_set_fields()) + ")";
+      }
+      o.steps.push_back({AutomationStep::Kind::Set, key.substr(0, dot), key.substr(dot + 1), v.substr(eq + 1)});
     } else if (arg == "--capture-frames") {
       if (!number(o.capture_frames, 1)) return std::string("--capture-frames needs a count >= 1");
     } else if (arg == "--capture-record-to") {

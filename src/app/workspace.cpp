@@ -8,7 +8,7 @@ const char* asset_kind_name(AssetKind kind) {
   switch (kind) {
     case AssetKind::Mesh: return "mesh";
     case AssetKind::PointCloud: return "point cloud";
-    case AssetKind::DepthRecording: return "depth recording";
+    case AssetKind::Take: return "take";
     case AssetKind::Animation: return "animation";
   }
   return "?";
@@ -30,8 +30,8 @@ const Animation* Asset::animation() const {
   return p ? p->get() : nullptr;
 }
 
-const DepthRecording* Asset::depth_recording() const {
-  auto* p = std::get_if<std::shared_ptr<const DepthRecording>>(&data);
+const TakeFrames* Asset::take() const {
+  auto* p = std::get_if<std::shared_ptr<const TakeFrames>>(&data);
   return p ? p->get() : nullptr;
 }
 
@@ -51,8 +51,14 @@ AssetStats asset_stats(const Asset& asset) {
     s.has_colors = c->has_colors();
     s.has_scalar = c->has_confidence();
     s.box = bounding_box(c->P);
-  } else if (const DepthRecording* r = asset.depth_recording()) {
-    s.frames = r->frame_count;
+  } else if (const TakeFrames* t = asset.take(); t && !t->frames.empty()) {
+    // Counts of the first frame; the box holds every frame.
+    s.frames = static_cast<int64_t>(t->frames.size());
+    const PointCloud& first = *t->frames.front();
+    s.vertices = first.size();
+    s.has_normals = first.has_normals();
+    s.has_colors = first.has_colors();
+    for (const auto& f : t->frames) s.box.extend(bounding_box(f->P));
   }
   if (const Animation* a = asset.animation()) s.frames = a->num_frames();
   return s;
@@ -155,14 +161,7 @@ AlignedBox3 Workspace::visible_bounds() const {
   AlignedBox3 all;
   for (const Asset& a : assets_) {
     if (!a.visible) continue;
-    const AlignedBox3 b = asset_stats(a).box;
-    if (b.empty) continue;
-    if (all.empty) {
-      all = b;
-    } else {
-      all.min = all.min.cwiseMin(b.min);
-      all.max = all.max.cwiseMax(b.max);
-    }
+    all.extend(asset_stats(a).box);
   }
   return all;
 }

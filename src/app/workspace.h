@@ -20,18 +20,20 @@
 
 namespace meshreel::app {
 
-// Placeholder until capture lands: where the recording is and what is known about it.
-struct DepthRecording {
-  std::string path;
-  int64_t frame_count = 0;
-  int width = 0, height = 0;
+// A captured take in the store: one point cloud per frame, in the view frame (what Capture's Generate meshes
+// makes; the Register tab tracks it). A tracked animation also holds the frames it was tracked from, shared
+// or subsampled, so Play can show them beside it.
+struct TakeFrames {
+  std::vector<std::shared_ptr<const PointCloud>> frames;
+  double fps = 30.0;
+  std::string source;  // the recording, folder or glob the frames came from
 };
 
-enum class AssetKind { Mesh, PointCloud, DepthRecording, Animation };
+enum class AssetKind { Mesh, PointCloud, Take, Animation };
 const char* asset_kind_name(AssetKind kind);
 
 using AssetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>,
-                               std::shared_ptr<const DepthRecording>, std::shared_ptr<const Animation>>;
+                               std::shared_ptr<const TakeFrames>, std::shared_ptr<const Animation>>;
 
 // One point of a rate-distortion curve: n components give this size and these errors.
 struct RatePoint {
@@ -63,7 +65,19 @@ struct RegistrationInfo {
   bool done = false;
   std::vector<double> rms_history_mm;
   std::string message;
+  std::string start;                   // how the rigid stage was started
   std::shared_ptr<const Mesh> before;  // the source as it started (the before/after toggle)
+};
+
+// How a tracked animation came about, frame by frame (the Register tab's plot; failed frames marked).
+struct TrackingInfo {
+  std::string method;
+  std::string take;          // what was tracked
+  std::vector<std::string> frame_names;
+  std::vector<uint8_t> ok;   // per frame: 1 registered within the bounds, 0 failed (holds the last good shape)
+  std::vector<double> rms_mm, inlier_fraction;
+  int frames_failed = 0;
+  bool cancelled = false;    // stopped early: the frames done so far
 };
 
 // How the viewport colours an asset; mirrors render::ColorMode without making the model depend on render.
@@ -91,12 +105,15 @@ struct Asset {
   std::optional<CompressionInfo> compression;
   std::shared_ptr<const Animation> original;
   std::shared_ptr<const RegistrationInfo> registration;
+  // Tracked animations: the take's frames (for display beside it) and per-frame figures.
+  std::shared_ptr<const TakeFrames> tracked_take;
+  std::shared_ptr<const TrackingInfo> tracking;
 
   AssetKind kind() const { return static_cast<AssetKind>(data.index()); }
   const Mesh* mesh() const;              // also an animation's topology
   const PointCloud* point_cloud() const;
   const Animation* animation() const;
-  const DepthRecording* depth_recording() const;
+  const TakeFrames* take() const;
 };
 
 // Counts and extents an info panel shows; computed on demand (cheap next to a file read).

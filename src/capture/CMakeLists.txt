@@ -19,7 +19,7 @@ set_target_properties(MeshReelVirtual PROPERTIES SOVERSION 0 VERSION 0 CXX_VISIB
                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/virtual_driver)
 target_link_options(MeshReelVirtual PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-undefined)
 
-add_library(meshreel_capture STATIC open_source.cpp openni_source.cpp openni_env.cpp depth_scan.cpp take.cpp)
+add_library(meshreel_capture STATIC open_source.cpp openni_source.cpp openni_env.cpp depth_scan.cpp take.cpp live_capture.cpp)
 target_include_directories(meshreel_capture SYSTEM PRIVATE ${OPENNI2_INCLUDE_DIR})
 target_link_libraries(meshreel_capture PUBLIC meshreel_capture_base PRIVATE meshreel_reconstruct ${OPENNI2_LIB} ${USB1_LIB} ${CMAKE_DL_LIBS})
 target_compile_definitions(meshreel_capture PRIVATE

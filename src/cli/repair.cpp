@@ -7,9 +7,9 @@
 #include "meshreel/hole_filling.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/point_file.h"
+#include "meshreel/laplacian_smooth.h"
 #include "meshreel/normal_estimation.h"
 #include "meshreel/poisson.h"
-#include "meshreel/repair_smooth.h"
 #include "progress_bar.h"
 
 namespace meshreel::cli {
@@ -171,9 +171,14 @@ int cmd_repair(const Argv& argv) {
                 hr.fairing_converged ? "" : " (fairing failed: patches left unfaired)");
   }
   if (smooth > 0) {
-    TaubinParams tp;
-    tp.iterations = smooth;
-    repair_taubin_smooth(mesh.V, mesh.F, tp);
+    // Taubin's lambda|mu pair with uniform weights: the mu Taubin's paper gives for lambda 0.5 (pass band
+    // ~0.1), which removes a scan's per-vertex noise without shrinking the surface.
+    LaplacianSmoothParams sp;
+    sp.iterations = smooth;
+    sp.lambda = 0.5;
+    sp.taubin_mu = -0.53;
+    sp.fix_boundary = true;
+    mesh.V = laplacian_smooth(mesh.V, mesh.F, sp);
     if (mesh.has_normals()) mesh.N = vertex_normals(mesh.V, mesh.F);
     std::printf("smooth: %d Taubin iterations\n", smooth);
   }

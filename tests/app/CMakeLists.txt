@@ -7,8 +7,12 @@ find_library(STB_LIBRARY stb REQUIRED)
 add_executable(meshreel_app_tests camera_test.cpp commands_test.cpp gpu_animation_test.cpp jobs_test.cpp
   options_test.cpp workspace_test.cpp)
 target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_render GTest::gtest_main)
+# synthetic.h: the registration tests' shapes (the bent strip the Track job tests follow).
+target_include_directories(meshreel_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/registration)
 target_compile_definitions(meshreel_app_tests PRIVATE
-  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>")
+add_dependencies(meshreel_app_tests meshreel)  # the Register tab = CLI test runs the CLI
 gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOUT 60)
 
 add_executable(meshreel_gui_tests gui_test.cpp)

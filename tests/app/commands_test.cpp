@@ -8,10 +8,14 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <thread>
+#include <unistd.h>
 
+#include "meshreel/io/mesh_io.h"
 #include "meshreel/legacy_3ba.h"
+#include "synthetic.h"
 
 namespace meshreel::app {
 namespace {
@@ -134,8 +138,8 @@ TEST(Commands, RigidRegisterJobRecoversAShiftAndStepsOneIteration) {
   source->V.col(0).array() += 4.0f;
   source->V.col(1).array() -= 3.0f;
   RegisterSettings s;
-  s.method = RegisterMethod::Rigid;
-  s.centroid_start = false;
+  s.plan.method = RegisterMethod::Rigid;
+  s.plan.start.kind = StartKind::Given;  // identity: the shift is the rigid stage's to find
   auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 100, 200, "reg");
 
   std::vector<double> fractions;
@@ -168,7 +172,8 @@ TEST(Commands, RegisterJobStopsWhenCancelled) {
   auto source = std::make_shared<Mesh>(*target);
   source->V.col(2).array() += 5.0f;
   RegisterSettings s;
-  s.rigid.rms_change_tolerance_mm = 0.0;
+  s.plan.start.kind = StartKind::Given;
+  s.plan.rigid.rms_change_tolerance_mm = 0.0;
   auto session = std::make_shared<RegisterSession>(source, RegisterTargetData(target), s, 100, 200, "reg");
   std::vector<double> fractions;
   // The first report (building the target) goes on; the one before the first iteration cancels.
@@ -215,6 +220,189 @@ TEST(Commands, PickHitsTheNearestTriangleAndTheNearestPoint) {
   auto point = pick_point(V, MatrixX3i(), Eigen::Vector3f(9.6f, 9.7f, 50), Eigen::Vector3f(0, 0, -1), 1.0f);
   ASSERT_TRUE(point);
   EXPECT_EQ(*point, Eigen::Vector3f(10, 10, 0));
+}
+
+}  // namespace
+}  // namespace meshreel::app
+
+namespace meshreel::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path test_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("meshreel_app_" + name + "_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+Mesh bent_bumpy(double c) { return meshreel::test::bent_strip(c); }
+
+Mesh read_mm(const fs::path& p) {
+  ReadMeshParams rp;
+  rp.units = Unit::Millimetre;
+  auto m = read_mesh(p.string(), rp);
+  EXPECT_TRUE(m.ok()) << (m ? "" : m.error().message);
+  return m ? m->mesh : Mesh{};
+}
+
+// The Register tab and `meshreel register` run the same pipeline with the same defaults: on the same files
+// they give the same vertices (to the 9 digits the OBJ holds).
+TEST(Commands, RegisterJobGivesTheSameVerticesAsTheCli) {
+  const fs::path d = test_dir("cli_equal");
+  Mesh target = bent_bumpy(0.0006), source = bent_bumpy(0.0);
+  source.V.col(0).array() += 4.0f;
+  source.V.col(1).array() -= 3.0f;
+  WriteMeshParams wp;
+  wp.units = Unit::Millimetre;
+  ASSERT_TRUE(write_mesh((d / "source.obj").string(), source, wp).ok());
+  ASSERT_TRUE(write_mesh((d / "target.obj").string(), target, wp).ok());
+  for (RegisterMethod method : {RegisterMethod::Rigid, RegisterMethod::Graph}) {
+    const fs::path out = d / (std::string(method_name(method)) + ".obj");
+    const std::string cmd = std::string("'") + MESHREEL_CLI_EXE + "' register --units mm --source '" + (d / "source.obj").string() +
+                            "' --target '" + (d / "target.obj").string() + "' --method " + method_name(method) + " --out '" +
+                            out.string() + "' > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const Mesh cli = read_mm(out);
+
+    RegisterSettings s;  // the tab's defaults
+    s.plan.method = method;
+    auto session = std::make_shared<RegisterSession>(std::make_shared<const Mesh>(read_mm(d / "source.obj")),
+                                                     RegisterTargetData(std::make_shared<const Mesh>(read_mm(d / "target.obj"))),
+                                                     s, 1, 2, "app");
+    std::vector<double> fractions;
+    JobOutput job = run_direct(make_register_job(session, 0), fractions);
+    ASSERT_FALSE(job.error) << job.error->message;
+    const MatrixX3f app = session->result_mesh()->V;
+    ASSERT_EQ(app.rows(), cli.V.rows());
+    const float scale = std::max(1.0f, app.cwiseAbs().maxCoeff());
+    EXPECT_LT((app - cli.V).cwiseAbs().maxCoeff(), 1e-6f * scale) << method_name(method);
+    // And it is a registration, not two copies of one mistake: rigid within 2x the best rigid answer (Kabsch
+    // with the true correspondences; closest-point ICP slides along a bent strip: 1.37 against 0.87 mm), the
+    // graph well under it.
+    auto best = transform_from_landmarks(source.V.cast<double>(), target.V.cast<double>());
+    ASSERT_TRUE(best.ok());
+    const double best_rigid = std::sqrt((transform_points(source.V, *best) - target.V).rowwise().squaredNorm().mean());
+    const double got = std::sqrt((app - target.V).rowwise().squaredNorm().mean());
+    if (method == RegisterMethod::Rigid) EXPECT_LT(got, 2.0 * best_rigid);
+    else EXPECT_LT(got, 0.5 * best_rigid);
+  }
+  fs::remove_all(d);
+}
+
+std::shared_ptr<TakeFrames> store_take(const std::vector<double>& bends) {
+  auto take = std::make_shared<TakeFrames>();
+  take->fps = 24;
+  take->source = "bent strips";
+  for (double c : bends) {
+    auto cloud = std::make_shared<PointCloud>();
+    cloud->P = bent_bumpy(c).V;
+    take->frames.push_back(cloud);
+  }
+  return take;
+}
+
+TEST(Commands, TrackJobMakesAnAnimationInTheModelsTopologyAtTheTakesRate) {
+  auto source = std::make_shared<Mesh>(bent_bumpy(0.0));
+  source->UV = MatrixX2f::Random(source->V.rows(), 2);
+  source->FUV = source->F;
+  source->material.texture_path = "skin.png";
+  RegisterSettings s;
+  s.plan.method = RegisterMethod::Graph;
+  s.plan.start.kind = StartKind::Given;
+  const std::vector<double> bends = {0.0004, 0.0008, 0.0012};
+  TakeInput in;
+  in.store = store_take(bends);
+  auto live = std::make_shared<TrackLive>();
+  std::vector<double> fractions;
+  JobOutput out = run_direct(make_track_job(source, in, s, "tracked", live), fractions);
+  ASSERT_FALSE(out.error) << out.error->message;
+  EXPECT_NE(out.summary.find("3 of 3 frames tracked (0 failed)"), std::string::npos) << out.summary;
+  EXPECT_DOUBLE_EQ(fractions.back(), 1.0);
+  ASSERT_EQ(live->frames.size(), 3u);
+  ASSERT_NE(live->newest, nullptr);
+  EXPECT_EQ(live->newest->Q.size(), source->V.rows()) << "the newest frame carries its distance to the scan";
+  Workspace ws;
+  out.apply(ws);
+  ASSERT_EQ(ws.assets().size(), 1u);
+  const Asset& a = ws.assets()[0];
+  EXPECT_EQ(ws.selected(), a.id) << "selected, so Compress and Play take it";
+  const Animation* anim = a.animation();
+  ASSERT_NE(anim, nullptr);
+  EXPECT_DOUBLE_EQ(anim->fps, 24);
+  ASSERT_EQ(anim->num_frames(), 3);
+  EXPECT_EQ(anim->topology.F, source->F);
+  EXPECT_EQ(anim->topology.UV, source->UV);
+  EXPECT_EQ(anim->topology.material.texture_path, "skin.png");
+  for (size_t k = 0; k < bends.size(); ++k) {
+    const MatrixX3f truth = bent_bumpy(bends[k]).V;
+    EXPECT_LT(std::sqrt((anim->frames[k] - truth).rowwise().squaredNorm().mean()), 0.5) << "frame " << k;
+  }
+  ASSERT_NE(a.tracked_take, nullptr);
+  EXPECT_EQ(a.tracked_take->frames.size(), 3u);
+  ASSERT_NE(a.tracking, nullptr);
+  EXPECT_EQ(a.tracking->frames_failed, 0);
+}
+
+TEST(Commands, TrackJobCancelKeepsTheFramesDoneAndBadTakesAreClearErrors) {
+  auto source = std::make_shared<Mesh>(bent_bumpy(0.0));
+  RegisterSettings s;
+  s.plan.start.kind = StartKind::Given;
+  s.plan.method = RegisterMethod::Rigid;
+  TakeInput in;
+  in.store = store_take({0.0, 0.0001, 0.0002, 0.0003});
+  // Cancel at the first report of the third frame: two frames stay.
+  auto live = std::make_shared<TrackLive>();
+  bool cancelled = false;
+  JobOutput out = make_track_job(source, in, s, "partial", live)([&](double, std::string_view stage) {
+    cancelled = cancelled || stage.rfind("frame 3 of 4", 0) == 0;
+    return !cancelled;
+  });
+  ASSERT_FALSE(out.error);
+  EXPECT_TRUE(out.keep_when_cancelled);
+  Workspace ws;
+  out.apply(ws);
+  ASSERT_EQ(ws.assets().size(), 1u);
+  EXPECT_EQ(ws.assets()[0].animation()->num_frames(), 2);
+  EXPECT_TRUE(ws.assets()[0].tracking->cancelled);
+
+  std::vector<double> fractions;
+  auto error_of = [&](TakeInput take, std::shared_ptr<const Mesh> model) {
+    JobOutput o = run_direct(make_track_job(model, std::move(take), s, "bad", std::make_shared<TrackLive>()), fractions);
+    return o.error ? o.error->message : std::string();
+  };
+  TakeInput empty;
+  empty.store = std::make_shared<TakeFrames>();
+  EXPECT_NE(error_of(empty, source).find("no frames"), std::string::npos);
+  TakeInput nothing;
+  nothing.spec = (test_dir("none") / "*.ply").string();
+  EXPECT_NE(error_of(nothing, source).find("matches no depth images"), std::string::npos) << error_of(nothing, source);
+  auto cloud_only = std::make_shared<Mesh>();
+  cloud_only->V = source->V;
+  EXPECT_NE(error_of(in, cloud_only).find("no faces"), std::string::npos);
+  // Depth images of two sizes are two takes, not one.
+  const fs::path d = test_dir("sizes");
+  DepthFrame a, b;
+  a.intrinsics.width = 64;
+  a.intrinsics.height = 48;
+  a.depth.assign(64 * 48, 700);
+  b.intrinsics.width = 32;
+  b.intrinsics.height = 24;
+  b.depth.assign(32 * 24, 700);
+  ASSERT_TRUE(write_depth_png((d / "d0.png").string(), a).ok());
+  ASSERT_TRUE(write_depth_png((d / "d1.png").string(), b).ok());
+  TakeInput sizes;
+  sizes.spec = d.string();
+  CameraIntrinsics K;
+  K.fx = K.fy = 60;
+  K.cx = 31.5;
+  K.cy = 23.5;
+  sizes.params.intrinsics = K;
+  s.plan.start.kind = StartKind::Centroid;
+  const std::string e = error_of(sizes, source);
+  EXPECT_NE(e.find("d1.png"), std::string::npos) << e;
+  EXPECT_NE(e.find("32x24 pixels, but the take's first frame is 64x48"), std::string::npos) << e;
+  fs::remove_all(d);
 }
 
 }  // namespace

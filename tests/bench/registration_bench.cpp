@@ -23,6 +23,7 @@
 #include "meshreel/deformation_graph.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/kdtree.h"
+#include "meshreel/normal_estimation.h"
 #include "meshreel/rbf_deform.h"
 #include "meshreel/registration_io.h"
 #include "meshreel/rigid_icp.h"
@@ -83,7 +84,8 @@ ResampledPair resampled_bunny(const MatrixX3f& V, int n) {
   const MatrixX3f S = resample(V, n, n + 1);
   const Eigen::Matrix4d T_source_target = rot_about(Eigen::Vector3d(0, 1, 0), 2.0);
   out.source.P = apply(T_source_target, S);
-  out.source.N = (estimate_normals(S, 12).cast<double>() * T_source_target.topLeftCorner<3, 3>().transpose()).cast<float>();
+  const MatrixX3f N = estimate_normals(S, {.k_neighbours = 12, .orientation = NormalOrientation::AwayFromCentroid}).N;
+  out.source.N = (N.cast<double>() * T_source_target.topLeftCorner<3, 3>().transpose()).cast<float>();
   out.T_target_source = T_source_target.inverse();
   return out;
 }

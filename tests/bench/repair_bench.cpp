@@ -22,8 +22,8 @@
 #include "meshreel/boundary_loops.h"
 #include "meshreel/hole_filling.h"
 #include "meshreel/io/mesh_io.h"
+#include "meshreel/kdtree.h"
 #include "meshreel/poisson.h"
-#include "repair/knn_adaptor.h"
 #include "test_shapes.h"
 
 #if MESHREEL_HAVE_CGAL
@@ -150,12 +150,13 @@ FillStats stats(const Mesh& before, const Mesh& after, double seconds, int64_t f
   return s;
 }
 
-// Max and mean distance from the new vertices of `a` to the vertices (old and new) of `b`.
-std::pair<double, double> new_vertex_distance(const Mesh& before, const Mesh& a, const Mesh& b) {
-  const repair_detail::KnnIndex index(b.V);
+// Max and mean distance from the new vertices of `a` to the vertices (old and new) of `b`. Used only by the
+// CGAL comparison; compiled without CGAL too, so that it cannot rot unseen.
+[[maybe_unused]] std::pair<double, double> new_vertex_distance(const Mesh& before, const Mesh& a, const Mesh& b) {
+  const KdTree index(b.V);
   double mx = 0.0, mean = 0.0;
   for (Eigen::Index i = before.V.rows(); i < a.V.rows(); ++i) {
-    const double d = std::sqrt(double(index.nearest_dist2(&a.V(i, 0))));
+    const double d = std::sqrt(double(index.nearest(a.V.row(i).transpose()).squared_distance_mm2));
     mx = std::max(mx, d);
     mean += d;
   }
@@ -268,10 +269,10 @@ void measure(const Mesh& m, const PointCloud& cloud, double sphere_R, PoissonRun
   r.F = m.F.rows();
   r.boundary = count_boundary_edges(m.F);
   std::vector<double> e(size_t(m.V.rows()));
-  const repair_detail::KnnIndex index(cloud.P);
+  const KdTree index(cloud.P);
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
     e[size_t(i)] = sphere_R > 0.0 ? std::abs(double(m.V.row(i).norm()) - sphere_R)
-                                  : std::sqrt(double(index.nearest_dist2(&m.V(i, 0))));
+                                  : std::sqrt(double(index.nearest(m.V.row(i).transpose()).squared_distance_mm2));
   }
   if (e.empty()) return;
   double s = 0.0;

@@ -1,186 +1,30 @@
 // The Capture tab: pick a depth source, watch it live (a colour-mapped depth image here and a point cloud in
 // the shared viewport), scan a still subject, record a device to .oni and turn a recording into meshes.
 //
-// Threads: a LiveCapture owns the open DepthSource and reads it on its own thread (next_frame waits, so the UI
-// thread never calls it); the UI takes only the newest frame. Scans read frames from the same LiveCapture
-// (through a DepthSource adapter) on the Jobs worker; recording and mesh generation are Jobs too.
+// Threads: a capture::LiveCapture (meshreel/capture/live_capture.h) owns the open DepthSource and reads it on
+// its own thread (next_frame waits, so the UI thread never calls it); the UI takes only the newest frame. Scans
+// read frames from the same LiveCapture (through capture::LiveFrames) on the Jobs worker; recording and mesh
+// generation are Jobs too.
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
 #include <algorithm>
 #include <array>
-#include <chrono>
-#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 
 #include "meshreel/capture/depth_scan.h"
 #include "meshreel/capture/depth_source.h"
+#include "meshreel/capture/live_capture.h"
 #include "meshreel/depth_frame.h"
 #include "meshreel/render/colormap.h"
 #include "panels.h"
 
 namespace meshreel::app {
 
-// Reads a DepthSource on its own thread; opening happens there too (it can take seconds or time out).
-class LiveCapture {
- public:
-  explicit LiveCapture(capture::SourceSpec spec) : spec_(std::move(spec)) {
-    thread_ = std::thread([this] { loop(); });
-  }
-  ~LiveCapture() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stopping_ = true;
-    }
-    changed_.notify_all();
-    if (thread_.joinable()) thread_.join();
-  }
-  LiveCapture(const LiveCapture&) = delete;
-  LiveCapture& operator=(const LiveCapture&) = delete;
-
-  // The newest frame when its number is above `seen` (numbers start at 1).
-  bool newest(uint64_t seen, DepthFrame& out, uint64_t& number) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (frame_number_ <= seen || !frame_) return false;
-    out = *frame_;
-    number = frame_number_;
-    return true;
-  }
-  // Waits up to timeout_ms for a frame newer than `seen`; nullopt on timeout, stop or failure.
-  std::optional<DepthFrame> wait_newer(uint64_t& seen, int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    changed_.wait_for(lock, std::chrono::milliseconds(timeout_ms),
-                      [&] { return stopping_ || failed_ || frame_number_ > seen; });
-    if (frame_number_ <= seen || !frame_) return std::nullopt;
-    seen = frame_number_;
-    return *frame_;
-  }
-  uint64_t frame_number() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return frame_number_;
-  }
-  // Messages for the log (taken once), and the state for the panel.
-  std::vector<std::pair<bool, std::string>> take_messages() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return std::exchange(messages_, {});
-  }
-  bool opened() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return opened_;
-  }
-  bool failed() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return failed_;
-  }
-  capture::SourceInfo info() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return info_;
-  }
-  const capture::SourceSpec& spec() const { return spec_; }
-
- private:
-  void message(bool error, std::string text) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    messages_.emplace_back(error, std::move(text));
-  }
-  bool stopping() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return stopping_;
-  }
-  void fail(std::string text) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      failed_ = true;
-      messages_.emplace_back(true, std::move(text));
-    }
-    changed_.notify_all();
-  }
-
-  void loop() {
-    auto opened = capture::open_depth_source(spec_);
-    if (!opened) return fail(opened.error().message);
-    std::unique_ptr<capture::DepthSource> source = std::move(opened.value());
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      info_ = source->info();
-      opened_ = true;
-      messages_.emplace_back(false, "capture: opened " + info_.description);
-    }
-    const bool recording = spec_.kind == capture::SourceKind::OniFile || spec_.kind == capture::SourceKind::Images;
-    const auto period = std::chrono::duration<double>(1.0 / std::max(1.0, info_.fps));
-    auto next_due = std::chrono::steady_clock::now();
-    while (!stopping()) {
-      auto got = source->next_frame(250);
-      if (!got) {
-        // Live sources may stall for a moment; a recording that fails is over.
-        if (recording) {
-          source->close();
-          return fail(got.error().message);
-        }
-        message(false, "capture: " + got.error().message);
-        continue;
-      }
-      if (!got.value()) {
-        // End of a recording or folder: start again from the first frame, so the view keeps playing.
-        source->close();
-        auto again = capture::open_depth_source(spec_);
-        if (!again) return fail(again.error().message);
-        source = std::move(again.value());
-        continue;
-      }
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        frame_ = std::make_shared<DepthFrame>(std::move(*got.value()));
-        ++frame_number_;
-      }
-      changed_.notify_all();
-      // Files are read as fast as they decode: pace them at the recorded rate.
-      if (recording) {
-        next_due += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
-        std::unique_lock<std::mutex> lock(mutex_);
-        changed_.wait_until(lock, next_due, [&] { return stopping_; });
-      }
-    }
-    source->close();
-  }
-
-  capture::SourceSpec spec_;
-  mutable std::mutex mutex_;
-  std::condition_variable changed_;
-  std::shared_ptr<DepthFrame> frame_;
-  uint64_t frame_number_ = 0;
-  capture::SourceInfo info_;
-  bool opened_ = false, failed_ = false, stopping_ = false;
-  std::vector<std::pair<bool, std::string>> messages_;
-  std::thread thread_;
-};
-
 namespace {
 
 namespace fs = std::filesystem;
-
-// A DepthSource over a LiveCapture: static_scan reads the frames the live view is showing.
-class LiveFrames : public capture::DepthSource {
- public:
-  explicit LiveFrames(std::shared_ptr<LiveCapture> live) : live_(std::move(live)), info_(live_->info()) {
-    seen_ = live_->frame_number();
-  }
-  const capture::SourceInfo& info() const override { return info_; }
-  Expected<std::optional<DepthFrame>> next_frame(int timeout_ms) override {
-    auto f = live_->wait_newer(seen_, timeout_ms);
-    if (!f) return Error{"capture: no new frame within " + std::to_string(timeout_ms) + " ms from " + info_.description};
-    return std::optional<DepthFrame>(std::move(*f));
-  }
-  void close() override {}
-
- private:
-  std::shared_ptr<LiveCapture> live_;
-  capture::SourceInfo info_;
-  uint64_t seen_ = 0;
-};
 
 void to_view_frame(Mesh& mesh);
 
@@ -293,7 +137,7 @@ void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
   }
   source_text = text;
   ctx.log.info("capture: opening " + text);
-  live = std::make_shared<LiveCapture>(std::move(*spec));
+  live = std::make_shared<capture::LiveCapture>(std::move(*spec));
 }
 
 void CapturePanel::close(PanelContext& ctx) {
@@ -412,10 +256,10 @@ void CapturePanel::start_scan(PanelContext& ctx) {
   p.mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
   p.fusion.method = combine_method == 0 ? DepthFusionMethod::Median : DepthFusionMethod::MeanNearMedian;
   p.fusion.min_valid_samples = min_samples;
-  std::shared_ptr<LiveCapture> source = live;
+  std::shared_ptr<const capture::LiveCapture> source = live;
   const std::string name = "scan of " + source_text;
   scan_job = ctx.jobs.submit("Static scan", [source, p, name](const ProgressFn& progress) -> JobOutput {
-    LiveFrames frames(source);
+    capture::LiveFrames frames(source);
     auto r = capture::static_scan(frames, p, progress);
     if (!r) return {nullptr, r.error(), ""};
     char summary[128];

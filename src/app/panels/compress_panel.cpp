@@ -59,27 +59,96 @@ void draw_rate_distortion(const std::vector<RatePoint>& curve, int chosen) {
 
 }  // namespace
 
+const Asset* CompressPanel::input_asset(const Workspace& ws) {
+  const Asset* in = input ? ws.find(*input) : nullptr;
+  if (in == nullptr || in->animation() == nullptr) {
+    input.reset();
+    in = nullptr;
+  }
+  // Default: the selected animation that is not itself a compression result (a take just tracked is
+  // selected), else the one already chosen, else the first such.
+  if (const auto sel = ws.selected(); sel && sel != last_selected) {
+    last_selected = sel;
+    const Asset* a = ws.find(*sel);
+    if (a && a->animation() && !a->compressed) in = a;
+  }
+  if (!in) {
+    for (const Asset& a : ws.assets()) {
+      if (a.animation() && !a.compressed) {
+        in = &a;
+        break;
+      }
+    }
+  }
+  if (in) input = in->id;
+  return in;
+}
+
+const Asset* CompressPanel::output_asset(const Workspace& ws) const {
+  // The selected compressed asset, else the newest one.
+  const Asset* out = nullptr;
+  for (const Asset& a : ws.assets()) {
+    if (a.compressed && a.compression && (!out || ws.selected() == a.id)) out = &a;
+  }
+  return out;
+}
+
+std::optional<uint64_t> CompressPanel::start_compress(PanelContext& ctx) {
+  const Asset* in = input_asset(ctx.workspace);
+  if (!in) {
+    ctx.log.error("Compress: no animation to compress (track a take, or open frames)");
+    return std::nullopt;
+  }
+  if (job_running(ctx.jobs, job)) return std::nullopt;
+  CompressSettings s;
+  s.codec = codec;
+  if (bound == Bound::Components) s.components = components;
+  if (bound == Bound::MaxError) s.max_error_mm = max_error_mm;
+  if (bound == Bound::KgError) s.kg_percent = kg_percent;
+  s.rate_distortion = rate_distortion;
+  const std::string name = std::filesystem::path(in->name).stem().string();
+  job = ctx.jobs.submit("Compress " + in->name,
+                        make_compress_job(std::get<std::shared_ptr<const Animation>>(in->data), name, s, in->tracked_take));
+  return job;
+}
+
+std::optional<uint64_t> CompressPanel::start_save(PanelContext& ctx) {
+  const Asset* out = output_asset(ctx.workspace);
+  if (!out) {
+    ctx.log.error("Compress: nothing to save yet (run a compression first)");
+    return std::nullopt;
+  }
+  std::string p = save_path.empty() ? out->name : save_path;
+  if (std::filesystem::path(p).extension() != ".3ba") p += ".3ba";
+  return ctx.jobs.submit("Save " + p, make_save_3ba_job(out->compressed, out->compression->v1_bytes, p));
+}
+
+std::optional<uint64_t> CompressPanel::start_export(PanelContext& ctx) {
+  const Asset* out = output_asset(ctx.workspace);
+  if (!out) {
+    ctx.log.error("Compress: nothing to export yet (run a compression first)");
+    return std::nullopt;
+  }
+  std::string p = export_path;
+  if (p.empty()) p = std::filesystem::path(save_path.empty() ? out->name : save_path).replace_extension(".glb").string();
+  return ctx.jobs.submit("Export " + p, make_export_glb_job(out->compressed, p));
+}
+
 void CompressPanel::Draw(PanelContext& ctx) {
   Workspace& ws = ctx.workspace;
   const bool busy = job_running(ctx.jobs, job);
   if (!busy) job.reset();
 
   ImGui::TextWrapped("PCA compression of an animation to .3ba (v1 or the thesis's legacy layout).");
-  const Asset* in = input ? ws.find(*input) : nullptr;
-  if (in == nullptr || in->animation() == nullptr) {
-    input.reset();
-    in = nullptr;
-    // Default: the selected animation that is not itself a compression result, else the first such.
-    for (const Asset& a : ws.assets()) {
-      if (a.animation() && !a.compressed && (!in || ws.selected() == a.id)) in = &a;
-    }
-    if (in) input = in->id;
-  }
+  const Asset* in = input_asset(ws);
   ImGui::SetNextItemWidth(220.0f);
   if (ImGui::BeginCombo("frames", in ? in->name.c_str() : "(no animation)")) {
     for (const Asset& a : ws.assets()) {
       if (a.animation() == nullptr) continue;
-      if (ImGui::Selectable(a.name.c_str(), input == a.id)) input = a.id;
+      if (ImGui::Selectable(a.name.c_str(), input == a.id)) {
+        input = a.id;
+        in = &a;
+      }
     }
     ImGui::EndCombo();
   }
@@ -94,31 +163,19 @@ void CompressPanel::Draw(PanelContext& ctx) {
                         static_cast<double>(an.num_frames()) * static_cast<double>(an.num_vertices()) * 12.0 / 1e6);
   }
 
-  ImGui::Combo("codec", &codec, "v1 (quantised, entropy coded)\0legacy (thesis float32)\0");
-  ImGui::Combo("bound", &bound, "components N\0max error (mm)\0KG error (%)\0");
+  ImGui::Combo("codec", reinterpret_cast<int*>(&codec), "v1 (quantised, entropy coded)\0legacy (thesis float32)\0");
+  ImGui::Combo("bound", reinterpret_cast<int*>(&bound), "components N\0max error (mm)\0KG error (%)\0");
   ImGui::SetNextItemWidth(120.0f);
-  if (bound == 0) ImGui::InputInt("components", &components);
-  if (bound == 1) ImGui::InputFloat("max error mm", &max_error_mm, 0.0f, 0.0f, "%.3f");
-  if (bound == 2) ImGui::InputFloat("KG %", &kg_percent, 0.0f, 0.0f, "%.3f");
+  if (bound == Bound::Components) ImGui::InputInt("components", &components);
+  if (bound == Bound::MaxError) ImGui::InputFloat("max error mm", &max_error_mm, 0.0f, 0.0f, "%.3f");
+  if (bound == Bound::KgError) ImGui::InputFloat("KG %", &kg_percent, 0.0f, 0.0f, "%.3f");
   components = std::max(components, 1);
   max_error_mm = std::max(max_error_mm, 0.001f);
   kg_percent = std::max(kg_percent, 0.0001f);
   ImGui::Checkbox("rate-distortion curve (n = 1, 2, 4, ...)", &rate_distortion);
 
   ImGui::BeginDisabled(in == nullptr || busy);
-  if (ImGui::Button("Run")) {
-    CompressSettings s;
-    s.codec = codec == 0 ? Codec::V1 : Codec::Legacy;
-    if (bound == 0) s.components = components;
-    if (bound == 1) s.max_error_mm = max_error_mm;
-    if (bound == 2) s.kg_percent = kg_percent;
-    s.rate_distortion = rate_distortion;
-    std::string name = std::filesystem::path(in->name).stem().string();
-    job = ctx.jobs.submit("Compress " + in->name, make_compress_job(in->data.index() == 3
-                                                                        ? std::get<3>(in->data)
-                                                                        : std::shared_ptr<const Animation>(),
-                                                                    name, s));
-  }
+  if (ImGui::Button("Run")) start_compress(ctx);
   ImGui::EndDisabled();
   ImGui::SameLine();
   ImGui::BeginDisabled(!busy);
@@ -133,13 +190,9 @@ void CompressPanel::Draw(PanelContext& ctx) {
     }
   }
 
-  // The result: the selected compressed asset, else the newest one.
   ImGui::Separator();
-  const Asset* out = nullptr;
-  for (const Asset& a : ws.assets()) {
-    if (a.compressed && (!out || ws.selected() == a.id)) out = &a;
-  }
-  if (out == nullptr || !out->compression) {
+  const Asset* out = output_asset(ws);
+  if (out == nullptr) {
     ImGui::TextDisabled("No compressed animation yet.");
     return;
   }
@@ -158,16 +211,9 @@ void CompressPanel::Draw(PanelContext& ctx) {
   ImGui::SetNextItemWidth(-120.0f);
   ImGui::InputText("##save", &save_path);
   ImGui::SameLine();
-  if (ImGui::Button("Save")) {
-    std::string p = save_path;
-    if (std::filesystem::path(p).extension() != ".3ba") p += ".3ba";
-    ctx.jobs.submit("Save " + p, make_save_3ba_job(out->compressed, c.v1_bytes, p));
-  }
+  if (ImGui::Button("Save")) start_save(ctx);
   ImGui::SameLine();
-  if (ImGui::Button("Export .glb")) {
-    const std::string p = std::filesystem::path(save_path).replace_extension(".glb").string();
-    ctx.jobs.submit("Export " + p, make_export_glb_job(out->compressed, p));
-  }
+  if (ImGui::Button("Export .glb")) start_export(ctx);
 }
 
 }  // namespace meshreel::app

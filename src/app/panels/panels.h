@@ -21,6 +21,10 @@
 #include "meshreel/render/renderer.h"
 #include "meshreel/render/texture.h"
 
+namespace meshreel::capture {
+class LiveCapture;
+}
+
 namespace meshreel::app {
 
 // Window-coordinate rectangle (ImGui's), origin at the top-left.
@@ -40,6 +44,7 @@ struct Playback {
   bool show_original = false;     // the frames the compression started from, when known
   bool heatmap = false;           // per-vertex error of the decoded frame against the original
   bool gpu = true;                // reconstruct in the vertex shader; else decode on the CPU and upload
+  bool show_take = false;         // a tracked animation: draw the scan of the shown frame beside it
   // Filled by the app each frame.
   int64_t shown_frame = 0;
   int64_t frame_count = 0;
@@ -83,9 +88,9 @@ struct PanelContext {
 // Fits the camera to everything visible (the F key, the Frame button, and each load).
 void frame_all(PanelContext& ctx);
 
-// The Capture tab. A live source is read on its own thread (LiveCapture, in capture_panel.cpp): the UI takes
-// the newest frame each draw, colour-maps it into a texture and back-projects it into a point-cloud asset.
-class LiveCapture;
+// The Capture tab. A live source is read on its own thread (capture::LiveCapture, meshreel/capture/
+// live_capture.h): the UI takes the newest frame each draw, colour-maps it into a texture and back-projects it
+// into a point-cloud asset.
 struct CapturePanel {
   CapturePanel();
   ~CapturePanel();
@@ -97,7 +102,7 @@ struct CapturePanel {
   float intrinsics[4] = {525.0f, 525.0f, 319.5f, 239.5f};  // fx, fy, cx, cy
   float units_per_metre = 1000.0f;
   std::string source_text;           // the spec being shown (device:URI, oni:FILE, ...)
-  std::shared_ptr<LiveCapture> live;
+  std::shared_ptr<capture::LiveCapture> live;
   uint64_t seen_frame = 0;
   std::optional<uint64_t> live_asset;
   std::shared_ptr<void> cloud_scratch;  // the reused OrganizedPointCloud
@@ -140,31 +145,64 @@ struct ImportPanel {
 };
 
 struct RegisterPanel {
+  enum class TargetMode { Scan, Take };
+  enum class Picking { Off, Source, Target };
   std::optional<uint64_t> source, target;
-  int method = 0;  // RegisterMethod
+  TargetMode target_mode = TargetMode::Scan;
   RegisterSettings settings;
   std::shared_ptr<RegisterSession> session;
   uint64_t session_source = 0, session_target = 0;  // what the session was made for
   std::optional<uint64_t> job;       // the Step or Run job on the session, while it runs
-  int picking = 0;                   // 0 off, 1 source, 2 target
+  Picking picking = Picking::Off;
   std::vector<Eigen::Vector3f> source_landmarks, target_landmarks;
-  bool use_landmarks = true;
   bool show_before = false;
+  // Tracking: a take asset, or a recording / folder / glob read frame by frame.
+  std::optional<uint64_t> take_asset;
+  std::string take_path;
+  std::optional<Unit> take_units;    // scans: their unit (empty: guessed)
+  float take_intrinsics[4] = {525.0f, 525.0f, 319.5f, 239.5f};  // depth images: fx, fy, cx, cy
+  double take_units_per_metre = 1000.0;
+  double take_min_depth_mm = 0.0, take_max_depth_mm = 1.0e7;
+  double take_fps = 30.0;
+  std::optional<uint64_t> track_job;
+  std::shared_ptr<TrackLive> live;   // the running (or last) Track job's per-frame figures
+  uint64_t live_seen = 0;
+  std::optional<uint64_t> preview_asset;  // the newest tracked frame while Track runs
+
+  // What Run / Step and Track do (buttons and --press); the job, or nothing with the reason in the log.
+  std::optional<uint64_t> start_run(PanelContext& ctx, int max_steps);
+  std::optional<uint64_t> start_track(PanelContext& ctx);
   void Draw(PanelContext& ctx);
+
+ private:
+  const Asset* source_asset(const Workspace& ws) const;
+  void update_preview(PanelContext& ctx);
+  void draw_track_plot(PanelContext& ctx);
 };
 
 struct CompressPanel {
+  enum class Bound { Components, MaxError, KgError };
   std::optional<uint64_t> input;
+  std::optional<uint64_t> last_selected;  // a new selection of an animation makes it the input
   std::string input_path;            // a folder, glob or PC2 to load instead of an asset
-  int codec = 0;                     // Codec
-  int bound = 1;                     // 0 components, 1 max error, 2 KG
+  Codec codec = Codec::V1;
+  Bound bound = Bound::MaxError;
   int components = 16;
   float max_error_mm = 0.5f;
   float kg_percent = 0.5f;
   bool rate_distortion = true;
   std::optional<uint64_t> job;
-  std::string save_path;
+  std::string save_path;             // .3ba (empty: the result's name)
+  std::string export_path;           // .glb (empty: the .3ba path's stem)
+  // What Run, Save and Export .glb do (buttons and --press); the job, or nothing with the reason logged.
+  std::optional<uint64_t> start_compress(PanelContext& ctx);
+  std::optional<uint64_t> start_save(PanelContext& ctx);
+  std::optional<uint64_t> start_export(PanelContext& ctx);
   void Draw(PanelContext& ctx);
+
+ private:
+  const Asset* input_asset(const Workspace& ws);
+  const Asset* output_asset(const Workspace& ws) const;
 };
 
 struct PlayPanel {

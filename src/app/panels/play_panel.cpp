@@ -76,6 +76,21 @@ void PlayPanel::Draw(PanelContext& ctx) {
   }
   ImGui::EndDisabled();
   if (!has_original) ImGui::TextDisabled("(original frames not in the store: compress an animation to compare)");
+  if (a->tracked_take) {
+    ImGui::Checkbox("show the take's scans", &pb.show_take);
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("draw the scan each frame was tracked onto beside it (%zu frames from %s)",
+                        a->tracked_take->frames.size(), a->tracked_take->source.c_str());
+    }
+  }
+  if (a->tracking) {
+    const TrackingInfo& t = *a->tracking;
+    const size_t f = static_cast<size_t>(pb.shown_frame);
+    if (f < t.ok.size()) {
+      ImGui::Text("tracked frame %s: %s, RMS %.3f mm, inliers %.0f%%", t.frame_names[f].c_str(),
+                  t.ok[f] ? "ok" : "FAILED (holds the last good shape)", t.rms_mm[f], 100 * t.inlier_fraction[f]);
+    }
+  }
 
   if (a->compression) {
     const CompressionInfo& c = *a->compression;

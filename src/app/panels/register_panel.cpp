@@ -1,9 +1,13 @@
+// The Register tab: the base model onto one scan (Run, Step) or through a whole take (Track), both through the
+// one registration pipeline in core (register_pipeline.h), on the worker.
 #include <imgui.h>
+#include <imgui_stdlib.h>
 
 #include <algorithm>
 #include <cfloat>
-#include <utility>
 #include <cstdio>
+#include <filesystem>
+#include <utility>
 #include <vector>
 
 #include "panels.h"
@@ -58,161 +62,311 @@ MatrixX3d stack(const std::vector<Eigen::Vector3f>& points, size_t count) {
   return m;
 }
 
+constexpr const char* kMethodLabels[] = {"rigid (ICP)", "affine", "RBF (thesis)", "deformation graph"};
+constexpr const char* kStartLabels[] = {"automatic orientation", "centroid", "given", "landmarks"};
+
 }  // namespace
+
+const Asset* RegisterPanel::source_asset(const Workspace& ws) const { return source ? ws.find(*source) : nullptr; }
+
+std::optional<uint64_t> RegisterPanel::start_run(PanelContext& ctx, int max_steps) {
+  Workspace& ws = ctx.workspace;
+  const Asset* src = source_asset(ws);
+  const Asset* tgt = target ? ws.find(*target) : nullptr;
+  if (!src || !tgt) {
+    ctx.log.error(std::string("Register: choose ") + (!src ? "a source (the base model)" : "a target (a scan)"));
+    return std::nullopt;
+  }
+  if (src == tgt) {
+    ctx.log.error("Register: the source and the target must differ");
+    return std::nullopt;
+  }
+  if (job_running(ctx.jobs, job)) return std::nullopt;
+  // Another source, target or setting means another solve.
+  if (session && (src->id != session_source || tgt->id != session_target)) session.reset();
+  if (!session || session->done()) {
+    RegisterSettings s = settings;
+    const size_t pairs = std::min(source_landmarks.size(), target_landmarks.size());
+    if (s.plan.start.kind == StartKind::Landmarks) {
+      if (pairs < 3) {
+        ctx.log.error("Register: a landmark start needs 3 or more pairs (" + std::to_string(pairs) + " picked)");
+        return std::nullopt;
+      }
+      s.plan.start.source_landmarks_mm = stack(source_landmarks, pairs);
+      s.plan.start.target_landmarks_mm = stack(target_landmarks, pairs);
+    }
+    auto t = target_data(*tgt);
+    if (!t) {
+      ctx.log.error("Register: " + tgt->name + " has no geometry to register onto");
+      return std::nullopt;
+    }
+    session_source = src->id;
+    session_target = tgt->id;
+    session = std::make_shared<RegisterSession>(source_mesh(*src), *t, s, src->id, tgt->id,
+                                                src->name + " on " + tgt->name + " (" + method_name(s.plan.method) + ")");
+  }
+  job = ctx.jobs.submit((max_steps == 1 ? "Step " : "Register ") + session->name(), make_register_job(session, max_steps));
+  return job;
+}
+
+std::optional<uint64_t> RegisterPanel::start_track(PanelContext& ctx) {
+  Workspace& ws = ctx.workspace;
+  const Asset* src = source_asset(ws);
+  if (!src || !src->mesh()) {
+    ctx.log.error("Track: choose a source (the base model)");
+    return std::nullopt;
+  }
+  if (job_running(ctx.jobs, track_job)) return std::nullopt;
+  TakeInput in;
+  std::string what;
+  const Asset* take = take_asset ? ws.find(*take_asset) : nullptr;
+  if (take && take->take()) {
+    in.store = std::get<std::shared_ptr<const TakeFrames>>(take->data);
+    what = take->name;
+  } else if (!take_path.empty()) {
+    in.spec = take_path;
+    in.params.units = take_units;
+    CameraIntrinsics K;
+    K.fx = take_intrinsics[0];
+    K.fy = take_intrinsics[1];
+    K.cx = take_intrinsics[2];
+    K.cy = take_intrinsics[3];
+    in.params.intrinsics = K;
+    in.params.depth_units_per_metre = take_units_per_metre;
+    in.params.min_depth_mm = take_min_depth_mm;
+    in.params.max_depth_mm = take_max_depth_mm;
+    in.params.fps = take_fps;
+    // Depth data is denoised by default (automatic radius); scans only when the field asks for it.
+    in.params.target = settings.target.denoise_radius_mm > 0 ? settings.target : TargetParams{};
+    what = std::filesystem::path(take_path).filename().string();
+  } else {
+    ctx.log.error("Track: choose a take (a take asset from Capture's Generate meshes, or a recording, folder or glob)");
+    return std::nullopt;
+  }
+  live = std::make_shared<TrackLive>();
+  live_seen = 0;
+  preview_asset.reset();
+  const std::string name = src->name + " tracked on " + what + " (" + method_name(settings.plan.method) + ")";
+  track_job = ctx.jobs.submit("Track " + name, make_track_job(source_mesh(*src), std::move(in), settings, name, live));
+  return track_job;
+}
+
+void RegisterPanel::update_preview(PanelContext& ctx) {
+  if (!live) return;
+  std::shared_ptr<const Mesh> newest;
+  {
+    std::lock_guard lock(live->mutex);
+    if (live->version == live_seen) return;
+    live_seen = live->version;
+    newest = live->newest;
+  }
+  if (!newest) return;
+  Workspace& ws = ctx.workspace;
+  const bool running = job_running(ctx.jobs, track_job);
+  if (preview_asset && ws.find(*preview_asset)) {
+    ws.set_data(*preview_asset, newest);
+  } else if (running) {
+    Asset a;
+    a.name = "tracking: newest frame";
+    a.data = newest;
+    a.coloring = Coloring::Scalar;
+    preview_asset = ws.add(std::move(a));
+    if (source) ws.set_visible(*source, false);
+  }
+}
 
 void RegisterPanel::Draw(PanelContext& ctx) {
   Workspace& ws = ctx.workspace;
   const bool busy = job_running(ctx.jobs, job);
   if (!busy) job.reset();
+  const bool tracking = job_running(ctx.jobs, track_job);
+  update_preview(ctx);
+  // The preview is a stand-in while the job runs; the animation asset replaces it.
+  if (!tracking && preview_asset) {
+    ws.remove(*preview_asset);
+    preview_asset.reset();
+  }
 
   ImGui::SetNextItemWidth(200.0f);
   pick_geometry("model (source)", ws, source, false);
+  ImGui::RadioButton("one scan", reinterpret_cast<int*>(&target_mode), static_cast<int>(TargetMode::Scan));
+  ImGui::SameLine();
+  ImGui::RadioButton("a take (track)", reinterpret_cast<int*>(&target_mode), static_cast<int>(TargetMode::Take));
+  if (target_mode == TargetMode::Scan) {
+    ImGui::SetNextItemWidth(200.0f);
+    pick_geometry("scan (target)", ws, target, false);
+  } else {
+    const Asset* t = take_asset ? ws.find(*take_asset) : nullptr;
+    if (!t) take_asset.reset();
+    ImGui::SetNextItemWidth(200.0f);
+    if (ImGui::BeginCombo("take", t ? t->name.c_str() : take_path.empty() ? "(choose)" : "(the path below)")) {
+      if (ImGui::Selectable("(the path below)", !take_asset)) take_asset.reset();
+      for (const Asset& a : ws.assets()) {
+        if (a.take() && ImGui::Selectable(a.name.c_str(), take_asset == a.id)) take_asset = a.id;
+      }
+      ImGui::EndCombo();
+    }
+    tip("a take from Capture's Generate meshes, or a recording / folder / glob typed below");
+    ImGui::SetNextItemWidth(-1.0f);
+    ImGui::InputTextWithHint("##take_path", ".oni, folder, or glob (scans/*.ply, depth/*.png)", &take_path);
+    if (!take_path.empty() && !take_asset) {
+      int unit = take_units ? static_cast<int>(*take_units) + 1 : 0;
+      ImGui::SetNextItemWidth(140.0f);
+      if (ImGui::Combo("scan units", &unit, "guess\0mm\0cm\0m\0"))
+        take_units = unit == 0 ? std::nullopt : std::optional<Unit>(static_cast<Unit>(unit - 1));
+      ImGui::SetNextItemWidth(200.0f);
+      ImGui::InputFloat4("fx fy cx cy", take_intrinsics, "%.1f");
+      tip("depth images: the camera's intrinsics in pixels (recordings know theirs)");
+      ImGui::SetNextItemWidth(100.0f);
+      ImGui::InputDouble("depth units / m", &take_units_per_metre, 0, 0, "%.0f");
+      ImGui::SetNextItemWidth(100.0f);
+      ImGui::InputDouble("max depth mm", &take_max_depth_mm, 0, 0, "%.0f");
+      tip("depth data: readings farther than this are dropped (the wall behind the face)");
+    }
+  }
+
+  int method = static_cast<int>(settings.plan.method);
   ImGui::SetNextItemWidth(200.0f);
-  pick_geometry("scan (target)", ws, target, false);
-  const char* methods = "rigid (ICP)\0affine\0RBF (thesis)\0deformation graph\0";
+  if (ImGui::Combo("method", &method, kMethodLabels, IM_ARRAYSIZE(kMethodLabels))) {
+    settings.plan.method = static_cast<RegisterMethod>(method);
+    session.reset();
+  }
+  tip("every method starts with the rigid stage (point-to-plane ICP from the start below); then\n"
+      "affine: one global affine map; RBF: the thesis's local rigid fits at control points, interpolated;\n"
+      "graph: embedded deformation (Sumner 2007, Li 2008).");
+  int start = static_cast<int>(settings.plan.start.kind);
   ImGui::SetNextItemWidth(200.0f);
-  if (ImGui::Combo("method", &method, methods)) session.reset();
-  tip("rigid: point-to-plane ICP; affine: one global affine map; RBF: local rigid fits at control points,\n"
-      "interpolated; graph: embedded deformation (Sumner 2007, Li 2008). Non-rigid methods expect the\n"
-      "source already roughly in place (run rigid first and use its result as the source).");
-  settings.method = static_cast<RegisterMethod>(method);
+  if (ImGui::Combo("start", &start, kStartLabels, IM_ARRAYSIZE(kStartLabels))) {
+    settings.plan.start.kind = static_cast<StartKind>(start);
+    session.reset();
+  }
+  tip("automatic: the best of the 24 axis-aligned orientations (the model may face another way than the scan);\n"
+      "centroid: centroid onto centroid, as loaded; given: identity (the model is in place already);\n"
+      "landmarks: 3+ pairs clicked below (Kabsch)");
 
   if (ImGui::TreeNode("parameters")) {
-    switch (settings.method) {
-      case RegisterMethod::Rigid: {
-        int metric = static_cast<int>(settings.rigid.metric);
-        ImGui::SetNextItemWidth(140.0f);
-        if (ImGui::Combo("metric", &metric, "point-to-point\0point-to-plane\0"))
-          settings.rigid.metric = static_cast<IcpMetric>(metric);
-        tip("point-to-plane converges in far fewer iterations on smooth surfaces");
-        ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputInt("max iterations", &settings.rigid.max_iterations);
-        tip("the thesis recommends 200");
-        ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("RMS change tol mm", &settings.rigid.rms_change_tolerance_mm, 0, 0, "%.1e");
-        tip("stop when the RMS changes by less than this between iterations");
-        ImGui::Checkbox("estimate scale", &settings.rigid.estimate_scale);
-        tip("Umeyama uniform scale (point-to-point only)");
-        break;
-      }
+    RigidIcpParams& rigid = settings.plan.rigid;
+    int metric = static_cast<int>(rigid.metric);
+    ImGui::SetNextItemWidth(140.0f);
+    if (ImGui::Combo("rigid metric", &metric, "point-to-point\0point-to-plane\0")) rigid.metric = static_cast<IcpMetric>(metric);
+    tip("point-to-plane converges in far fewer iterations on smooth surfaces");
+    ImGui::SetNextItemWidth(140.0f);
+    ImGui::InputInt("rigid max iterations", &rigid.max_iterations);
+    tip("the thesis recommends 200");
+    ImGui::SetNextItemWidth(140.0f);
+    ImGui::InputDouble("RMS change tol mm", &rigid.rms_change_tolerance_mm, 0, 0, "%.1e");
+    switch (settings.plan.method) {
+      case RegisterMethod::Rigid: break;
       case RegisterMethod::Affine:
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputInt("max iterations", &settings.affine.max_iterations);
-        ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("RMS change tol mm", &settings.affine.rms_change_tolerance_mm, 0, 0, "%.1e");
+        ImGui::InputInt("affine max iterations", &settings.plan.affine.max_iterations);
         break;
       case RegisterMethod::Rbf:
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("control fraction", &settings.rbf.control_fraction, 0, 0, "%.3f");
+        ImGui::InputDouble("control fraction", &settings.plan.rbf.control_fraction, 0, 0, "%.3f");
         tip("alpha: share of the source points used as control points (default 10%)");
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("control radius", &settings.rbf.control_radius_fraction, 0, 0, "%.3f");
+        ImGui::InputDouble("control radius", &settings.plan.rbf.control_radius_fraction, 0, 0, "%.3f");
         tip("beta: no two control points closer than this fraction of the largest extent (default 1%)");
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputInt("outer iterations", &settings.rbf.outer_iterations);
+        ImGui::InputInt("outer iterations", &settings.plan.rbf.outer_iterations);
         break;
       case RegisterMethod::Graph:
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("denoise target mm", &settings.target.denoise_radius_mm, 0, 0, "%.1f");
-        tip("MLS-smooth a raw scan's depth noise before fitting (radius in mm, 0 or less: off); about 5 pixels' "
-            "footprint suits a raw Kinect frame (~7 mm at 0.8 m)");
-        ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("node spacing mm", &settings.graph.node_spacing_mm, 0, 0, "%.1f");
+        ImGui::InputDouble("node spacing mm", &settings.plan.graph.node_spacing_mm, 0, 0, "%.1f");
         tip("graph nodes are at least this far apart on the surface");
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputInt("max iterations", &settings.graph.max_iterations);
+        ImGui::InputInt("graph max iterations", &settings.plan.graph.max_iterations);
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("w rigid start", &settings.graph.w_rigid_start, 0, 0, "%.3g");
+        ImGui::InputDouble("w rigid start", &settings.plan.graph.w_rigid_start, 0, 0, "%.3g");
         tip("stiffness starts high and is divided by 10 after each stage, down to its floor");
         ImGui::SetNextItemWidth(140.0f);
-        ImGui::InputDouble("w smooth start", &settings.graph.w_smooth_start, 0, 0, "%.3g");
+        ImGui::InputDouble("w smooth start", &settings.plan.graph.w_smooth_start, 0, 0, "%.3g");
         break;
     }
     ImGui::SetNextItemWidth(140.0f);
-    ImGui::InputDouble("max pair dist mm", &settings.rigid.correspondence.max_correspondence_dist_mm, 0, 0, "%.1f");
+    ImGui::InputDouble("denoise target mm", &settings.target.denoise_radius_mm, 0, 0, "%.1f");
+    tip("MLS-smooth a raw scan's depth noise before fitting (radius in mm, 0: off; takes of depth data\n"
+        "denoise automatically); about 5 pixels' footprint suits a raw Kinect frame (~7 mm at 0.8 m)");
+    ImGui::SetNextItemWidth(140.0f);
+    ImGui::InputDouble("max pair dist mm", &rigid.correspondence.max_correspondence_dist_mm, 0, 0, "%.1f");
     tip("pairs further apart are rejected (0: no fixed cap; an adaptive cap still applies)");
-    settings.affine.correspondence = settings.rbf.correspondence = settings.graph.correspondence =
-        settings.rigid.correspondence;
-    ImGui::Checkbox("centroid start", &settings.centroid_start);
-    tip("rigid/affine without landmarks: move the source centroid onto the target centroid first");
+    settings.plan.affine.correspondence.max_correspondence_dist_mm =
+        settings.plan.rbf.correspondence.max_correspondence_dist_mm =
+            settings.plan.graph.correspondence.max_correspondence_dist_mm =
+                rigid.correspondence.max_correspondence_dist_mm;
+    ImGui::SetNextItemWidth(140.0f);
+    ImGui::InputDouble("track: max RMS mm", &settings.track.max_rms_mm, 0, 0, "%.2f");
+    tip("a tracked frame whose RMS exceeds this fails: it is marked, and tracking goes on from the last good frame");
+    ImGui::SetNextItemWidth(140.0f);
+    ImGui::InputDouble("track: min inliers", &settings.track.min_inlier_fraction, 0, 0, "%.2f");
     ImGui::TreePop();
   }
 
   // Landmarks: clicks in the view land in ctx.view.picks while picking is on.
-  ImGui::Text("landmarks: %zu source, %zu target", source_landmarks.size(), target_landmarks.size());
-  ImGui::RadioButton("no picking", &picking, 0);
-  ImGui::SameLine();
-  ImGui::RadioButton("pick on source", &picking, 1);
-  ImGui::SameLine();
-  ImGui::RadioButton("on target", &picking, 2);
+  if (target_mode == TargetMode::Scan) {
+    ImGui::Text("landmarks: %zu source, %zu target", source_landmarks.size(), target_landmarks.size());
+    ImGui::RadioButton("no picking", reinterpret_cast<int*>(&picking), static_cast<int>(Picking::Off));
+    ImGui::SameLine();
+    ImGui::RadioButton("pick on source", reinterpret_cast<int*>(&picking), static_cast<int>(Picking::Source));
+    ImGui::SameLine();
+    ImGui::RadioButton("on target", reinterpret_cast<int*>(&picking), static_cast<int>(Picking::Target));
+    if (ImGui::SmallButton("clear landmarks")) {
+      source_landmarks.clear();
+      target_landmarks.clear();
+    }
+  } else {
+    picking = Picking::Off;
+  }
   ctx.view.pick_asset.reset();
-  if (picking == 1 && source) ctx.view.pick_asset = source;
-  if (picking == 2 && target) ctx.view.pick_asset = target;
+  if (picking == Picking::Source && source) ctx.view.pick_asset = source;
+  if (picking == Picking::Target && target) ctx.view.pick_asset = target;
   for (const Pick& p : std::exchange(ctx.view.picks, {})) {
-    if (p.asset == source && picking == 1) source_landmarks.push_back(p.point);
-    if (p.asset == target && picking == 2) target_landmarks.push_back(p.point);
+    if (p.asset == source && picking == Picking::Source) source_landmarks.push_back(p.point);
+    if (p.asset == target && picking == Picking::Target) target_landmarks.push_back(p.point);
   }
-  if (ImGui::SmallButton("clear landmarks")) {
-    source_landmarks.clear();
-    target_landmarks.clear();
-  }
-  const size_t pairs = std::min(source_landmarks.size(), target_landmarks.size());
-  ImGui::SameLine();
-  ImGui::BeginDisabled(pairs < 3);
-  ImGui::Checkbox("start from landmarks", &use_landmarks);
-  ImGui::EndDisabled();
-  tip("3 or more pairs (clicked in the same order on both) give a Kabsch start transform");
   ctx.view.markers.clear();
   for (const auto& p : source_landmarks) ctx.view.markers.emplace_back(p, 0);
   for (const auto& p : target_landmarks) ctx.view.markers.emplace_back(p, 1);
 
-  const Asset* src = source ? ws.find(*source) : nullptr;
-  const Asset* tgt = target ? ws.find(*target) : nullptr;
-  const bool ready = src && tgt && src != tgt && !busy;
-  // Another source or target means another solve.
-  if (session && !busy && (!src || !tgt || src->id != session_source || tgt->id != session_target)) session.reset();
-  auto start_session = [&]() -> bool {
-    RegisterSettings s = settings;
-    s.T_target_source_init.reset();
-    if (use_landmarks && pairs >= 3) {
-      auto T = transform_from_landmarks(stack(source_landmarks, pairs), stack(target_landmarks, pairs));
-      if (!T) {
-        ctx.log.error("landmarks: " + T.error().message);
-        return false;
+  if (target_mode == TargetMode::Scan) {
+    const Asset* src = source_asset(ws);
+    const Asset* tgt = target ? ws.find(*target) : nullptr;
+    if (session && !busy && (!src || !tgt || src->id != session_source || tgt->id != session_target)) session.reset();
+    ImGui::BeginDisabled(!src || !tgt || src == tgt || busy || tracking);
+    if (ImGui::Button("Run")) start_run(ctx, 0);
+    tip("the pipeline to the end on the worker: start, rigid stage, method");
+    ImGui::SameLine();
+    if (ImGui::Button("Step")) start_run(ctx, 1);
+    tip("one iteration (on the worker)");
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!busy);
+    if (ImGui::Button("Cancel")) ctx.jobs.cancel(*job);
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(busy || !session);
+    if (ImGui::Button("Reset")) session.reset();
+    ImGui::EndDisabled();
+    if (src == tgt && src) ImGui::TextDisabled("source and target must differ");
+  } else {
+    ImGui::BeginDisabled(!source_asset(ws) || tracking || busy);
+    if (ImGui::Button("Track")) start_track(ctx);
+    tip("register the model onto every frame in order, each from the last good one (on the worker)");
+    ImGui::EndDisabled();
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!tracking);
+    if (ImGui::Button("Cancel##track")) ctx.jobs.cancel(*track_job);
+    tip("stop after the current frame; the frames done so far stay as an animation");
+    ImGui::EndDisabled();
+    if (tracking) {
+      for (const JobStatus& st : ctx.jobs.active()) {
+        if (st.id == *track_job) ImGui::ProgressBar(static_cast<float>(st.fraction), ImVec2(-1.0f, 0.0f), st.stage.c_str());
       }
-      s.T_target_source_init = *T;
     }
-    auto t = target_data(*tgt);
-    if (!t) return false;
-    session_source = src->id;
-    session_target = tgt->id;
-    session = std::make_shared<RegisterSession>(source_mesh(*src), *t, s, src->id, tgt->id,
-                                                src->name + " on " + tgt->name + " (" +
-                                                    register_method_name(s.method) + ")");
-    return true;
-  };
-  ImGui::BeginDisabled(!ready);
-  if (ImGui::Button("Run")) {
-    if (!session || session->done()) start_session();
-    if (session) job = ctx.jobs.submit("Register " + session->name(), make_register_job(session, 0));
+    draw_track_plot(ctx);
+    return;
   }
-  tip("iterate to convergence on the worker");
-  ImGui::SameLine();
-  if (ImGui::Button("Step")) {
-    if (!session || session->done()) start_session();
-    if (session) job = ctx.jobs.submit("Step " + session->name(), make_register_job(session, 1));
-  }
-  tip("one iteration (on the worker)");
-  ImGui::EndDisabled();
-  ImGui::SameLine();
-  ImGui::BeginDisabled(!busy);
-  if (ImGui::Button("Cancel")) ctx.jobs.cancel(*job);
-  ImGui::EndDisabled();
-  ImGui::SameLine();
-  ImGui::BeginDisabled(busy || !session);
-  if (ImGui::Button("Reset")) session.reset();
-  ImGui::EndDisabled();
-  if (src == tgt && src) ImGui::TextDisabled("source and target must differ");
 
   // The result of the session (or the selected registered asset).
   const Asset* res = session && session->result_asset_id ? ws.find(session->result_asset_id) : nullptr;
@@ -225,6 +379,7 @@ void RegisterPanel::Draw(PanelContext& ctx) {
   ImGui::Separator();
   ImGui::Text("%s: %s, %d iterations%s", res->name.c_str(), info.method.c_str(), info.iterations,
               info.done ? (info.converged ? ", converged" : ", stopped") : "");
+  if (!info.start.empty()) ImGui::TextDisabled("start: %s", info.start.c_str());
   if (!info.rms_history_mm.empty()) {
     std::vector<float> rms(info.rms_history_mm.begin(), info.rms_history_mm.end());
     char overlay[64];
@@ -241,6 +396,63 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     ws.set_visible(res->id, !show_before);
     ws.set_visible(before->id, show_before);
   }
+}
+
+// Per-frame RMS (line) and inlier share (bars) of the running or the selected tracked take; failed frames in red.
+void RegisterPanel::draw_track_plot(PanelContext& ctx) {
+  std::vector<TrackLive::Frame> frames;
+  int64_t total = 0;
+  if (live) {
+    std::lock_guard lock(live->mutex);
+    frames = live->frames;
+    total = live->total;
+  }
+  if (frames.empty()) {
+    if (const auto sel = ctx.workspace.selected()) {
+      const Asset* a = ctx.workspace.find(*sel);
+      if (a && a->tracking) {
+        const TrackingInfo& t = *a->tracking;
+        for (size_t i = 0; i < t.ok.size(); ++i) frames.push_back({t.frame_names[i], t.ok[i] != 0, t.rms_mm[i], t.inlier_fraction[i], 0.0, 0, {}});
+        total = static_cast<int64_t>(frames.size());
+      }
+    }
+  }
+  if (frames.empty()) return;
+  ImGui::Separator();
+  int failed = 0;
+  double worst = 0.0;
+  for (const auto& f : frames) {
+    failed += f.ok ? 0 : 1;
+    worst = std::max(worst, f.rms_mm);
+  }
+  ImGui::Text("%zu of %lld frames, %d failed, RMS up to %.3f mm", frames.size(), static_cast<long long>(total), failed, worst);
+  const ImVec2 size(ImGui::GetContentRegionAvail().x, 90.0f);
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  ImGui::InvisibleButton("##trackplot", size);
+  ImDrawList* dl = ImGui::GetWindowDrawList();
+  dl->AddRectFilled(p0, ImVec2(p0.x + size.x, p0.y + size.y), IM_COL32(30, 30, 34, 255));
+  const double n = static_cast<double>(std::max<int64_t>(total, static_cast<int64_t>(frames.size())));
+  const double top = worst > 0 ? worst * 1.1 : 1.0;
+  const float w = static_cast<float>(size.x / std::max(1.0, n));
+  ImVec2 prev;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const float x = p0.x + (static_cast<float>(i) + 0.5f) * w;
+    const float bar = static_cast<float>(std::clamp(frames[i].inlier_fraction, 0.0, 1.0)) * (size.y - 4.0f);
+    dl->AddRectFilled(ImVec2(x - 0.4f * w, p0.y + size.y - bar), ImVec2(x + 0.4f * w, p0.y + size.y),
+                      frames[i].ok ? IM_COL32(70, 90, 120, 255) : IM_COL32(200, 60, 60, 255));
+    const ImVec2 pt(x, p0.y + size.y - static_cast<float>(frames[i].rms_mm / top) * (size.y - 4.0f));
+    if (i > 0) dl->AddLine(prev, pt, IM_COL32(250, 200, 80, 255), 2.0f);
+    prev = pt;
+  }
+  if (ImGui::IsItemHovered()) {
+    const int i = static_cast<int>((ImGui::GetIO().MousePos.x - p0.x) / std::max(1.0f, w));
+    if (i >= 0 && i < static_cast<int>(frames.size())) {
+      const auto& f = frames[static_cast<size_t>(i)];
+      ImGui::SetTooltip("%s: %s, RMS %.3f mm, inliers %.0f%%%s%s", f.name.c_str(), f.ok ? "ok" : "FAILED", f.rms_mm,
+                        100 * f.inlier_fraction, f.message.empty() ? "" : "\n", f.message.c_str());
+    }
+  }
+  ImGui::TextDisabled("bars: inlier share; line: RMS to the scan; red: failed frames");
 }
 
 }  // namespace meshreel::app

@@ -1,20 +1,31 @@
 // Laplacian smoothing, uniform or cotangent weights (Desbrun et al. 1999), with Taubin's lambda|mu
 // non-shrinking variant: G. Taubin, "A signal processing approach to fair surface design", SIGGRAPH 1995.
+#include "meshreel/laplacian_smooth.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <vector>
 
-#include "meshreel/laplacian_smooth.h"
 #include "meshreel/registration_target.h"
 
 namespace meshreel {
 
+namespace {
+
+struct HalfWeight {
+  int32_t a, b;  // a < b
+  double w;
+};
+
+}  // namespace
+
 MatrixX3f laplacian_smooth(const MatrixX3f& V, const MatrixX3i& F, const LaplacianSmoothParams& params) {
   const Eigen::Index n = V.rows();
-  // Symmetric weights per undirected edge.
-  std::map<std::pair<int32_t, int32_t>, double> w;
+  // One entry per (face, edge); sorted and merged below into one symmetric weight per undirected edge. A
+  // sorted vector rather than a map: the repair command smooths Poisson meshes of a million edges.
+  std::vector<HalfWeight> halves;
+  halves.reserve(static_cast<size_t>(F.rows()) * 3);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int32_t a = F(f, k), b = F(f, (k + 1) % 3), c = F(f, (k + 2) % 3);
@@ -22,20 +33,29 @@ MatrixX3f laplacian_smooth(const MatrixX3f& V, const MatrixX3i& F, const Laplaci
       double wk = 1.0;
       if (params.cotangent) {
         // The angle at c is opposite edge (a, b).
-        const Eigen::Vector3d u = (V.row(a) - V.row(c)).cast<double>(), v = (V.row(b) - V.row(c)).cast<double>();
+        const Eigen::Vector3d u = (V.row(a) - V.row(c)).cast<double>(),
+                              v = (V.row(b) - V.row(c)).cast<double>();
         const double s = u.cross(v).norm();
         wk = s > 1e-20 ? 0.5 * u.dot(v) / s : 0.0;
       }
-      auto key = std::minmax(a, b);
-      auto it = w.find(key);
-      if (it == w.end()) w.emplace(key, params.cotangent ? wk : 1.0);
-      else if (params.cotangent) it->second += wk;
+      halves.push_back({std::min(a, b), std::max(a, b), wk});
     }
+  // Stable, so that an edge's cotangents are summed in face order whatever the sort does.
+  std::stable_sort(halves.begin(), halves.end(), [](const HalfWeight& x, const HalfWeight& y) {
+    return x.a < y.a || (x.a == y.a && x.b < y.b);
+  });
   std::vector<std::vector<std::pair<int32_t, double>>> adj(static_cast<size_t>(n));
-  for (const auto& [e, x] : w) {
-    const double xw = std::max(0.0, x);  // clamp obtuse negatives so the step stays a convex average
-    adj[static_cast<size_t>(e.first)].emplace_back(e.second, xw);
-    adj[static_cast<size_t>(e.second)].emplace_back(e.first, xw);
+  for (size_t i = 0; i < halves.size();) {
+    size_t j = i;
+    double x = 0.0;
+    for (; j < halves.size() && halves[j].a == halves[i].a && halves[j].b == halves[i].b; ++j)
+      x += halves[j].w;
+    // Uniform weights count an edge once however many faces share it; obtuse cotangent sums are clamped so
+    // that the step stays a convex average.
+    const double xw = params.cotangent ? std::max(0.0, x) : 1.0;
+    adj[static_cast<size_t>(halves[i].a)].emplace_back(halves[i].b, xw);
+    adj[static_cast<size_t>(halves[i].b)].emplace_back(halves[i].a, xw);
+    i = j;
   }
   std::vector<uint8_t> fixed(static_cast<size_t>(n), 0);
   if (params.fix_boundary) fixed = mesh_boundary_vertices(F, n);
@@ -49,7 +69,9 @@ MatrixX3f laplacian_smooth(const MatrixX3f& V, const MatrixX3i& F, const Laplaci
         avg += x * X.row(j);
         ws += x;
       }
-      Y.row(i) = (fixed[static_cast<size_t>(i)] || ws <= 0.0) ? X.row(i) : Eigen::RowVector3d(X.row(i) + step * (avg / ws - X.row(i)));
+      Y.row(i) = (fixed[static_cast<size_t>(i)] || ws <= 0.0)
+                     ? X.row(i)
+                     : Eigen::RowVector3d(X.row(i) + step * (avg / ws - X.row(i)));
     }
     X.swap(Y);
   };

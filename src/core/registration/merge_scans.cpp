@@ -14,6 +14,7 @@
 #include <cstdio>
 
 #include "meshreel/kdtree.h"
+#include "meshreel/normal_estimation.h"
 #include "registration/nn_index.h"
 
 namespace meshreel {
@@ -47,7 +48,8 @@ PreparedScan prepare(const PointCloud& in, const MergeScansParams& params) {
     s.cloud.N.resize(n, 3);
     for (Eigen::Index k = 0; k < n; ++k) s.cloud.N.row(k) = in.N.row(rows[size_t(k)]).normalized();
   } else if (n >= 3) {
-    s.cloud.N = estimate_normals(s.cloud.P, params.normal_neighbours, Eigen::Vector3d::Zero());
+    // Scans come in camera coordinates: the sensor is at the origin.
+    s.cloud.N = estimate_normals(s.cloud.P, {.k_neighbours = params.normal_neighbours}).N;
   }
   if (in.has_confidence()) {
     s.cloud.confidence.resize(n);

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "meshreel/affine_icp.h"
+#include "meshreel/normal_estimation.h"
 #include "meshreel/rbf_deform.h"
 #include "meshreel/rigid_icp.h"
 #include "registration/correspondence.h"
@@ -261,7 +262,9 @@ bool RbfDeformSolver::step() {
   const auto t0 = Clock::now();
   const Eigen::Index n = V_.rows();
   const MatrixX3f Vf = V_.cast<float>();
-  const MatrixX3f Nf = F_.rows() > 0 ? vertex_normals(Vf, F_) : estimate_normals(Vf, 12);
+  const MatrixX3f Nf =
+      F_.rows() > 0 ? vertex_normals(Vf, F_)
+                    : estimate_normals(Vf, {.k_neighbours = 12, .orientation = NormalOrientation::AwayFromCentroid}).N;
   const MatrixX3d N = Nf.cast<double>();
   const auto pairs = detail::find_pairs(*target_, V_, N, {}, params_.correspondence);
   ++result_.iterations;

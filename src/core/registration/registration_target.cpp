@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "meshreel/normal_estimation.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
 
@@ -127,38 +128,6 @@ int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm) {
   return moved;
 }
 
-MatrixX3f estimate_normals(const MatrixX3f& P, int k, const Eigen::Vector3d& viewpoint_mm) {
-  MatrixX3f N(P.rows(), 3);
-  if (P.rows() == 0) return N;
-  detail::NnIndex index(P);
-  const Eigen::Vector3d centroid = P.cast<double>().colwise().mean().transpose();
-  const bool use_view = viewpoint_mm.allFinite();
-  k = std::max(3, k);
-  std::vector<int32_t> nb(static_cast<size_t>(k));
-  std::vector<float> d2(static_cast<size_t>(k));
-  for (Eigen::Index i = 0; i < P.rows(); ++i) {
-    const int n = index.knn(P.row(i).data(), k, nb.data(), d2.data());
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int j = 0; j < n; ++j) mean += P.row(nb[static_cast<size_t>(j)]).cast<double>().transpose();
-    mean /= std::max(1, n);
-    Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-    for (int j = 0; j < n; ++j) {
-      const Eigen::Vector3d d = P.row(nb[static_cast<size_t>(j)]).cast<double>().transpose() - mean;
-      C += d * d.transpose();
-    }
-    Eigen::Vector3d nrm(0, 0, 1);
-    if (n >= 3) {
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-      nrm = es.eigenvectors().col(0);
-    }
-    const Eigen::Vector3d p = P.row(i).cast<double>();
-    const Eigen::Vector3d away = use_view ? Eigen::Vector3d(viewpoint_mm - p) : Eigen::Vector3d(p - centroid);
-    if (nrm.dot(away) < 0) nrm = -nrm;
-    N.row(i) = nrm.cast<float>().transpose();
-  }
-  return N;
-}
-
 std::vector<uint8_t> mesh_boundary_vertices(const MatrixX3i& F, int64_t num_vertices) {
   std::vector<std::pair<int64_t, int64_t>> edges;
   edges.reserve(static_cast<size_t>(F.rows()) * 3);
@@ -199,7 +168,16 @@ Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetPa
   if (normals_ok)
     for (Eigen::Index i = 0; i < t.cloud.N.rows(); ++i)
       if (t.cloud.N.row(i).squaredNorm() < 0.25f) normals_ok = false;
-  if (!normals_ok) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, params.viewpoint_mm);
+  if (!normals_ok) {
+    // A known viewpoint orients towards the scanner; without one, a point set is taken to surround its centroid.
+    NormalParams np{.k_neighbours = params.normal_neighbours};
+    if (params.viewpoint_mm.allFinite()) {
+      np.viewpoint_mm = params.viewpoint_mm;
+    } else {
+      np.orientation = NormalOrientation::AwayFromCentroid;
+    }
+    t.cloud.N = estimate_normals(t.cloud.P, np).N;
+  }
   else t.cloud.N.rowwise().normalize();
   // The given (or estimated) normals orient the fit, whose normals then replace them.
   if (params.denoise_radius_mm > 0) denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm);
@@ -234,7 +212,8 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& org, const T
     return Error{"depth target has " + std::to_string(org.cloud.size()) + " valid pixels; registration needs at least 3"};
   RegistrationTarget t;
   t.cloud = org.cloud;
-  if (!t.cloud.has_normals()) t.cloud.N = estimate_normals(t.cloud.P, params.normal_neighbours, Eigen::Vector3d::Zero());
+  // A depth image is in camera coordinates: the sensor is at the origin.
+  if (!t.cloud.has_normals()) t.cloud.N = estimate_normals(t.cloud.P, {.k_neighbours = params.normal_neighbours}).N;
   double radius = params.denoise_radius_mm;
   if (radius < 0 && org.intrinsics.fx > 0) {
     // Automatic: a disc of denoise_radius_px pixels at the median depth.

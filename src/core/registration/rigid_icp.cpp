@@ -14,6 +14,7 @@
 #include <random>
 
 #include "meshreel/kabsch.h"
+#include "meshreel/normal_estimation.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
 
@@ -390,7 +391,7 @@ PointCloud registration_source(const Mesh& mesh) {
   pc.P = mesh.V;
   if (mesh.num_faces() > 0) pc.N = vertex_normals(mesh.V, mesh.F);
   else if (mesh.has_normals()) pc.N = mesh.N;
-  else pc.N = estimate_normals(mesh.V, 12);
+  else pc.N = estimate_normals(mesh.V, {.k_neighbours = 12, .orientation = NormalOrientation::AwayFromCentroid}).N;
   return pc;
 }
 

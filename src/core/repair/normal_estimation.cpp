@@ -12,7 +12,7 @@
 #include <numeric>
 #include <queue>
 
-#include "repair/knn_adaptor.h"
+#include "meshreel/kdtree.h"
 
 namespace meshreel {
 
@@ -23,26 +23,31 @@ NormalResult estimate_normals(const MatrixX3f& P, const NormalParams& params, co
   r.N.resize(n, 3);
   if (n == 0) return r;
   const size_t k = size_t(std::max(3, params.k_neighbours));
-  const repair_detail::KnnIndex index(P);
+  // 16-point leaves: for these k >= 12 queries they ran 5-10% faster than KdTree's default of 10 (300k points
+  // of a depth patch, build included), and answers differ only in ties between equidistant neighbours.
+  // KdTree's default leaves, as every other search here. 16-point leaves answer these k-NN queries 5-10%
+  // faster, but break ties between equidistant neighbours differently, and a scanner's quantised points are
+  // full of ties: that moved the bunny ICP results in docs/benchmarks.md.
+  const KdTree index(P);
 
   const bool build_graph = params.orientation == NormalOrientation::ConsistentFromViewpoint;
   std::vector<uint32_t> graph;  // n x k neighbour lists (k-NN graph), only for propagation
   if (build_graph) graph.assign(size_t(n) * k, UINT32_MAX);
 
-  std::vector<uint32_t> idx;
+  std::vector<int32_t> idx;
   std::vector<float> d2;
   for (Eigen::Index i = 0; i < n; ++i) {
     if ((i & 8191) == 0 && !report(progress, 0.7 * double(i) / double(n), "normals: plane fits")) {
       r.cancelled = true;
       return r;
     }
-    index.knn(&P(i, 0), k, idx, d2);
+    index.knn(P.row(i).transpose(), int(k), idx, d2);
     if (build_graph) std::copy(idx.begin(), idx.end(), graph.begin() + ptrdiff_t(size_t(i) * k));
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (uint32_t j : idx) c += P.row(j).cast<double>().transpose();
+    for (int32_t j : idx) c += P.row(j).cast<double>().transpose();
     c /= double(idx.size());
     Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (uint32_t j : idx) {
+    for (int32_t j : idx) {
       const Eigen::Vector3d d = P.row(j).cast<double>().transpose() - c;
       cov += d * d.transpose();
     }
@@ -63,6 +68,13 @@ NormalResult estimate_normals(const MatrixX3f& P, const NormalParams& params, co
   if (params.orientation == NormalOrientation::TowardsViewpoint) {
     for (Eigen::Index i = 0; i < n; ++i) {
       if (!faces_view(i)) r.N.row(i) *= -1.0f;
+    }
+  } else if (params.orientation == NormalOrientation::AwayFromCentroid) {
+    // In double: the centroid of a few hundred thousand float points, and the sign test for points near it.
+    const Eigen::Vector3d centroid = P.cast<double>().colwise().mean().transpose();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector3d away = P.row(i).cast<double>().transpose() - centroid;
+      if (r.N.row(i).cast<double>().dot(away) < 0.0) r.N.row(i) *= -1.0f;
     }
   } else if (build_graph) {
     // Symmetrise the k-NN graph so the tree can cross between neighbourhoods that are not mutual.

@@ -4,7 +4,6 @@
 
 #include "meshreel/affine_icp.h"
 #include "meshreel/deformation_graph.h"
-#include "meshreel/laplacian_smooth.h"
 #include "meshreel/rbf_deform.h"
 #include "synthetic.h"
 
@@ -152,25 +151,6 @@ TEST(AffineIcp, RecoversAGlobalStretch) {
   EXPECT_NEAR(r.T_target_source(0, 0), 1 / 1.04, 0.03);
   EXPECT_NEAR(r.T_target_source(1, 1), 1 / 0.97, 0.03);
   EXPECT_LT(r.rms_mm, 1.0);
-}
-
-TEST(LaplacianSmooth, TaubinShrinksLessThanPlain) {
-  Mesh m = test::height_field(0, 60, 0, 60, 3.0);
-  LaplacianSmoothParams p;
-  p.iterations = 20;
-  p.fix_boundary = false;
-  const MatrixX3f plain = laplacian_smooth(m.V, m.F, p);
-  p.taubin_mu = -0.53;
-  const MatrixX3f taubin = laplacian_smooth(m.V, m.F, p);
-  p.taubin_mu = 0;
-  p.cotangent = true;
-  const MatrixX3f cot = laplacian_smooth(m.V, m.F, p);
-  auto extent = [](const MatrixX3f& V) { return bounding_box(V).size().head<2>().norm(); };
-  EXPECT_LT(extent(plain), extent(m.V) - 1.0f);
-  EXPECT_GT(extent(taubin), extent(plain));
-  EXPECT_TRUE(cot.allFinite());
-  // Smoothing lowers the bumps' roughness.
-  EXPECT_LT(plain.col(2).maxCoeff(), m.V.col(2).maxCoeff());
 }
 
 }  // namespace

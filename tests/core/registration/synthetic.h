@@ -6,6 +6,7 @@
 #include <random>
 
 #include "meshreel/mesh.h"
+#include "meshreel/register_pipeline.h"
 
 namespace meshreel::test {
 
@@ -37,6 +38,14 @@ inline Mesh height_field(double x0, double x1, double y0, double y1, double h) {
   return m;
 }
 
+// The bumpy field over 120 x 60 mm (2 mm grid) bent about the y axis by z += c (x - 60)^2: frames of a
+// deforming surface for the pipeline, Tracker and Track job tests.
+inline Mesh bent_strip(double c) {
+  Mesh m = height_field(0, 120, 0, 60, 2.0);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V(i, 2) += float(c * (m.V(i, 0) - 60) * (m.V(i, 0) - 60));
+  return m;
+}
+
 inline Eigen::Matrix4d make_transform(double rx_deg, double ry_deg, double rz_deg, const Eigen::Vector3d& t) {
   const double d = M_PI / 180.0;
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
@@ -48,12 +57,7 @@ inline Eigen::Matrix4d make_transform(double rx_deg, double ry_deg, double rz_de
   return T;
 }
 
-inline MatrixX3f transform_points(const MatrixX3f& P, const Eigen::Matrix4d& T) {
-  MatrixX3f out(P.rows(), 3);
-  for (Eigen::Index i = 0; i < P.rows(); ++i)
-    out.row(i) = (T.topLeftCorner<3, 3>() * P.row(i).cast<double>().transpose() + T.topRightCorner<3, 1>()).cast<float>().transpose();
-  return out;
-}
+using meshreel::transform_points;  // the pipeline's (register_pipeline.h)
 
 inline double rotation_error_deg(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {
   const Eigen::Matrix3d R = A.topLeftCorner<3, 3>().transpose() * B.topLeftCorner<3, 3>();

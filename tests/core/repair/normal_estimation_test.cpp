@@ -66,6 +66,37 @@ TEST(NormalEstimation, ConsistentOrientationOnAClosedSphere) {
   EXPECT_LT(naive_out, P.rows() * 3 / 4);
 }
 
+TEST(NormalEstimation, AwayFromCentroidNeedsNoViewpoint) {
+  // Registration's default for a point set with no known sensor: a closed sphere comes out facing outwards
+  // everywhere, whatever viewpoint_mm holds.
+  MatrixX3f P, Ntrue;
+  test::sphere_points(3000, 60.0, {}, 0.0, P, Ntrue);
+  NormalParams p;
+  p.k_neighbours = 12;
+  p.orientation = NormalOrientation::AwayFromCentroid;
+  p.viewpoint_mm = Eigen::Vector3d(0, 0, 500);
+  const NormalResult r = estimate_normals(P, p);
+  ASSERT_EQ(r.N.rows(), P.rows());
+  EXPECT_EQ(r.degenerate, 0);
+  int64_t outward = 0;
+  for (Eigen::Index i = 0; i < P.rows(); ++i) outward += r.N.row(i).dot(Ntrue.row(i)) > 0.9f ? 1 : 0;
+  EXPECT_EQ(outward, P.rows());
+  // Only the half towards the viewpoint faces it.
+  EXPECT_GT(r.facing_viewpoint, 0);
+  EXPECT_LT(r.facing_viewpoint, P.rows());
+}
+
+TEST(NormalEstimation, CollinearAndTinyInputsAreDegenerate) {
+  MatrixX3f line(20, 3);
+  for (int i = 0; i < 20; ++i) line.row(i) = Eigen::RowVector3f(float(i), 2.0f * float(i), 0.0f);
+  const NormalResult r = estimate_normals(line, {});
+  EXPECT_EQ(r.degenerate, line.rows());
+  EXPECT_TRUE(r.N.allFinite());
+  const NormalResult two = estimate_normals(line.topRows(2), {});
+  EXPECT_EQ(two.degenerate, 2);
+  EXPECT_EQ(estimate_normals(MatrixX3f(0, 3), {}).N.rows(), 0);
+}
+
 TEST(NormalEstimation, CancelStops) {
   const MatrixX3f P = depth_patch(100);
   const NormalResult r = estimate_normals(P, {}, [](double, std::string_view) { return false; });
