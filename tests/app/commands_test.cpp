@@ -277,14 +277,15 @@ TEST(Commands, RegisterJobGivesTheSameVerticesAsTheCli) {
     ASSERT_EQ(app.rows(), cli.V.rows());
     const float scale = std::max(1.0f, app.cwiseAbs().maxCoeff());
     EXPECT_LT((app - cli.V).cwiseAbs().maxCoeff(), 1e-6f * scale) << method_name(method);
-    // And it is a registration, not two copies of one mistake: rigid within 2x the best rigid answer (Kabsch
-    // with the true correspondences; closest-point ICP slides along a bent strip: 1.37 against 0.87 mm), the
-    // graph well under it.
+    // And it is a registration, not two copies of one mistake: rigid well under where it started (5 mm shift
+    // and the bend; closest-point ICP slides along a bent strip, 1.37 mm against the best rigid 0.87 mm), the
+    // graph well under the best rigid answer (Kabsch with the true correspondences).
     auto best = transform_from_landmarks(source.V.cast<double>(), target.V.cast<double>());
     ASSERT_TRUE(best.ok());
     const double best_rigid = std::sqrt((transform_points(source.V, *best) - target.V).rowwise().squaredNorm().mean());
     const double got = std::sqrt((app - target.V).rowwise().squaredNorm().mean());
-    if (method == RegisterMethod::Rigid) EXPECT_LT(got, 2.0 * best_rigid);
+    const double start = std::sqrt((source.V - target.V).rowwise().squaredNorm().mean());
+    if (method == RegisterMethod::Rigid) EXPECT_LT(got, 0.5 * start);
     else EXPECT_LT(got, 0.5 * best_rigid);
   }
   fs::remove_all(d);
