@@ -571,6 +571,12 @@ bool App::apply_set(const AutomationStep& step) {
     capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = static_cast<int>(x);
   } else if (key == "capture.record_to") {
     capture_.record_path = v;
+  } else if (key == "capture.min_depth_mm") {
+    if (!number(x, 0.0)) return false;
+    capture_.min_depth_mm = static_cast<float>(x);
+  } else if (key == "capture.max_depth_mm") {
+    if (!number(x, 1.0)) return false;
+    capture_.max_depth_mm = static_cast<float>(x);
   } else if (key == "register.source") {
     return asset_field(register_.source);
   } else if (key == "register.target") {

@@ -8,11 +8,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/compressed_animation.h"
+#include "meshreel/io/three_ba.h"
 #include "meshreel/legacy_3ba.h"
 #include "meshreel/pca_codec.h"
 
@@ -354,7 +356,7 @@ namespace {
 // One `--list-assets` line: "asset: NAME | KIND | N points | F faces | K frames | normals yes|no | box mm ...".
 struct ListedAsset {
   std::string name, kind;
-  long long points = -1, faces = -1;
+  long long points = -1, faces = -1, frames = -1;
   bool normals = false;
   float box[6] = {0, 0, 0, 0, 0, 0};  // min xyz, max xyz
 };
@@ -371,9 +373,8 @@ std::vector<ListedAsset> listed_assets(const std::string& output) {
     if (bar == std::string::npos) continue;
     a.name = line.substr(0, bar);
     char kind[64] = {0}, normals[8] = {0};
-    long long frames = 0;
     if (std::sscanf(line.c_str() + bar + 3, "%63[^|]| %lld points | %lld faces | %lld frames | normals %7s | box mm %f %f %f .. %f %f %f",
-                    kind, &a.points, &a.faces, &frames, normals, &a.box[0], &a.box[1], &a.box[2], &a.box[3], &a.box[4],
+                    kind, &a.points, &a.faces, &a.frames, normals, &a.box[0], &a.box[1], &a.box[2], &a.box[3], &a.box[4],
                     &a.box[5]) != 11) {
       continue;
     }
@@ -450,17 +451,73 @@ TEST(StudioGui, CaptureRecordWritesAnOniAndGenerateMakesPerFrameMeshes) {
   EXPECT_LE(in_file, frames + 1);
   EXPECT_NE(r.output.find("Record: " + std::to_string(in_file) + " frames to " + oni), std::string::npos) << r.output;
 
-  // Generate meshes read that file back: one point cloud per frame (at most --capture-frames), each a face.
-  int generated = 0;
+  // Generate meshes read that file back into one take: a point cloud per frame (at most --capture-frames),
+  // each a face.
+  int takes = 0;
   for (const ListedAsset& a : listed_assets(r.output)) {
-    if (a.name.rfind("take frame ", 0) != 0) continue;
-    ++generated;
-    EXPECT_EQ(a.kind, "point cloud") << a.name;
+    if (a.kind != "take") continue;
+    ++takes;
+    EXPECT_EQ(a.name, "take take");
+    EXPECT_EQ(a.frames, std::min(in_file, frames)) << r.output;
     EXPECT_GT(a.points, 20000) << a.name;
     EXPECT_TRUE(a.normals) << a.name;
     EXPECT_LT(a.box[5], -400.0f) << a.name << ": the view frame puts the subject at negative z";
   }
-  EXPECT_EQ(generated, std::min(in_file, frames)) << r.output;
-  EXPECT_NE(r.output.find("Generate meshes: " + std::to_string(generated) + " frame meshes"), std::string::npos)
+  EXPECT_EQ(takes, 1) << r.output;
+  EXPECT_NE(r.output.find("Generate meshes: " + std::to_string(std::min(in_file, frames)) + " frames in a take"),
+            std::string::npos)
       << r.output;
+}
+
+// ---- The artist's whole path (issue: capture -> register -> compress -> play) ---------------------------
+
+// Record a take from the bundled virtual sensor, generate its frames, track the base model through it with
+// the deformation graph, compress, save, and play the saved file: every step a button press, as an artist
+// clicks. The sensor here is the bundled one's subject with the jaw opening at once (so a few frames move).
+TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const std::string blend = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/ict_expressions_f32.bin";
+  if (!fs::exists(blend)) GTEST_SKIP() << "the ICT expressions are absent: " << blend;
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "click_through";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string base = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_neutral.obj";
+  const std::string spec = (dir / "jaw.vsensor").string();
+  {
+    std::ofstream f(spec);
+    f << "mesh = " << base << "\nmesh_unit = cm\nblendshapes = " << fs::absolute(blend).string()
+      << "\nshapes = 30\nhold_frames = 1\nframes_per_key = 2\ndistance_mm = 650\nbackground_mm = 250\n"
+         "width = 320\nheight = 240\nfx = 262.5\nfy = 262.5\nfps = 30\nseed = 3\n";
+  }
+  const std::string oni = (dir / "take.oni").string(), saved = (dir / "face.3ba").string();
+  const RunResult r = run_studio(
+      "--open '" + base + "' --capture-source 'virtual:" + spec + "' --set capture.frames=4 --set capture.max_depth_mm=800 --set capture.record_to='" + oni +
+      "' --press capture.record --press capture.generate --set register.source='" + base +
+      "' --set register.take='take take' --set register.method=graph --set register.node_spacing_mm=30"
+      " --press register.track --set compress.max_error_mm=0.5 --set compress.save_to='" + saved +
+      "' --press compress.run --press compress.save --list-assets --frames 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("frames tracked (0 failed)"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::exists(saved)) << r.output;
+  // The saved file: the base model's vertices, one frame per recorded frame.
+  int take_frames = -1;
+  for (const ListedAsset& a : listed_assets(r.output)) {
+    if (a.kind == "take") take_frames = static_cast<int>(a.frames);
+  }
+  ASSERT_GE(take_frames, 3) << r.output;
+  auto file = meshreel::inspect_3ba(saved);
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  EXPECT_EQ(file->vertices, 26719);
+  EXPECT_EQ(file->frames, take_frames);
+  // It plays: the frame with the jaw open differs from the first.
+  RunResult p0;
+  const Image f0 = load_png(shot("click_frame0.png", "--open '" + saved + "' --tab Play --play-frame 0", &p0));
+  const Image fk = load_png(shot("click_frame_last.png", "--open '" + saved + "' --tab Play --play-frame " + std::to_string(take_frames - 1)));
+  ASSERT_FALSE(f0.rgb.empty()) << p0.output;
+  const Image empty = load_png(shot("click_empty.png", "--tab Play"));
+  const double drawn = share_differing(empty, f0, Region{});
+  const double moved = share_differing(f0, fk, Region{});
+  std::printf("tracked face covers %.1f%% of the view; first and last frames differ in %.2f%%\n", 100 * drawn, 100 * moved);
+  EXPECT_GT(drawn, 0.03);
+  EXPECT_GT(moved, 0.001);
 }

@@ -43,6 +43,25 @@ inline CliRun expect_cli(const std::string& args, int exit_code, const std::stri
   return r;
 }
 
+// Runs the Khronos glTF-Validator (tests/tools/validate_gltf.js through node) on `path` and expects it to
+// find 0 errors. Returns false without checking anything when node or the validator is not installed, with
+// the reason in `why_not` (the caller skips: GTEST_SKIP() << why_not).
+inline bool expect_valid_gltf(const std::string& path, std::string& why_not) {
+  if (run_shell("command -v node").exit_code != 0) {
+    why_not = "node is not installed: glTF-Validator not run";
+    return false;
+  }
+  const std::string tools = std::string(MESHREEL_SOURCE_DIR) + "/tests/tools";
+  if (!std::filesystem::exists(tools + "/node_modules/gltf-validator")) {
+    why_not = "gltf-validator is not installed (scripts/setup runs npm ci --prefix tests/tools)";
+    return false;
+  }
+  const CliRun v = run_shell("node " + tools + "/validate_gltf.js \"" + path + "\"");
+  EXPECT_EQ(v.exit_code, 0) << path << "\n" << v.out;
+  EXPECT_NE(v.out.find("errors 0 "), std::string::npos) << path << "\n" << v.out;
+  return true;
+}
+
 // An empty folder <tmp>/<prefix><name>_<pid>, emptied first if a previous run left it.
 inline std::filesystem::path fresh_temp_dir(const std::string& prefix, const std::string& name) {
   namespace fs = std::filesystem;

@@ -13,6 +13,7 @@
 
 #include "cli_support.h"
 #include "meshreel/io/mesh_io.h"
+#include "meshreel/io/three_ba.h"
 
 namespace fs = std::filesystem;
 
@@ -127,14 +128,107 @@ TEST(Cli, ConvertNeverDestroysAnExistingFileOnFailure) {
   EXPECT_EQ(content, "precious");
 }
 
+// The whole pipeline on the bundled recording: static scan, graph tracking, .3ba, glTF, report. Where the ICT
+// expressions are in ../shared/data the demo measures the tracked shapes against the true ones. Under the
+// sanitizers (4-5x slower) it tracks the first 12 frames: the memory checks cover every stage all the same.
 TEST(Cli, DemoRunsOnTheBundledSample) {
   const fs::path d = temp_dir("demo");
+#ifdef MESHREEL_SANITIZED
+  const RunResult r = run("demo --frames 12 --out " + d.string());
+#else
   const RunResult r = run("demo --out " + d.string());
+#endif
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("read back identical"), std::string::npos) << r.out;
-  EXPECT_TRUE(fs::exists(d / "ict_neutral.ply"));
+  for (const char* name : {"ict_face_scan.ply", "demo.3ba", "demo.glb", "report.json"})
+    EXPECT_TRUE(fs::exists(d / name)) << name;
   // Not a terminal here: no progress bar control characters in the output.
   EXPECT_EQ(r.out.find('\r'), std::string::npos);
+
+  std::ifstream in(d / "report.json");
+  const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(report.is_discarded()) << "report.json does not parse";
+  const int64_t recorded = report["tracking"]["frames"].get<int64_t>();  // all of them, or --frames
+  EXPECT_GT(recorded, 10);
+  EXPECT_GE(report["recording"]["frames"].get<int64_t>(), recorded);
+  const nlohmann::json& frames = report["frames"];
+  ASSERT_TRUE(frames.is_array());
+  ASSERT_EQ(int64_t(frames.size()), recorded);
+  for (const auto& f : frames) {
+    ASSERT_TRUE(f["rms_mm"].is_number()) << f.dump();
+    EXPECT_TRUE(std::isfinite(f["rms_mm"].get<double>())) << f.dump();
+    EXPECT_EQ(f["status"], "ok") << f.dump();
+  }
+
+  auto base = meshreel::read_mesh(kSample);
+  ASSERT_TRUE(base.ok());
+  auto anim = meshreel::read_3ba((d / "demo.3ba").string());
+  ASSERT_TRUE(anim.ok()) << anim.error().message;
+  EXPECT_EQ(anim->pca.num_vertices(), base->mesh.V.rows());
+  EXPECT_EQ(anim->pca.num_frames(), recorded);
+
+  const std::string shapes = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/ict_expressions_f32.bin";
+  if (fs::exists(shapes)) {
+    ASSERT_TRUE(report["ground_truth"]["available"].get<bool>()) << report["ground_truth"].dump();
+    double tracked = 0, rigid = 0;
+    for (const auto& f : frames) {
+      ASSERT_TRUE(f["truth_rms_mm"].is_number() && f["best_rigid_rms_mm"].is_number()) << f.dump();
+      EXPECT_TRUE(std::isfinite(f["truth_rms_mm"].get<double>())) << f.dump();
+      tracked += f["truth_rms_mm"].get<double>();
+      rigid += f["best_rigid_rms_mm"].get<double>();
+    }
+    // The base model is where the face is: the rigid stage lands within a millimetre of the truth on the
+    // static scan (0.39 mm measured), and no tracked frame strays off the face.
+    EXPECT_LT(report["ground_truth"]["rigid_stage_rms_mm"].get<double>(), 1.0) << r.out;
+    for (const auto& f : frames) EXPECT_LT(f["truth_rms_mm"].get<double>(), 15.0) << f.dump();
+    // Not asserted, because it does not hold yet (a finding for the tracking-quality issue, reported by the
+    // demo and in docs/registration.md): the graph's mean truth error (3.8 mm) is above the best rigid answer's
+    // (1.4 mm) and above rigid-only tracking's (2.2 mm): it drifts on the still face and follows the jaw only
+    // in part.
+    std::printf("demo: graph truth error %.2f mm mean, best rigid %.2f mm\n", tracked / double(frames.size()),
+                rigid / double(frames.size()));
+  } else {
+    EXPECT_FALSE(report["ground_truth"]["available"].get<bool>());
+    EXPECT_NE(r.out.find("truth    skipped"), std::string::npos) << r.out;
+  }
+
+  std::string why_not;
+  if (!meshreel::cli_test::expect_valid_gltf((d / "demo.glb").string(), why_not)) GTEST_SKIP() << why_not;
+}
+
+// Without the ICT expressions (../shared/data) the sensor cannot render the truth: the demo still runs and says
+// why the truth columns are skipped. A sample folder that is not there is one line naming the file.
+TEST(Cli, DemoWithoutTheExpressionsSkipsTheTruth) {
+  const fs::path d = temp_dir("demo_no_truth");
+  const fs::path sample = d / "data" / "ict-face";
+  fs::create_directories(sample);
+  const fs::path bundled = fs::path(MESHREEL_SOURCE_DIR) / "data" / "ict-face";
+  for (const char* name : {"ict_neutral.obj", "ict_face_expressions.oni"}) fs::create_symlink(bundled / name, sample / name);
+  {
+    std::ifstream in(bundled / "ict_face_sensor.vsensor");
+    std::ofstream spec(sample / "ict_face_sensor.vsensor");
+    std::string line;
+    while (std::getline(in, line))
+      spec << (line.rfind("blendshapes", 0) == 0 ? "blendshapes = missing_expressions_f32.bin" : line) << "\n";
+  }
+  const RunResult r = run("demo --data " + (d / "data").string() + " --out " + (d / "out").string() + " --frames 2");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("truth    skipped"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("missing_expressions_f32.bin"), std::string::npos) << r.out;
+  std::ifstream in(d / "out" / "report.json");
+  const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(report.is_discarded());
+  EXPECT_FALSE(report["ground_truth"]["available"].get<bool>());
+  ASSERT_EQ(report["frames"].size(), 2u);
+  EXPECT_TRUE(report["frames"][0]["truth_rms_mm"].is_null());
+  auto anim = meshreel::read_3ba((d / "out" / "demo.3ba").string());
+  ASSERT_TRUE(anim.ok()) << anim.error().message;
+  EXPECT_EQ(anim->pca.num_frames(), 2);
+
+  const RunResult bad = run("demo --data " + (d / "nowhere").string() + " --out " + (d / "out2").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.out.find("ict_neutral.obj"), std::string::npos) << bad.out;
+  EXPECT_EQ(count_lines(bad.out), 1) << bad.out;
 }
 
 namespace {

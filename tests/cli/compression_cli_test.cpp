@@ -105,14 +105,8 @@ TEST(CompressionCli, ExportPassesTheKhronosValidator) {
   ASSERT_EQ(run(exe() + " compress --in " + d.string() + " --units mm --out " + a3.string() + " --components 4").exit_code, 0);
   Ran ex = run(exe() + " export " + a3.string() + " --out " + glb.string());
   ASSERT_EQ(ex.exit_code, 0) << ex.out;
-  if (run("command -v node").exit_code != 0) GTEST_SKIP() << "node is not installed: glTF-Validator not run";
-  const std::string tools = std::string(MESHREEL_SOURCE_DIR) + "/tests/tools";
-  if (!fs::exists(tools + "/node_modules/gltf-validator")) {
-    GTEST_SKIP() << "gltf-validator is not installed (scripts/setup runs npm ci --prefix tests/tools)";
-  }
-  Ran v = run("node " + tools + "/validate_gltf.js " + glb.string());
-  ASSERT_EQ(v.exit_code, 0) << v.out;
-  EXPECT_NE(v.out.find("errors 0 "), std::string::npos) << v.out;
+  std::string why_not;
+  if (!meshreel::cli_test::expect_valid_gltf(glb.string(), why_not)) GTEST_SKIP() << why_not;
   // The exported animation reads back through MeshReel's own glTF sampler with the right frame count.
   meshreel::AnimationLoadParams lp;
   lp.units = meshreel::Unit::Metre;

@@ -327,33 +327,41 @@ void CapturePanel::start_generate(PanelContext& ctx) {
       auto src = capture::open_depth_source(spec);
       if (!src) return {nullptr, src.error(), ""};
       const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
-      auto meshes = std::make_shared<std::vector<AssetData>>();
+      // One take asset holding every frame (view frame, points with normals): the Register tab tracks it, the
+      // viewport shows the frame Play is on. A grid mesh's faces only gave its normals, which stay.
+      auto take = std::make_shared<TakeFrames>();
+      take->fps = (*src)->info().fps > 0 ? (*src)->info().fps : 30.0;
+      take->source = spec.location;
       OrganizedPointCloud scratch;  // one back-projection buffer for every frame
-      while (max_frames == 0 || static_cast<int>(meshes->size()) < max_frames) {
-        auto f = (*src)->next_frame(2000);
+      while (max_frames == 0 || static_cast<int>(take->frames.size()) < max_frames) {
+        auto f = (*src)->next_frame(10000);
         if (!f) return {nullptr, f.error(), ""};
         if (!f.value()) break;
         auto m = capture::mesh_depth_frame(*f.value(), mesh, lo, hi, {}, 8, scratch);
         if (!m) return {nullptr, m.error(), ""};
-        meshes->push_back(mesh_or_cloud(std::move(m.value())));
+        to_view_frame(m.value());
+        auto cloud = std::make_shared<PointCloud>();
+        cloud->P = std::move(m->V);
+        if (m->N.rows() == cloud->P.rows()) cloud->N = std::move(m->N);
+        else if (m->F.rows() > 0) cloud->N = vertex_normals(cloud->P, m->F);
+        if (m->C.rows() == cloud->P.rows()) cloud->C = std::move(m->C);
+        take->frames.push_back(std::move(cloud));
         const double denom = max_frames > 0 ? (total > 0 ? std::min<double>(total, max_frames) : max_frames) : total;
-        if (!report(progress, denom > 0 ? static_cast<double>(meshes->size()) / denom : 0.5,
-                    "frame " + std::to_string(meshes->size()))) {
+        if (!report(progress, denom > 0 ? static_cast<double>(take->frames.size()) / denom : 0.5,
+                    "frame " + std::to_string(take->frames.size()))) {
           return {nullptr, Error{"cancelled"}, ""};
         }
       }
       (*src)->close();
-      const size_t n = meshes->size();
-      return {[meshes, stem](Workspace& ws) {
-                for (size_t i = 0; i < meshes->size(); ++i) {
-                  Asset a;
-                  a.name = stem + " frame " + std::to_string(i);
-                  a.data = (*meshes)[i];
-                  a.visible = false;  // one at a time: show the ones wanted in the asset list
-                  ws.add(std::move(a));
-                }
+      const size_t n = take->frames.size();
+      if (n == 0) return {nullptr, Error{spec.location + ": no depth frames to generate from"}, ""};
+      return {[take, stem](Workspace& ws) {
+                Asset a;
+                a.name = stem + " take";
+                a.data = std::shared_ptr<const TakeFrames>(take);
+                ws.select(ws.add(std::move(a)));
               },
-              std::nullopt, std::to_string(n) + " frame meshes"};
+              std::nullopt, std::to_string(n) + " frames in a take"};
     });
   }
 }

@@ -131,7 +131,10 @@ std::optional<uint64_t> RegisterPanel::start_track(PanelContext& ctx) {
     K.fy = take_intrinsics[1];
     K.cx = take_intrinsics[2];
     K.cy = take_intrinsics[3];
-    in.params.intrinsics = K;
+    // The intrinsics fields are for depth images; a recording knows its own (and the fields' defaults would
+    // distort it).
+    const std::string ext = std::filesystem::path(take_path).extension().string();
+    if (ext != ".oni" && ext != ".ONI") in.params.intrinsics = K;
     in.params.depth_units_per_metre = take_units_per_metre;
     in.params.min_depth_mm = take_min_depth_mm;
     in.params.max_depth_mm = take_max_depth_mm;
@@ -198,6 +201,12 @@ void RegisterPanel::Draw(PanelContext& ctx) {
   } else {
     const Asset* t = take_asset ? ws.find(*take_asset) : nullptr;
     if (!t) take_asset.reset();
+    if (!t && take_path.empty()) {  // the newest take in the store (Capture's Generate meshes) by default
+      for (const Asset& a : ws.assets()) {
+        if (a.take()) t = &a;
+      }
+      if (t) take_asset = t->id;
+    }
     ImGui::SetNextItemWidth(200.0f);
     if (ImGui::BeginCombo("take", t ? t->name.c_str() : take_path.empty() ? "(choose)" : "(the path below)")) {
       if (ImGui::Selectable("(the path below)", !take_asset)) take_asset.reset();

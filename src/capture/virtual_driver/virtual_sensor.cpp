@@ -186,6 +186,7 @@ Expected<VirtualSensor> VirtualSensor::load(const VirtualSensorSpec& spec) {
   if (!m) return m.error();
   if (m->mesh.F.rows() == 0) return Error{spec.mesh + ": has no faces; the virtual sensor renders surfaces"};
   vs.mesh_ = std::move(m->mesh);
+  vs.subject_vertices_ = vs.mesh_.V.rows();
   const double scale = mm_per_unit(m->file_unit);
   const Eigen::Index nv = vs.mesh_.V.rows();
   for (const std::string& k : spec.keyframes) {
@@ -302,6 +303,21 @@ std::vector<float> VirtualSensor::true_depth_mm(int64_t i) const {
   VirtualDepthCameraParams p = camera(i);
   p.noise = false;
   return render_depth(pose(i), mesh_.F, T_camera_model_, p).true_depth_mm;
+}
+
+VirtualSensorTruth VirtualSensor::true_vertices(int64_t i) const {
+  VirtualSensorTruth out;
+  if (!image_files_.empty()) return out;
+  const MatrixX3f V = pose(i);
+  VirtualDepthCameraParams p = camera(i);
+  p.noise = false;  // visibility comes from the exact z-buffer, the same with or without noise
+  std::vector<uint8_t> visible = render_depth(V, mesh_.F, T_camera_model_, p).vertex_visible;
+  visible.resize(static_cast<size_t>(subject_vertices_));
+  out.visible = std::move(visible);
+  out.V_camera_mm.resize(subject_vertices_, 3);
+  for (Eigen::Index v = 0; v < subject_vertices_; ++v)
+    out.V_camera_mm.row(v) = (T_camera_model_ * V.row(v).cast<double>().transpose()).cast<float>().transpose();
+  return out;
 }
 
 }  // namespace meshreel::capture

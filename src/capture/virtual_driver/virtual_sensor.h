@@ -48,6 +48,14 @@ Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, c
 Expected<VirtualSensorSpec> read_virtual_sensor_spec(const std::string& path);
 std::string format_virtual_sensor_spec(const VirtualSensorSpec& spec);
 
+// Where the subject truly is in one frame, for measuring a registration against it.
+struct VirtualSensorTruth {
+  // The mesh's vertices posed for the frame, mm, in the camera frame (x right, y down, z forward: the frame
+  // back_project gives a depth image's points); the background wall's corners are not included.
+  MatrixX3f V_camera_mm;
+  std::vector<uint8_t> visible;  // #V: 1 when the camera sees the vertex (render_depth's vertex_visible)
+};
+
 class VirtualSensor {
  public:
   static Expected<VirtualSensor> load(const VirtualSensorSpec& spec);
@@ -58,13 +66,16 @@ class VirtualSensor {
   Expected<DepthFrame> frame(int64_t i) const;
   // The exact depth of frame i (no noise, float mm, 0 = nothing), for tests.
   std::vector<float> true_depth_mm(int64_t i) const;
+  // The true vertex positions and visibility of frame i; empty for an image-folder sensor.
+  VirtualSensorTruth true_vertices(int64_t i) const;
 
  private:
   MatrixX3f pose(int64_t i) const;
   VirtualDepthCameraParams camera(int64_t i) const;
   VirtualSensorSpec spec_;
-  Mesh mesh_;                    // mm, triangles
-  std::vector<MatrixX3f> keys_;  // mm
+  Mesh mesh_;                          // mm, triangles; the wall's 4 corners appended when background_mm > 0
+  Eigen::Index subject_vertices_ = 0;  // the mesh's own vertices (before the wall's)
+  std::vector<MatrixX3f> keys_;        // mm
   std::vector<std::string> image_files_;
   Eigen::Isometry3d T_camera_model_ = Eigen::Isometry3d::Identity();
   int loop_ = 0;
