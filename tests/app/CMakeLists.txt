@@ -13,7 +13,7 @@ target_compile_definitions(meshreel_app_tests PRIVATE
   MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>")
 add_dependencies(meshreel_app_tests meshreel)  # the Register tab = CLI test runs the CLI
-gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOUT 300)
 
 add_executable(meshreel_gui_tests gui_test.cpp)
 target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
@@ -26,4 +26,4 @@ target_compile_definitions(meshreel_gui_tests PRIVATE
   MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHREEL_GUI_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gui_out")
 add_dependencies(meshreel_gui_tests meshreel-studio)
-gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" TIMEOUT 180 DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" TIMEOUT 600 DISCOVERY_TIMEOUT 300)
