@@ -19,6 +19,7 @@ add_executable(meshreel_gui_tests gui_test.cpp)
 target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
 # meshreel_capture: the record test plays the .oni it made back through OpenNI2 (the stock file driver).
 target_link_libraries(meshreel_gui_tests PRIVATE meshreel_core meshreel_capture GTest::gtest_main ${STB_LIBRARY})
+target_include_directories(meshreel_gui_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/registration)
 target_compile_definitions(meshreel_gui_tests PRIVATE
   MESHREEL_STUDIO_EXE="$<TARGET_FILE:meshreel-studio>"
   MESHREEL_REPO_DIR="${PROJECT_SOURCE_DIR}"

@@ -14,7 +14,9 @@
 
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/compressed_animation.h"
+#include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
+#include "synthetic.h"
 #include "meshreel/legacy_3ba.h"
 #include "meshreel/pca_codec.h"
 
@@ -520,4 +522,49 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
   std::printf("tracked face covers %.1f%% of the view; first and last frames differ in %.2f%%\n", 100 * drawn, 100 * moved);
   EXPECT_GT(drawn, 0.03);
   EXPECT_GT(moved, 0.001);
+}
+
+// The issue's example, as it stands: a base model and a glob of PLY scans in mm, tracked with the graph,
+// compressed and saved from the command line. The .3ba has the base model's vertex count, one frame per
+// scan, in the scans' frame and unit (each frame lands on its scan).
+TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "scan_glob";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "scans");
+  meshreel::WriteMeshParams wp;
+  wp.units = meshreel::Unit::Millimetre;
+  const std::string base = (dir / "base.obj").string();
+  ASSERT_TRUE(meshreel::write_mesh(base, meshreel::test::bent_strip(0.0), wp).ok());
+  const double bends[3] = {0.0004, 0.0008, 0.0012};
+  for (int k = 0; k < 3; ++k) {
+    meshreel::Mesh scan = meshreel::test::bent_strip(bends[k]);
+    scan.F.resize(0, 3);  // point scans
+    ASSERT_TRUE(meshreel::write_mesh((dir / "scans" / ("s" + std::to_string(k) + ".ply")).string(), scan, wp).ok());
+  }
+  const std::string out = (dir / "out.3ba").string();
+  const RunResult r = run_studio("--open '" + base + "' --set register.source='" + base + "' --set register.take='" +
+                                 (dir / "scans").string() + "/*.ply' --set register.units=mm --set register.method=graph"
+                                 " --set register.start=given --press register.track --set compress.max_error_mm=0.5"
+                                 " --set compress.save_to='" + out + "' --press compress.run --press compress.save"
+                                 " --list-assets --frames 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 of 3 frames tracked (0 failed)"), std::string::npos) << r.output;
+  auto file = meshreel::read_3ba(out);
+  ASSERT_TRUE(file.ok()) << file.error().message;
+  const meshreel::Animation anim = meshreel::decode_animation(*file);
+  ASSERT_EQ(anim.num_frames(), 3);
+  ASSERT_EQ(anim.num_vertices(), meshreel::test::bent_strip(0.0).V.rows());
+  for (int k = 0; k < 3; ++k) {
+    const meshreel::MatrixX3f truth = meshreel::test::bent_strip(bends[k]).V;
+    const double rms = std::sqrt((anim.frames[static_cast<size_t>(k)] - truth).rowwise().squaredNorm().mean());
+    EXPECT_LT(rms, 1.0) << "frame " << k << ": not on its scan (another frame or unit?)";
+  }
+  // A bad value is a failed step: exit 1 with the reason; an unknown field exits 2.
+  const RunResult bad = run_studio("--set register.method=wobbly --frames 1");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("wobbly"), std::string::npos) << bad.output;
+  EXPECT_EQ(run_studio("--set register.colour=red --frames 1").exit_code, 2);
+  const RunResult nothing = run_studio("--press compress.run --frames 1");
+  EXPECT_EQ(nothing.exit_code, 1) << nothing.output;
 }
