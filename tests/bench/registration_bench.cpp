@@ -25,6 +25,7 @@
 #include "meshreel/kdtree.h"
 #include "meshreel/normal_estimation.h"
 #include "meshreel/rbf_deform.h"
+#include "meshreel/register_pipeline.h"
 #include "meshreel/registration_io.h"
 #include "meshreel/rigid_icp.h"
 #include "meshreel/virtual_depth_camera.h"
@@ -392,33 +393,51 @@ int face(const std::string& data, int frames) {
       all_p95[mi].push_back(sa.p95);
       tsec[mi].push_back(t);
     };
-    // Rigid: automatic orientation, then ICP.
+    // Rigid: the pipeline (register_pipeline.h) with the defaults meshreel register and the Register tab use:
+    // the automatic orientation search, then ICP.
     const auto t0 = Clock::now();
     const std::clock_t c_rigid = std::clock();
-    const PointCloud sp = registration_source(src);
-    const AutoOrientResult o = find_initial_orientation(*target, sp);
-    RigidIcpParams rp;
-    const RigidIcpResult rr = align_rigid(*target, sp, o.T_target_source, rp);
+    RegisterPlan plan;
+    plan.method = RegisterMethod::Rigid;
+    auto rigid_run = register_mesh(*target, src, plan);
+    if (!rigid_run) {
+      std::fprintf(stderr, "frame %d: %s\n", fr, rigid_run.error().message.c_str());
+      return 1;
+    }
+    const RigidIcpResult rr = rigid_run->rigid;
     const double t_rigid = secs(t0);
     const double cpu_rigid = double(std::clock() - c_rigid) / CLOCKS_PER_SEC;
     Mesh moved = src;
     moved.V = apply(rr.T_target_source, src.V);
     evaluate(0, moved.V, t_rigid);
     const bool quick = std::getenv("BENCH_GRAPH_ONLY") != nullptr;
+    // Every method from the same rigid result (a given start: the rigid stage re-converges at once), so the
+    // rows differ by the method alone.
+    RegisterPlan from_rigid = plan;
+    from_rigid.start.kind = StartKind::Given;
+    from_rigid.start.T_target_source_mm = rr.T_target_source;
+    auto method_run = [&](RegisterMethod m) {
+      RegisterPlan p = from_rigid;
+      p.method = m;
+      auto r = register_mesh(*target, src, p);
+      RegisterResult out;
+      out.V = moved.V;
+      if (r) out = std::move(*r);
+      else std::fprintf(stderr, "  %s: %s\n", method_name(m), r.error().message.c_str());
+      return out;
+    };
     auto t1 = Clock::now();
     // BENCH_GRAPH_ONLY=1 skips affine and RBF (their rows then repeat the rigid result): for tuning runs.
-    AffineIcpResult ar;
+    RegisterResult ar;
     ar.V = moved.V;
-    if (!quick) ar = align_affine(*target, sp, rr.T_target_source);
+    if (!quick) ar = method_run(RegisterMethod::Affine);
     evaluate(1, ar.V, t_rigid + secs(t1));
     t1 = Clock::now();
-    RbfDeformParams bp;
-    bp.rbf.regularization = 1e-3;
-    RbfDeformResult br;
+    RegisterResult br;
     br.V = moved.V;
-    if (!quick) br = rbf_deform(*target, moved, bp);
+    if (!quick) br = method_run(RegisterMethod::Rbf);
     evaluate(2, br.V, t_rigid + secs(t1));
-    std::fprintf(stderr, "  rbf: %d controls, %d it, %s, rms %.3f\n", br.num_control_points, br.iterations, br.message.c_str(), br.rms_mm);
+    std::fprintf(stderr, "  rbf: %d controls, %d it, %s, rms %.3f\n", br.num_nodes, br.iterations, br.message.c_str(), br.rms_mm);
     t1 = Clock::now();
     DeformationGraphParams gp;
     if (const char* e = std::getenv("DG_SPACING")) gp.node_spacing_mm = std::atof(e);
@@ -440,7 +459,8 @@ int face(const std::string& data, int frames) {
     if (const char* e = std::getenv("DG_K")) gp.nodes_per_vertex = std::atoi(e);
     if (const char* e = std::getenv("DG_REV")) gp.w_reverse = std::atof(e);
     const std::clock_t c_graph = std::clock();
-    DeformationGraphResult gr = deformation_graph_register(*target, moved, gp);
+    from_rigid.graph = gp;
+    RegisterResult gr = method_run(RegisterMethod::Graph);
     if (const char* e = std::getenv("DG_FINE")) {
       // Experiment: a finer second graph starting from the first one's result.
       Mesh m2 = moved;
@@ -449,7 +469,10 @@ int face(const std::string& data, int frames) {
       g2.node_spacing_mm = std::atof(e);
       if (const char* r = std::getenv("DG_FINE_RIGID")) g2.w_rigid_start = std::atof(r);
       if (const char* r = std::getenv("DG_FINE_SMOOTH")) g2.w_smooth_start = std::atof(r);
-      gr = deformation_graph_register(*target, m2, g2);
+      const DeformationGraphResult fine = deformation_graph_register(*target, m2, g2);
+      gr.V = fine.V;
+      gr.iterations += fine.iterations;
+      gr.message = fine.message;
     }
     if (std::getenv("DG_ORACLE")) {
       // Capacity check: the same graph onto a noise-free target, the true visible vertices (a perfect scan).
@@ -463,7 +486,13 @@ int face(const std::string& data, int frames) {
       tm.F.resize(static_cast<Eigen::Index>(vt.size()), 3);
       for (size_t k = 0; k < vt.size(); ++k) tm.F.row(static_cast<Eigen::Index>(k)) = vt[k].transpose();
       auto ot = make_target(tm);
-      if (ot) gr = deformation_graph_register(*ot, moved, gp);
+      if (ot) {
+        const DeformationGraphResult oracle = deformation_graph_register(*ot, moved, gp);
+        gr.V = oracle.V;
+        gr.iterations = oracle.iterations;
+        gr.num_nodes = oracle.num_nodes;
+        gr.message = oracle.message;
+      }
     }
     graph_cpu.push_back(double(std::clock() - c_graph) / CLOCKS_PER_SEC);
     graph_wall.push_back(secs(t1));
