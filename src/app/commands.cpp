@@ -412,14 +412,7 @@ bool RegisterSession::done() const { return impl_->initialised && impl_->pipelin
 int RegisterSession::iteration_budget() const {
   if (impl_->initialised) return impl_->pipeline.iteration_budget();
   // Before init: what a whole run would take.
-  int method = 0;
-  switch (settings_.plan.method) {
-    case RegisterMethod::Rigid: break;
-    case RegisterMethod::Affine: method = settings_.plan.affine.max_iterations; break;
-    case RegisterMethod::Rbf: method = settings_.plan.rbf.outer_iterations; break;
-    case RegisterMethod::Graph: method = settings_.plan.graph.max_iterations; break;
-  }
-  return settings_.plan.rigid.max_iterations + method;
+  return settings_.plan.rigid.max_iterations + method_iteration_budget(settings_.plan);
 }
 const RegisterResult& RegisterSession::result() const { return impl_->pipeline.result(); }
 

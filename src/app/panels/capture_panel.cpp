@@ -130,10 +130,10 @@ void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
   if (!spec->intrinsics) set_image_intrinsics(intrinsics, units_per_metre, *spec);
   // The picker follows what was opened (--capture-source too).
   switch (spec->kind) {
-    case capture::SourceKind::Device: source_kind = 0; break;
-    case capture::SourceKind::OniFile: source_kind = 1; oni_path = spec->location; break;
-    case capture::SourceKind::Images: source_kind = 2; image_dir = spec->location; break;
-    case capture::SourceKind::Virtual: source_kind = 3; virtual_spec = spec->location; break;
+    case capture::SourceKind::Device: source_kind = spec->kind; break;
+    case capture::SourceKind::OniFile: source_kind = spec->kind; oni_path = spec->location; break;
+    case capture::SourceKind::Images: source_kind = spec->kind; image_dir = spec->location; break;
+    case capture::SourceKind::Virtual: source_kind = spec->kind; virtual_spec = spec->location; break;
   }
   source_text = text;
   ctx.log.info("capture: opening " + text);
@@ -253,8 +253,8 @@ void CapturePanel::start_scan(PanelContext& ctx) {
   p.frames = scan_frames;
   p.min_depth_mm = min_depth_mm;
   p.max_depth_mm = max_depth_mm;
-  p.mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
-  p.fusion.method = combine_method == 0 ? DepthFusionMethod::Median : DepthFusionMethod::MeanNearMedian;
+  p.mesh = scan_mesh;
+  p.fusion.method = combine_method;
   p.fusion.min_valid_samples = min_samples;
   std::shared_ptr<const capture::LiveCapture> source = live;
   const std::string name = "scan of " + source_text;
@@ -280,9 +280,9 @@ void CapturePanel::start_record(PanelContext& ctx) {
   // record_oni opens the device itself: devices and the virtual sensor only.
   std::string uri;
   bool ok = true;
-  if (source_kind == 0 && !device_uris.empty()) {
+  if (source_kind == capture::SourceKind::Device && !device_uris.empty()) {
     uri = device_uris[static_cast<size_t>(std::clamp(device_index, 0, static_cast<int>(device_uris.size()) - 1))];
-  } else if (source_kind == 3) {
+  } else if (source_kind == capture::SourceKind::Virtual) {
     auto prepared = capture::prepare_virtual_sensor(virtual_spec, std::nullopt, std::nullopt);
     if (!prepared) {
       ctx.log.error("capture: " + prepared.error().message);
@@ -312,13 +312,15 @@ void CapturePanel::start_record(PanelContext& ctx) {
 
 void CapturePanel::start_generate(PanelContext& ctx) {
   // From the recording just made, or the open .oni / image folder.
-  std::string text = source_kind == 1 ? "oni:" + oni_path : source_kind == 2 ? "images:" + image_dir : "oni:" + record_path;
+  std::string text = source_kind == capture::SourceKind::OniFile  ? "oni:" + oni_path
+                     : source_kind == capture::SourceKind::Images ? "images:" + image_dir
+                                                                  : "oni:" + record_path;
   auto spec = capture::parse_source_spec(text);
   if (!spec) {
     ctx.log.error("capture: " + spec.error().message);
   } else {
     set_image_intrinsics(intrinsics, units_per_metre, *spec);
-    const capture::ScanMesh mesh = scan_mesh == 1 ? capture::ScanMesh::Grid : capture::ScanMesh::None;
+    const capture::ScanMesh mesh = scan_mesh;
     const double lo = min_depth_mm, hi = max_depth_mm;
     const int max_frames = generate_max_frames;
     const std::string stem = fs::path(spec->location).stem().string();
@@ -369,16 +371,16 @@ void CapturePanel::start_generate(PanelContext& ctx) {
 void CapturePanel::Draw(PanelContext& ctx) {
   // ---- source picker ----
   if (ImGui::CollapsingHeader("Source", ImGuiTreeNodeFlags_DefaultOpen)) {
-    ImGui::RadioButton("device", &source_kind, 0);
+    if (ImGui::RadioButton("device", source_kind == capture::SourceKind::Device)) source_kind = capture::SourceKind::Device;
     ImGui::SameLine();
-    ImGui::RadioButton(".oni", &source_kind, 1);
+    if (ImGui::RadioButton(".oni", source_kind == capture::SourceKind::OniFile)) source_kind = capture::SourceKind::OniFile;
     ImGui::SameLine();
-    ImGui::RadioButton("images", &source_kind, 2);
+    if (ImGui::RadioButton("images", source_kind == capture::SourceKind::Images)) source_kind = capture::SourceKind::Images;
     ImGui::SameLine();
-    ImGui::RadioButton("virtual", &source_kind, 3);
+    if (ImGui::RadioButton("virtual", source_kind == capture::SourceKind::Virtual)) source_kind = capture::SourceKind::Virtual;
     std::string spec;
     switch (source_kind) {
-      case 0: {
+      case capture::SourceKind::Device: {
         if (!devices_listed || ImGui::SmallButton("Refresh devices")) {
           devices_listed = true;
           device_uris.clear();
@@ -409,18 +411,18 @@ void CapturePanel::Draw(PanelContext& ctx) {
         }
         break;
       }
-      case 1:
+      case capture::SourceKind::OniFile:
         ImGui::InputTextWithHint("file", "/path/to/recording.oni", &oni_path);
         if (ImGui::SmallButton("bundled recording")) oni_path = repo_data("ict_face_expressions.oni");
         spec = "oni:" + oni_path;
         break;
-      case 2:
+      case capture::SourceKind::Images:
         ImGui::InputTextWithHint("folder", "/path/to/depth_pngs", &image_dir);
         ImGui::InputFloat4("fx fy cx cy", intrinsics, "%.1f");
         ImGui::InputFloat("units per metre", &units_per_metre, 0, 0, "%.0f");
         spec = "images:" + image_dir;
         break;
-      default:
+      case capture::SourceKind::Virtual:
         ImGui::InputTextWithHint("spec", "mesh, animation, image folder or .vsensor", &virtual_spec);
         if (ImGui::SmallButton("bundled sensor")) virtual_spec = repo_data("ict_face_sensor.vsensor");
         spec = "virtual:" + virtual_spec;
@@ -461,10 +463,10 @@ void CapturePanel::Draw(PanelContext& ctx) {
     ImGui::InputFloat("max depth mm", &max_depth_mm, 10, 100, "%.0f");
     ImGui::InputInt("frames to combine", &scan_frames);
     scan_frames = std::clamp(scan_frames, 1, 1000);
-    ImGui::Combo("combine", &combine_method, "median\0mean near median\0");
+    ImGui::Combo("combine", reinterpret_cast<int*>(&combine_method), "median\0mean near median\0");
     ImGui::InputInt("min samples", &min_samples);
     min_samples = std::clamp(min_samples, 1, scan_frames);
-    ImGui::Combo("mesh", &scan_mesh, "points\0grid\0");
+    ImGui::Combo("mesh", reinterpret_cast<int*>(&scan_mesh), "points\0grid\0");
     if (job_active(ctx, scan_job)) {
       draw_progress(ctx, scan_job);
     } else {

@@ -23,7 +23,13 @@ void ImportPanel::Draw(PanelContext& ctx) {
   const bool clicked = ImGui::Button("Open", ImVec2(-1.0f, 0.0f));
   const char* unit_items[] = {"guess from size", "mm", "cm", "m"};
   ImGui::SetNextItemWidth(160.0f);
-  ImGui::Combo("file unit when opening", &unit_choice, unit_items, IM_ARRAYSIZE(unit_items));
+  // The combo's rows: guess, then the units in kUnits' order.
+  int unit_row = 0;
+  for (size_t i = 0; unit && i < std::size(kUnits); ++i) {
+    if (kUnits[i] == *unit) unit_row = static_cast<int>(i) + 1;
+  }
+  if (ImGui::Combo("file unit when opening", &unit_row, unit_items, IM_ARRAYSIZE(unit_items)))
+    unit = unit_row == 0 ? std::nullopt : std::optional<Unit>(kUnits[unit_row - 1]);
   if (ImGui::TreeNode("animations and depth images")) {
     ImGui::Checkbox("glTF as animation", &params.as_animation);
     ImGui::SetNextItemWidth(200.0f);
@@ -54,8 +60,6 @@ void ImportPanel::Draw(PanelContext& ctx) {
     ImGui::TreePop();
   }
   if ((entered || clicked) && !path.empty()) {
-    std::optional<Unit> unit;
-    if (unit_choice > 0) unit = kUnits[unit_choice - 1];
     OpenParams p = params;
     p.unit = unit;
     open_file(ctx.jobs, path, p);

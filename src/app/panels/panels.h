@@ -17,6 +17,9 @@
 #include "../jobs.h"
 #include "../log.h"
 #include "../workspace.h"
+#include "meshreel/capture/depth_scan.h"
+#include "meshreel/capture/depth_source.h"
+#include "meshreel/depth_fusion.h"
 #include "meshreel/render/camera.h"
 #include "meshreel/render/renderer.h"
 #include "meshreel/render/texture.h"
@@ -94,7 +97,7 @@ void frame_all(PanelContext& ctx);
 struct CapturePanel {
   CapturePanel();
   ~CapturePanel();
-  int source_kind = 3;               // 0 device, 1 .oni file, 2 image folder, 3 virtual sensor
+  capture::SourceKind source_kind = capture::SourceKind::Virtual;
   int device_index = 0;
   std::vector<std::string> device_uris, device_labels;
   bool devices_listed = false;
@@ -113,7 +116,9 @@ struct CapturePanel {
   float shown_min_mm = 0, shown_max_mm = 0;
   // Static scan.
   float min_depth_mm = 300.0f, max_depth_mm = 1500.0f;
-  int scan_frames = 30, combine_method = 1, min_samples = 3, scan_mesh = 0;  // mesh 0 points, 1 grid
+  int scan_frames = 30, min_samples = 3;
+  DepthFusionMethod combine_method = DepthFusionMethod::MeanNearMedian;
+  capture::ScanMesh scan_mesh = capture::ScanMesh::None;  // points or a grid mesh
   std::optional<uint64_t> scan_job, record_job, generate_job;
   // Recording.
   int record_frames = 60;
@@ -139,7 +144,7 @@ struct CapturePanel {
 
 struct ImportPanel {
   std::string path;
-  int unit_choice = 0;  // 0: guess from the bounding box; 1..3: mm, cm, m
+  std::optional<Unit> unit;  // the file unit when opening; empty: guessed from the bounding box
   OpenParams params;    // animation and depth-image fields
   void Draw(PanelContext& ctx);
 };
