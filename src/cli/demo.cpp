@@ -47,6 +47,11 @@ recording was rendered from (those need ../shared/data/ict-facekit; without it t
 Exit code 0 when every stage worked, 1 otherwise (one line naming the file and the problem).
 )";
 
+// Tracking and the truth work in the camera frame (x right, y down, z away); the files the demo writes are in
+// the view frame, the camera frame turned 180 degrees about x (y up, the face towards +z): how the workbench
+// shows captures, and glTF's y-up convention, so the animation plays upright beside the Capture tab's take.
+const Eigen::Matrix4d kViewFromCamera = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
+
 constexpr int kStillFrames = 10;       // the recording holds the neutral face still for its first 10 frames
 constexpr double kMaxDepthMm = 800;    // the face, not the wall 250 mm behind it
 constexpr double kNodeSpacingMm = 25;  // see cmd_demo
@@ -298,7 +303,13 @@ int cmd_demo(const Argv& argv) {
   if (!scan) throw UsageError(recording + ": static scan: " + scan.error().message);
   if (scan->points < 1000 || scan->mesh.F.rows() < 1000)
     throw UsageError(recording + ": the static scan holds only " + std::to_string(scan->points) + " points");
-  if (Status st = write_mesh(scan_path.string(), scan->mesh); !st) throw UsageError(st.error().message);
+  {
+    // Written in the view frame, as the workbench shows captures and as glTF expects (y up).
+    Mesh shown = scan->mesh;
+    shown.V = transform_points(shown.V, kViewFromCamera);
+    if (shown.N.rows() == shown.V.rows()) shown.N = transform_points(shown.N, kViewFromCamera);
+    if (Status st = write_mesh(scan_path.string(), shown); !st) throw UsageError(st.error().message);
+  }
   const double t_capture = seconds_since(tc);
 
   // The truth behind the recording, from the sensor spec that rendered it (needs the ICT expressions).
@@ -359,7 +370,7 @@ int cmd_demo(const Argv& argv) {
     if (!row.result.ok) ++failed;
     // A failed frame keeps the last good shape in the animation (the tracker goes on from it too).
     if (row.result.ok && row.result.V.rows() == base.V.rows()) last = row.result.V;
-    anim.frames.push_back(last);
+    anim.frames.push_back(transform_points(last, kViewFromCamera));  // the truth is measured in the camera frame
     if (truth.available) {
       row.sensor_frame = truth.sensor_frame[k];
       row.truth = truth_error(row.result.V, base.V, truth.frames[k]);
@@ -497,7 +508,8 @@ int cmd_demo(const Argv& argv) {
         {"frames", tracked},
         {"frames_ok", int(tracked) - failed},
         {"frames_failed", failed},
-        {"T_scan_model_mm", matrix_json(scan_row.result.state.T_rest)},
+        {"T_scan_model_mm", matrix_json(scan_row.result.state.T_rest)},  // camera frame
+        {"files_frame", "view: the camera frame turned 180 degrees about x (y up), as the workbench shows captures"},
         {"seconds", t_track}}},
       {"scan_registration", row_json(scan_row)},
       {"frames", frames_json},
