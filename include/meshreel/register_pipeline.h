@@ -63,6 +63,9 @@ struct RegisterPlan {
 
 enum class RegisterStage { Rigid, Method, Done };
 
+// The most iterations the method's stage runs (0 for Rigid: the rigid stage is the whole method).
+int method_iteration_budget(const RegisterPlan& plan);
+
 struct RegisterResult {
   RegisterMethod method = RegisterMethod::Rigid;
   std::string start;              // how the rigid stage was started, in words

@@ -254,15 +254,19 @@ bool RegisterSession::done() const { return impl_->stage == RegisterStage::Done;
 RegisterStage RegisterSession::stage() const { return impl_->stage; }
 const RegisterResult& RegisterSession::result() const { return impl_->result; }
 
+int method_iteration_budget(const RegisterPlan& plan) {
+  switch (plan.method) {
+    case RegisterMethod::Rigid: return 0;
+    case RegisterMethod::Affine: return plan.affine.max_iterations;
+    case RegisterMethod::Rbf: return plan.rbf.outer_iterations;
+    case RegisterMethod::Graph: return plan.graph.max_iterations;
+  }
+  return 0;
+}
+
 int RegisterSession::iteration_budget() const {
   const Impl& s = *impl_;
-  int method = 0;
-  switch (s.plan.method) {
-    case RegisterMethod::Rigid: break;
-    case RegisterMethod::Affine: method = s.plan.affine.max_iterations; break;
-    case RegisterMethod::Rbf: method = s.plan.rbf.outer_iterations; break;
-    case RegisterMethod::Graph: method = s.plan.graph.max_iterations; break;
-  }
+  const int method = method_iteration_budget(s.plan);
   switch (s.stage) {
     case RegisterStage::Rigid:
       return std::max(0, s.plan.rigid.max_iterations - s.result.rigid.iterations) + method;
