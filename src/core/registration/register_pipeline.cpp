@@ -109,42 +109,30 @@ struct RegisterSession::Impl {
   }
 
   void refresh_method_result() {
-    const int before = result.rigid.iterations;
-    auto merge_history = [&](const std::vector<double>& h) {
-      result.rms_history_mm = result.rigid.rms_history_mm;
-      result.rms_history_mm.insert(result.rms_history_mm.end(), h.begin(), h.end());
-    };
+    // What every method's Result shares: the outcome, the shape, the RMS history after the rigid stage's, the time.
     double stage_seconds = 0.0;
+    auto take_common = [&](const auto& r) {
+      take_outcome(result, r, result.rigid.iterations);
+      if (r.V.rows() == source.V.rows()) result.V = r.V;
+      result.rms_history_mm = result.rigid.rms_history_mm;
+      result.rms_history_mm.insert(result.rms_history_mm.end(), r.rms_history_mm.begin(), r.rms_history_mm.end());
+      stage_seconds = r.seconds;
+    };
     switch (plan.method) {
       case RegisterMethod::Rigid: break;
-      case RegisterMethod::Affine: {
-        const AffineIcpResult& r = affine.result();
-        take_outcome(result, r, before);
-        result.T_target_source = r.T_target_source;
-        if (r.V.rows() == source.V.rows()) result.V = r.V;
-        merge_history(r.rms_history_mm);
-        stage_seconds = r.seconds;
+      case RegisterMethod::Affine:
+        take_common(affine.result());
+        result.T_target_source = affine.result().T_target_source;
         break;
-      }
-      case RegisterMethod::Rbf: {
-        const RbfDeformResult& r = rbf.result();
-        take_outcome(result, r, before);
-        if (r.V.rows() == source.V.rows()) result.V = r.V;
-        result.num_nodes = r.num_control_points;
-        merge_history(r.rms_history_mm);
-        stage_seconds = r.seconds;
+      case RegisterMethod::Rbf:
+        take_common(rbf.result());
+        result.num_nodes = rbf.result().num_control_points;
         break;
-      }
-      case RegisterMethod::Graph: {
-        const DeformationGraphResult& r = graph.result();
-        take_outcome(result, r, before);
-        if (r.V.rows() == source.V.rows()) result.V = r.V;
-        result.node_params = r.node_params;
-        result.num_nodes = r.num_nodes;
-        merge_history(r.rms_history_mm);
-        stage_seconds = r.seconds;
+      case RegisterMethod::Graph:
+        take_common(graph.result());
+        result.node_params = graph.result().node_params;
+        result.num_nodes = graph.result().num_nodes;
         break;
-      }
     }
     result.seconds = start_seconds + result.rigid.seconds + stage_seconds;
   }
