@@ -24,7 +24,8 @@ commands:
   demo [--out DIR]        run the pipeline headless on the bundled sample and print a summary
   compress --in X --out A.3ba   PCA-compress an animation (OBJ frames, PC2, glTF) into .3ba (v1 or legacy)
   decompress A.3ba --out-dir D  write a .3ba's frames back as OBJ or PC2
-  export A.3ba --out A.glb      glTF 2.0 binary with morph targets and a weights animation
+  export A.3ba --out A.glb      glTF 2.0 binary with morph targets and a weights animation; or, with
+                                --out take.html / --format web, the web player with the file (docs/web.md)
   register --source S --target T [--method rigid|affine|rbf|graph]   register a model onto a scan
   smooth IN OUT           Laplacian / Taubin smoothing, keeping the mesh layout
   repair IN OUT           fill holes, rebuild from points by screened Poisson, smooth (mesh or point files)

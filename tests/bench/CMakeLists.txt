@@ -67,3 +67,11 @@ else()
   message(STATUS "CGAL not found: repair_bench runs without the CGAL comparison")
 endif()
 add_dependencies(meshreel_bench repair_bench)
+
+# web: the web player's decode time in headless Chromium beside the desktop decoder's (ICT sequence).
+add_executable(web_player_bench web_player_bench.cpp ${MESHREEL_SOURCE_DIR}/tests/web/headless_chromium.cpp)
+target_link_libraries(web_player_bench PRIVATE meshreel_core nlohmann_json::nlohmann_json)
+target_include_directories(web_player_bench PRIVATE ${MESHREEL_SOURCE_DIR}/tests/web)
+target_compile_definitions(web_player_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}" MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>")
+add_dependencies(web_player_bench meshreel)
+add_dependencies(meshreel_bench web_player_bench)
