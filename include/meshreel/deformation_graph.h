@@ -11,6 +11,12 @@
 //   E_point  = sum_i c_i^2 |v_i' - q_i|^2,  E_plane = sum_i c_i^2 (n_i . (v_i' - q_i))^2  (closest target points,
 //              re-found every iteration, from the source vertices)
 //   E_conf   = w_conf sum_i (1 - c_i^2)^2  (Li 2008: per-correspondence confidence, optimised in closed form)
+//   E_temporal = sum_j rho_j mean_{d in {0} + {g_k - g_j : k ~ j}} |(A_j - A'_j) d + t_j - t'_j|^2 towards the
+//              previous frame's maps (A', t') when tracking, with a redescending weight rho_j = w_temporal s^2 /
+//              (s^2 + D_j^2), D_j the node's RMS offset from them (s = temporal_scale_mm): offsets of the size
+//              sensor noise makes a graph fit are held back, motion passes. It acts in a last pass of
+//              prior_iterations steps after the schedule, from the free solution (its weights evaluated there,
+//              not at the reference, where they would hold real motion back)
 // The fit term is scaled by w_fit * #nodes / #pairs so that the stiffness weights mean the same for any mesh density.
 // Stiffness schedule: (w_rigid, w_smooth) start at *_start and are multiplied by stiffness_decay after every
 // stage of iterations_per_stage Gauss-Newton steps (or earlier when the energy settles), down to *_end.
@@ -43,12 +49,24 @@ struct DeformationGraphParams {
   // whatever the mesh density. At 1 the final stiffness (10, 1) outweighs the fit and a bend is left ~0.5 mm
   // short (rms) with 1.5 mm worst; 15 .. 50 meet the bend, partial-view and track tests, 30 is in the middle.
   double w_fit = 30.0;
-  double w_point = 0.1;                // point-to-point share of the fit
+  // Point-to-point share of the fit: w_point while the stiffness is above its floor, w_point_end at the floor.
+  // At the floor a point-to-point pull drags a vertex sideways towards the scan's nearest sample (up to half a
+  // pixel's footprint away along the surface): on a noise-free scan of the undeformed face 0.1 leaves the graph
+  // 0.23 mm (visible RMS) from the truth, 0 everywhere 0.13 mm. But 0 at the floor alone lets the final stage
+  // slide along the surface (a bent strip: 0.82 mm RMS instead of 0.2; the undeformed face at 320 x 240: 0.93
+  // instead of 0.39), so both stay at 0.1 (tests/bench/tracking_bench, docs/benchmarks.md).
+  double w_point = 0.1;
+  double w_point_end = 0.1;
   double w_plane = 1.0;                // point-to-plane share of the fit
   // Target-to-source pairs (each scan point pulls its closest deformed vertex; none on the source's open
   // border) weigh this much relative to the source-to-target pairs in all; 0: source-to-target only.
   double w_reverse = 1.0;
   double w_conf = 4.0;                 // mm^2: a pair with residual r gets confidence^2 = 1 - r^2 / (2 w_conf)
+  // E_temporal (above): weight per node and mm^2 like w_fit (w = w_fit holds a node as firmly as its scan
+  // pulls it); the scale s (mm) is where the weight has fallen to half; s <= 0: a plain quadratic.
+  double w_temporal = 0.0;             // used only when a temporal reference is given
+  double temporal_scale_mm = 0.25;
+  int prior_iterations = 4;            // the last pass's Gauss-Newton steps (when E_temporal is on)
   int max_fit_vertices = 0;            // E_fit uses at most this many paired vertices (evenly strided); 0: all
   int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)
   double energy_change_tolerance = 1e-3;  // relative; ends a stage early (or the last one: converged)
@@ -69,6 +87,11 @@ struct DeformationGraphResult {
   std::string message;
 };
 
+// E_temporal's reference node maps (12 per node, or empty: no temporal term).
+struct DeformationGraphPriors {
+  Eigen::VectorXd temporal;
+};
+
 class DeformationGraphSolver {
  public:
   DeformationGraphSolver();
@@ -79,7 +102,11 @@ class DeformationGraphSolver {
   // initial_node_params: 12 per node (a previous result's node_params for this source and params); empty:
   // identity. The graph depends only on the source and params, so a warm start maps node for node.
   Status init(const RegistrationTarget& target, const Mesh& source, const DeformationGraphParams& params = {},
-              const Eigen::VectorXd& initial_node_params = {});
+              const Eigen::VectorXd& initial_node_params = {}, const DeformationGraphPriors& priors = {});
+  // Starts again on the same graph (no rebuild) from new node parameters, with `params`' stiffness schedule
+  // and weights (its node spacing and nodes_per_vertex are kept from init) and new references.
+  Status restart(const DeformationGraphParams& params, const Eigen::VectorXd& initial_node_params,
+                 const DeformationGraphPriors& priors = {});
   bool step();  // one Gauss-Newton iteration with fresh correspondences
   bool done() const;
   const DeformationGraphResult& result() const;
@@ -93,7 +120,11 @@ class DeformationGraphSolver {
 DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
                                                   const DeformationGraphParams& params = {},
                                                   const ProgressFn& progress = {},
-                                                  const Eigen::VectorXd& initial_node_params = {});
+                                                  const Eigen::VectorXd& initial_node_params = {},
+                                                  const DeformationGraphPriors& priors = {});
+// Runs a solver (after init or restart) to the end; progress over params.max_iterations.
+DeformationGraphResult run_deformation_graph(DeformationGraphSolver& solver, const DeformationGraphParams& params,
+                                             const ProgressFn& progress = {});
 
 // Node parameters that apply the rigid motion T (4 x 4, mm) after the deformation `node_params` describes:
 // exact, because vertex weights sum to one; E_rigid and E_smooth are unchanged by it.

@@ -45,6 +45,8 @@ and DIR/<frame>.status for every frame.
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
   --node-spacing-mm D   deformation graph node spacing (default 18)
+  --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
+                        default 0): damps jitter on a face that moves slowly, lags on one that moves fast
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (a 5-pixel disc at the median depth), off for meshes
   --min-depth-mm D, --max-depth-mm D
@@ -119,7 +121,7 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
 int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
-             "depth-scale", "init", "node-spacing-mm", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
+             "depth-scale", "init", "node-spacing-mm", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
             {"help", "resume"});
   if (args.flag("help")) {
@@ -135,6 +137,8 @@ int cmd_track(const Argv& argv) {
   tp.plan = plan_from_args(args, method);
   tp.max_rms_mm = args.get_double("max-rms-mm", tp.max_rms_mm);
   tp.min_inlier_fraction = args.get_double("min-inliers", tp.min_inlier_fraction);
+  tp.w_temporal = args.get_double("temporal-weight", tp.w_temporal);
+  if (!(tp.w_temporal >= 0)) throw UsageError("--temporal-weight must be >= 0");
   if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
   if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");

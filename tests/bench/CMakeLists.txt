@@ -46,6 +46,12 @@ else()
 endif()
 add_dependencies(meshreel_bench registration_bench)
 
+# tracking: whole takes (a recorded performance, synthetic ones) tracked against ground truth.
+add_executable(tracking_bench tracking_bench.cpp)
+target_link_libraries(tracking_bench PRIVATE meshreel_core)
+target_compile_definitions(tracking_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
+add_dependencies(meshreel_bench tracking_bench)
+
 # capture: back-projection, combining frames, recording through OpenNI2 with the virtual sensor.
 add_executable(capture_bench capture_bench.cpp)
 target_link_libraries(capture_bench PRIVATE meshreel_capture)

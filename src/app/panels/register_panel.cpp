@@ -309,6 +309,15 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     tip("a tracked frame whose RMS exceeds this fails: it is marked, and tracking goes on from the last good frame");
     ImGui::SetNextItemWidth(140.0f);
     ImGui::InputDouble("track: min inliers", &settings.track.min_inlier_fraction, 0, 0, "%.2f");
+    if (settings.plan.method == RegisterMethod::Graph) {
+      ImGui::SetNextItemWidth(140.0f);
+      ImGui::InputDouble("track: temporal weight", &settings.track.w_temporal, 0, 0, "%.3g");
+      tip("ties each frame's graph to the previous frame's, so sensor noise does not make the animation\n"
+          "shimmer; motion beyond the temporal scale passes (0: every frame on its own)");
+      ImGui::SetNextItemWidth(140.0f);
+      ImGui::InputDouble("track: temporal scale mm", &settings.plan.graph.temporal_scale_mm, 0, 0, "%.2f");
+
+    }
     ImGui::TreePop();
   }
 

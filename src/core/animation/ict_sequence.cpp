@@ -5,7 +5,10 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <random>
+
+#include <nlohmann/json.hpp>
 
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/obj.h"
@@ -13,10 +16,23 @@
 
 namespace meshreel {
 
-Expected<Animation> make_ict_sequence(const std::string& ict_dir, const IctSequenceParams& params) {
-  if (params.frames <= 0) return Error{"ICT sequence: frame count must be positive"};
+int IctFaceModel::shape_index(const std::string& name) const {
+  for (size_t k = 0; k < shape_names.size(); ++k)
+    if (shape_names[k] == name) return int(k);
+  return -1;
+}
+
+MatrixX3f IctFaceModel::pose(const std::vector<double>& weights) const {
+  MatrixX3f P = neutral.V;
+  for (size_t k = 0; k < weights.size() && k < deltas.size(); ++k)
+    if (weights[k] != 0.0) P += float(weights[k]) * deltas[k];
+  return P;
+}
+
+Expected<IctFaceModel> load_ict_face_model(const std::string& ict_dir) {
   const std::string obj = ict_dir + "/generic_neutral_mesh.obj";
   const std::string bin = ict_dir + "/ict_expressions_f32.bin";
+  const std::string json = ict_dir + "/ict_expressions.json";
   ObjReadParams rp;
   rp.read_material = false;
   auto neutral = read_obj(obj, rp);
@@ -31,16 +47,57 @@ Expected<Animation> make_ict_sequence(const std::string& ict_dir, const IctSeque
   }
   const size_t S = bytes->size() / shape_bytes;
   const float mm = float(mm_per_unit(Unit::Centimetre));
-  std::vector<MatrixX3f> delta(S);
+  IctFaceModel model;
+  model.deltas.resize(S);
   for (size_t s = 0; s < S; ++s) {
     MatrixX3f shape(V, 3);
     std::memcpy(shape.data(), bytes->data() + s * shape_bytes, shape_bytes);
-    delta[s] = (shape - neutral->V) * mm;
+    model.deltas[s] = (shape - neutral->V) * mm;
   }
+  model.neutral = std::move(*neutral);
+  model.neutral.V *= mm;
+  // The names are optional (the compression benchmarks need only the shapes), but when the file is there it
+  // must agree with the shapes, or every name-driven take would drive the wrong expression.
+  if (std::filesystem::exists(json)) {
+    auto text = read_file_bytes(json, size_t(16) << 20);
+    if (!text) return text.error();
+    const nlohmann::json j = nlohmann::json::parse(*text, nullptr, false);
+    if (j.is_discarded() || !j.contains("shape_names") || !j["shape_names"].is_array())
+      return Error{json + ": not JSON with a \"shape_names\" array"};
+    for (const auto& n : j["shape_names"]) {
+      if (!n.is_string()) return Error{json + ": a shape name is not a string"};
+      model.shape_names.push_back(n.get<std::string>());
+    }
+    if (model.shape_names.size() != S)
+      return Error{json + ": " + std::to_string(model.shape_names.size()) + " shape names for " +
+                   std::to_string(S) + " shapes in " + bin};
+  } else {
+    for (size_t s = 0; s < S; ++s) model.shape_names.push_back("shape_" + std::to_string(s));
+  }
+  return model;
+}
+
+Mesh ict_face_part(const Mesh& head) {
+  Mesh face;
+  const Eigen::Index n = std::min<Eigen::Index>(kIctFaceVertices, head.V.rows());
+  face.V = head.V.topRows(n);
+  std::vector<Eigen::Vector3i> tris;
+  for (Eigen::Index f = 0; f < head.F.rows(); ++f)
+    if (head.F.row(f).maxCoeff() < n) tris.emplace_back(head.F.row(f).transpose());
+  face.F.resize(Eigen::Index(tris.size()), 3);
+  for (size_t i = 0; i < tris.size(); ++i) face.F.row(Eigen::Index(i)) = tris[i].transpose();
+  return face;
+}
+
+Expected<Animation> make_ict_sequence(const std::string& ict_dir, const IctSequenceParams& params) {
+  if (params.frames <= 0) return Error{"ICT sequence: frame count must be positive"};
+  auto model = load_ict_face_model(ict_dir);
+  if (!model) return model.error();
+  const size_t S = model->deltas.size();
+  const std::vector<MatrixX3f>& delta = model->deltas;
   Animation a;
   a.fps = params.fps;
-  a.topology = std::move(*neutral);
-  a.topology.V *= mm;
+  a.topology = std::move(model->neutral);
   std::mt19937 rng(params.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const int keys = int(std::ceil(params.frames / params.key_spacing_frames)) + 2;

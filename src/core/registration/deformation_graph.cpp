@@ -49,11 +49,26 @@ struct DeformationGraphSolver::Impl {
   std::vector<std::vector<Influence>> influence; // vertex -> nodes
   std::vector<uint8_t> source_boundary;          // vertex on an open edge (or unused): no reverse pairs land here
   Eigen::VectorXd x;                             // 12 per node: A column-major, then t
+  // E_temporal: reference maps and the per-node weights of the current Gauss-Newton step (iteratively
+  // reweighted: fixed within a step, so the step's energy is a quadratic's).
+  struct Prior {
+    Eigen::VectorXd ref;
+    double w = 0, scale = 0;
+    std::vector<double> node_w;
+  };
+  Prior temporal;
   double w_rigid = 0, w_smooth = 0;
+  double w_point = 0;  // this step's point-to-point share: w_point above the final stiffness, w_point_end there
   int stage_iterations = 0;
   double prev_energy = std::numeric_limits<double>::infinity();
   DeformationGraphResult result;
   bool done = true;
+  // E_temporal acts only in a last pass (prior_iterations steps) after the stiffness schedule, started from
+  // the free solution: its redescending weight evaluated at the reference would hold real motion back (it
+  // starts at full strength there), while evaluated at the free solution it tells noise from motion.
+  bool settling = false;
+  int settle_left = 0;
+  bool has_priors() const { return temporal.w > 0 && temporal.ref.size() == x.size(); }
 
   // Normal-equation pattern: for node b, the sorted nodes a with a nonzero block (a, b); block_base[blk][c] is the
   // offset in H's value array of the block's row 0 in its column c (rows of a block are contiguous).
@@ -77,6 +92,10 @@ struct DeformationGraphSolver::Impl {
   double energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs, const std::vector<double>& conf,
                 double fit_scale, Eigen::VectorXd* g);
   void add_block(int32_t blk, const Eigen::Vector4d& aa, const Eigen::Vector4d& ab, const Eigen::Matrix3d& M);
+  // Node j's RMS offset from the reference over its samples (the node and its neighbours' rest positions).
+  double prior_offset(const Prior& pr, const Eigen::VectorXd& xs, Eigen::Index j) const;
+  void reweight(Prior& pr, const Eigen::VectorXd& xs) const;
+  double prior_energy(const Prior& pr, const Eigen::VectorXd& xs, Eigen::VectorXd* g);
   // Appends target-to-source pairs after the source-to-target ones.
   void add_reverse_pairs(const MatrixX3d& Vd, const MatrixX3d& Nd, std::vector<detail::Pair>& pairs) const;
 };
@@ -355,9 +374,9 @@ double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std
     const double c2 = conf[k] * conf[k] * fit_scale;
     const Eigen::Vector3d d = vd - q;
     const double dn = nq.dot(d);
-    E += c2 * (p.w_point * d.squaredNorm() + p.w_plane * dn * dn);
+    E += c2 * (w_point * d.squaredNorm() + p.w_plane * dn * dn);
     if (!sys) continue;
-    const Eigen::Matrix3d M = c2 * (p.w_point * Eigen::Matrix3d::Identity() + p.w_plane * nq * nq.transpose());
+    const Eigen::Matrix3d M = c2 * (w_point * Eigen::Matrix3d::Identity() + p.w_plane * nq * nq.transpose());
     const Eigen::Vector3d Mr = M * d;
     const auto& inf = influence[static_cast<size_t>(pr.source)];
     const Eigen::Vector3d v = V0.row(pr.source).transpose();
@@ -391,6 +410,7 @@ double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std
       add_block(block_id(kk, kk), et, et, Ms);
     }
   }
+  E += prior_energy(temporal, xs, g);
   // E_rigid: 6 residuals on the columns of A_j; its 9 x 9 Gauss-Newton block goes on the diagonal.
   const int pa[3] = {0, 0, 1}, pb[3] = {1, 2, 2};
   for (Eigen::Index j = 0; j < nn(); ++j) {
@@ -416,6 +436,55 @@ double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std
   return E;
 }
 
+double DeformationGraphSolver::Impl::prior_offset(const Prior& pr, const Eigen::VectorXd& xs, Eigen::Index j) const {
+  const auto& nb = edges[static_cast<size_t>(j)];
+  const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * j), Ap(pr.ref.data() + 12 * j);
+  const Eigen::Vector3d dt = xs.segment<3>(12 * j + 9) - pr.ref.segment<3>(12 * j + 9);
+  double s2 = dt.squaredNorm();
+  for (const int32_t k : nb) s2 += ((A - Ap) * (G.row(k) - G.row(j)).transpose() + dt).squaredNorm();
+  return std::sqrt(s2 / double(1 + nb.size()));
+}
+
+void DeformationGraphSolver::Impl::reweight(Prior& pr, const Eigen::VectorXd& xs) const {
+  pr.node_w.assign(static_cast<size_t>(nn()), 0.0);
+  if (pr.ref.size() != xs.size() || pr.w <= 0) return;
+  for (Eigen::Index j = 0; j < nn(); ++j) {
+    double w = pr.w;
+    if (pr.scale > 0) {
+      const double d = prior_offset(pr, xs, j);
+      w *= pr.scale * pr.scale / (pr.scale * pr.scale + d * d);
+    }
+    pr.node_w[static_cast<size_t>(j)] = w;
+  }
+}
+
+double DeformationGraphSolver::Impl::prior_energy(const Prior& pr, const Eigen::VectorXd& xs, Eigen::VectorXd* g) {
+  if (pr.ref.size() != xs.size() || pr.node_w.size() != static_cast<size_t>(nn())) return 0.0;
+  double E = 0.0;
+  for (Eigen::Index j = 0; j < nn(); ++j) {
+    const auto jj = static_cast<int32_t>(j);
+    const auto& nb = edges[static_cast<size_t>(j)];
+    const double w = pr.node_w[static_cast<size_t>(j)] / double(1 + nb.size());
+    if (w <= 0) continue;
+    const Eigen::Matrix3d Mt = w * Eigen::Matrix3d::Identity();
+    const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * j), Ap(pr.ref.data() + 12 * j);
+    const Eigen::Vector3d dt = xs.segment<3>(12 * j + 9) - pr.ref.segment<3>(12 * j + 9);
+    for (size_t q = 0; q <= nb.size(); ++q) {
+      const Eigen::Vector3d dg =
+          q == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(G.row(nb[q - 1]).transpose() - G.row(j).transpose());
+      const Eigen::Vector3d e = (A - Ap) * dg + dt;
+      const Eigen::Vector3d Me = Mt * e;
+      E += e.dot(Me);
+      if (!g) continue;
+      Eigen::Vector4d aj;
+      aj << dg, 1.0;
+      for (int c = 0; c < 4; ++c) g->segment<3>(12 * j + 3 * c) += aj(c) * Me;
+      add_block(block_id(jj, jj), aj, aj, Mt);
+    }
+  }
+  return E;
+}
+
 DeformationGraphSolver::DeformationGraphSolver() : impl_(new Impl) {}
 DeformationGraphSolver::~DeformationGraphSolver() { delete impl_; }
 bool DeformationGraphSolver::done() const { return impl_->done; }
@@ -423,7 +492,8 @@ const DeformationGraphResult& DeformationGraphSolver::result() const { return im
 const MatrixX3d& DeformationGraphSolver::node_positions() const { return impl_->G; }
 
 Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh& source,
-                                    const DeformationGraphParams& params, const Eigen::VectorXd& initial_node_params) {
+                                    const DeformationGraphParams& params, const Eigen::VectorXd& initial_node_params,
+                                    const DeformationGraphPriors& priors) {
   Impl& s = *impl_;
   s.~Impl();
   new (&s) Impl{};
@@ -449,17 +519,36 @@ Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh
   }
   s.build_graph(1);
   s.build_pattern();
-  if (initial_node_params.size() > 0) {
-    if (initial_node_params.size() != 12 * s.nn() || !initial_node_params.allFinite())
-      return Error{"initial node parameters: expected " + std::to_string(12 * s.nn()) + " finite values, got " +
-                   std::to_string(initial_node_params.size())};
-    s.x = initial_node_params;
-  } else {
-    s.x = Eigen::VectorXd::Zero(12 * s.nn());
-    for (Eigen::Index j = 0; j < s.nn(); ++j) s.x(12 * j + 0) = s.x(12 * j + 4) = s.x(12 * j + 8) = 1;
-  }
+  return restart(params, initial_node_params, priors);
+}
+
+Status DeformationGraphSolver::restart(const DeformationGraphParams& params, const Eigen::VectorXd& initial_node_params,
+                                       const DeformationGraphPriors& priors) {
+  Impl& s = *impl_;
+  if (!s.target) return Error{"deformation graph: restart before init"};
+  if (!(params.stiffness_decay > 0 && params.stiffness_decay <= 1)) return Error{"stiffness_decay must be in (0, 1]"};
+  for (const Eigen::VectorXd* v : {&initial_node_params, &priors.temporal})
+    if (v->size() > 0 && (v->size() != 12 * s.nn() || !v->allFinite()))
+      return Error{"node parameters: expected " + std::to_string(12 * s.nn()) + " finite values, got " +
+                   std::to_string(v->size())};
+  // The graph was built for init's spacing and neighbour count; the rest may change from frame to frame.
+  const double spacing = s.p.node_spacing_mm;
+  const int k = s.p.nodes_per_vertex;
+  s.p = params;
+  s.p.node_spacing_mm = spacing;
+  s.p.nodes_per_vertex = k;
+  Eigen::VectorXd identity = Eigen::VectorXd::Zero(12 * s.nn());
+  for (Eigen::Index j = 0; j < s.nn(); ++j) identity(12 * j + 0) = identity(12 * j + 4) = identity(12 * j + 8) = 1;
+  s.x = initial_node_params.size() > 0 ? initial_node_params : identity;
+  s.temporal = Impl::Prior{priors.temporal, priors.temporal.size() > 0 ? params.w_temporal : 0.0,
+                           params.temporal_scale_mm, {}};
   s.w_rigid = std::max(params.w_rigid_start, params.w_rigid_end);
   s.w_smooth = std::max(params.w_smooth_start, params.w_smooth_end);
+  s.stage_iterations = 0;
+  s.prev_energy = std::numeric_limits<double>::infinity();
+  s.settling = false;
+  s.settle_left = 0;
+  s.result = DeformationGraphResult{};
   s.result.V = s.deform(s.x).cast<float>();
   s.result.node_params = s.x;
   s.result.num_nodes = static_cast<int>(s.nn());
@@ -517,6 +606,9 @@ bool DeformationGraphSolver::step() {
   }
   const double rms = std::sqrt(e2 / double(pairs.size()));
   const double fit_scale = s.p.w_fit * double(s.nn()) / double(pairs.size());
+  s.w_point = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end ? s.p.w_point_end : s.p.w_point;
+  if (s.settling) s.reweight(s.temporal, s.x);
+  else s.temporal.node_w.clear();
   Eigen::VectorXd g;
   const double E0 = s.energy(s.x, pairs, conf, fit_scale, &g);
   // A tiny Levenberg term keeps nodes without any fit or with collinear neighbours solvable.
@@ -551,12 +643,22 @@ bool DeformationGraphSolver::step() {
   s.prev_energy = energy;
   const bool at_floor = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end;
   const int stage_cap = std::max(1, s.p.iterations_per_stage) * (at_floor ? 2 : 1);
-  if (rel < s.p.energy_change_tolerance || s.stage_iterations >= stage_cap) {
+  if (s.settling) {
+    if (--s.settle_left <= 0 || rel < s.p.energy_change_tolerance) {
+      s.done = true;
+      s.result.converged = true;
+      s.result.message = "settled with the temporal term after the final stiffness";
+    }
+  } else if (rel < s.p.energy_change_tolerance || s.stage_iterations >= stage_cap) {
     if (!at_floor) {
       s.w_rigid = std::max(s.p.w_rigid_end, s.p.stiffness_decay * s.w_rigid);
       s.w_smooth = std::max(s.p.w_smooth_end, s.p.stiffness_decay * s.w_smooth);
       s.prev_energy = std::numeric_limits<double>::infinity();
       s.stage_iterations = 0;
+    } else if (s.has_priors() && s.p.prior_iterations > 0) {
+      s.settling = true;
+      s.settle_left = s.p.prior_iterations;
+      s.prev_energy = std::numeric_limits<double>::infinity();
     } else {
       s.done = true;
       s.result.converged = rel < s.p.energy_change_tolerance;
@@ -564,7 +666,7 @@ bool DeformationGraphSolver::step() {
                                             : "final stiffness stage ended before the energy settled";
     }
   }
-  if (!s.done && s.result.iterations >= s.p.max_iterations) {
+  if (!s.done && !s.settling && s.result.iterations >= s.p.max_iterations) {
     s.done = true;
     s.result.converged = false;
     s.result.message = "reached max_iterations (" + std::to_string(s.p.max_iterations) + ") before the stiffness schedule ended";
@@ -575,16 +677,8 @@ bool DeformationGraphSolver::step() {
   return !s.done;
 }
 
-DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
-                                                  const DeformationGraphParams& params, const ProgressFn& progress,
-                                                  const Eigen::VectorXd& initial_node_params) {
-  DeformationGraphSolver s;
-  if (Status st = s.init(target, source, params, initial_node_params); !st) {
-    DeformationGraphResult r;
-    r.V = source.V;
-    r.message = st.error().message;
-    return r;
-  }
+DeformationGraphResult run_deformation_graph(DeformationGraphSolver& s, const DeformationGraphParams& params,
+                                             const ProgressFn& progress) {
   while (s.step())
     if (!report(progress, double(s.result().iterations) / std::max(1, params.max_iterations), "deformation graph")) {
       DeformationGraphResult r = s.result();
@@ -593,6 +687,20 @@ DeformationGraphResult deformation_graph_register(const RegistrationTarget& targ
       return r;
     }
   return s.result();
+}
+
+DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
+                                                  const DeformationGraphParams& params, const ProgressFn& progress,
+                                                  const Eigen::VectorXd& initial_node_params,
+                                                  const DeformationGraphPriors& priors) {
+  DeformationGraphSolver s;
+  if (Status st = s.init(target, source, params, initial_node_params, priors); !st) {
+    DeformationGraphResult r;
+    r.V = source.V;
+    r.message = st.error().message;
+    return r;
+  }
+  return run_deformation_graph(s, params, progress);
 }
 
 Eigen::VectorXd compose_rigid(const Eigen::Matrix4d& T, const MatrixX3d& node_positions, const Eigen::VectorXd& node_params) {

@@ -381,8 +381,17 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           DeformationGraphParams gp = params_.plan.graph;
           gp.w_rigid_start = std::max(gp.w_rigid_end, params_.warm_stiffness_factor * gp.w_rigid_end);
           gp.w_smooth_start = std::max(gp.w_smooth_end, params_.warm_stiffness_factor * gp.w_smooth_end);
-          const DeformationGraphResult r =
-              deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
+          gp.w_temporal = params_.w_temporal;
+          // The graph replayed above is this frame's solver: same rest shape and target, so it restarts from
+          // the warm start, tied to it by the temporal term, without building the graph again.
+          DeformationGraphPriors priors;
+          if (warm_graph) priors.temporal = out.state.node_params;
+          DeformationGraphResult r;
+          if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
+            r = run_deformation_graph(replay, gp, sub(0.2, 1.0));
+          } else {
+            r = deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
+          }
           if (r.V.rows() == source_.V.rows()) out.V = r.V;
           out.state.node_params = r.node_params;
           out.rms_mm = r.rms_mm;

@@ -1,0 +1,557 @@
+// Tracking a whole take against ground truth (issue: tracking quality). The ICT face is driven by a real
+// recorded performance (../shared/data/performances/llv-dao: ARKit weights and head rotation at 60 fps,
+// arkit_performance.h) or by synthetic expression curves, moved by a head motion, rendered by the virtual
+// Kinect (noise on) from 800 mm, and tracked frame by frame with the core Tracker, rigid and with the graph.
+// Every frame is measured against the true vertex positions, beside the best possible rigid alignment of the
+// neutral model (Kabsch onto the true visible vertices): the floor no rigid method can beat.
+//
+//   tracking_bench [--take dao|moderate|strong|still|all] [--frames N] [--stride S] [--methods rigid,graph]
+//                  [--data DIR] [--set NAME=VALUE ...]
+// --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
+// stderr one line per frame.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <functional>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "meshreel/arkit_performance.h"
+#include "meshreel/depth_frame.h"
+#include "meshreel/ict_sequence.h"
+#include "meshreel/kabsch.h"
+#include "meshreel/register_pipeline.h"
+#include "meshreel/registration_target.h"
+#include "meshreel/virtual_depth_camera.h"
+
+using namespace meshreel;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// One take: per frame, the ICT weights and the head's pose in the model frame (rotation about the head's
+// centre, then a translation, mm).
+struct TakeSpec {
+  std::string name, description;
+  double fps = 30;
+  std::vector<std::vector<double>> weights;
+  std::vector<Eigen::Matrix3d> R_head;
+  std::vector<Eigen::Vector3d> t_head_mm;
+};
+
+Eigen::Matrix3d ypr(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+// The recorded performance: weights mapped onto ICT, the recorded head rotation about its median pose (the
+// performer faced the phone; the virtual Kinect faces the head the same way) and a slow translation.
+std::optional<TakeSpec> dao_take(const std::string& data, const IctFaceModel& model, int stride) {
+  auto p = read_arkit_csv(data + "/performances/llv-dao/dao_frames.csv");
+  if (!p) {
+    std::fprintf(stderr, "%s\n", p.error().message.c_str());
+    return std::nullopt;
+  }
+  auto d = arkit_to_ict(*p, model.shape_names);
+  if (!d) {
+    std::fprintf(stderr, "%s\n", d.error().message.c_str());
+    return std::nullopt;
+  }
+  TakeSpec t;
+  t.name = "dao";
+  t.fps = p->fps / stride;
+  Eigen::Vector3d median;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<double> v(p->head_ypr_rad.col(c).data(), p->head_ypr_rad.col(c).data() + p->num_frames());
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    median[c] = v[v.size() / 2];
+  }
+  for (int64_t f = 0; f < p->num_frames(); f += stride) {
+    t.weights.emplace_back(size_t(d->weights.cols()), 0.0);
+    for (size_t k = 0; k < t.weights.back().size(); ++k) t.weights.back()[k] = d->weights(f, Eigen::Index(k));
+    const Eigen::Vector3d a = p->head_ypr_rad.row(f).transpose() - median;
+    // ARKit's yaw turns the face to the performer's left, pitch nods down, roll tilts: the ICT model looks
+    // along +z with y up, so the same signs apply about y, x and z.
+    t.R_head.push_back(ypr(a[0], a[1], a[2]));
+    const double tau = double(f) / p->fps;
+    t.t_head_mm.emplace_back(15 * std::sin(2 * kPi * tau / 3.0), 6 * std::sin(2 * kPi * tau / 2.2),
+                             10 * std::sin(2 * kPi * tau / 2.7));
+  }
+  t.description = "the recorded performance (LLV dao, " + std::to_string(p->num_frames()) + " frames at 60 fps" +
+                  (stride > 1 ? ", every " + std::to_string(stride) + "th" : "") +
+                  ") with its head rotation and a slow translation (+-15, 6, 10 mm)";
+  return t;
+}
+
+// Three expressions rising and falling (sin^2 bumps, staggered) over the take, the head turning a few degrees.
+TakeSpec synthetic_take(const IctFaceModel& model, const std::string& name, int frames, double peak_lo,
+                        double peak_hi, double turn_deg, uint32_t seed) {
+  TakeSpec t;
+  t.name = name;
+  t.fps = 30;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0, 1);
+  // Expressions that move the visible face (not the pupils or the eyes' gaze).
+  const char* pool[] = {"mouthSmile_L", "mouthSmile_R", "browInnerUp_L", "jawOpen",        "mouthPucker",
+                        "cheekPuff_L",  "eyeBlink_L",   "mouthFrown_R",  "browDown_R",     "mouthStretch_L",
+                        "mouthFunnel",  "noseSneer_L",  "cheekSquint_R", "mouthLowerDown_L"};
+  std::vector<int> shapes;
+  std::vector<double> peaks;
+  while (shapes.size() < 3) {
+    const int s = model.shape_index(pool[size_t(u(rng) * std::size(pool)) % std::size(pool)]);
+    if (s >= 0 && std::find(shapes.begin(), shapes.end(), s) == shapes.end()) {
+      shapes.push_back(s);
+      peaks.push_back(peak_lo + (peak_hi - peak_lo) * u(rng));
+    }
+  }
+  t.description = std::to_string(frames) + " frames, ";
+  for (size_t k = 0; k < 3; ++k) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%s%s peak %.2f", k ? ", " : "", model.shape_names[size_t(shapes[k])].c_str(), peaks[k]);
+    t.description += buf;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "; head turning +-%.0f deg", turn_deg);
+  t.description += buf;
+  for (int f = 0; f < frames; ++f) {
+    std::vector<double> w(model.deltas.size(), 0.0);
+    const double x = double(f) / std::max(1, frames - 1);
+    for (size_t k = 0; k < 3; ++k) {
+      // Each bump spans 60% of the take, starting at 0, 20% and 40%.
+      const double s = (x - 0.2 * double(k)) / 0.6;
+      if (s > 0 && s < 1) w[size_t(shapes[k])] = peaks[k] * std::pow(std::sin(kPi * s), 2);
+    }
+    t.weights.push_back(std::move(w));
+    const double deg = kPi / 180 * turn_deg;
+    t.R_head.push_back(ypr(deg * std::sin(2 * kPi * x), 0.5 * deg * std::sin(2 * kPi * x + 1.0), 0));
+    t.t_head_mm.emplace_back(4 * std::sin(2 * kPi * x), 2 * std::sin(2 * kPi * x + 2), 3 * std::sin(2 * kPi * x + 4));
+  }
+  return t;
+}
+
+TakeSpec still_take(const IctFaceModel& model, int frames) {
+  TakeSpec t;
+  t.name = "still";
+  t.description = std::to_string(frames) + " frames of the neutral face, the head still (only the noise changes)";
+  for (int f = 0; f < frames; ++f) {
+    t.weights.emplace_back(model.deltas.size(), 0.0);
+    t.R_head.push_back(Eigen::Matrix3d::Identity());
+    t.t_head_mm.push_back(Eigen::Vector3d::Zero());
+  }
+  return t;
+}
+
+// Regions of the face by what moves them: a vertex belongs to the region whose expressions move it the most
+// (at full weight), when that is over 1 mm; "still" otherwise (forehead, nose, temples, the face's border).
+const std::vector<std::pair<std::string, std::vector<std::string>>>& region_shapes() {
+  static const std::vector<std::pair<std::string, std::vector<std::string>>> r = {
+      {"mouth corners", {"mouthSmile", "mouthStretch", "mouthDimple", "mouthFrown"}},
+      {"lips", {"mouthPucker", "mouthFunnel", "mouthRollLower", "mouthRollUpper", "mouthPress", "mouthUpperUp",
+                "mouthLowerDown", "mouthClose", "mouthShrugUpper"}},
+      {"chin", {"jawOpen", "jawLeft", "jawRight", "jawForward", "mouthShrugLower"}},
+      {"cheeks", {"cheekPuff", "cheekSquint", "cheekRaiser", "noseSneer"}},
+      {"eyes", {"eyeBlink", "eyeSquint", "eyeWide"}},
+      {"brows", {"browDown", "browInnerUp", "browOuterUp"}},
+  };
+  return r;
+}
+
+std::vector<int> face_regions(const IctFaceModel& model, int nv) {
+  const auto& rs = region_shapes();
+  std::vector<int> region(size_t(nv), -1);
+  std::vector<double> best(size_t(nv), 1.0);
+  for (size_t r = 0; r < rs.size(); ++r) {
+    for (size_t s = 0; s < model.shape_names.size(); ++s) {
+      bool in = false;
+      for (const std::string& prefix : rs[r].second) in = in || model.shape_names[s].rfind(prefix, 0) == 0;
+      if (!in) continue;
+      for (int i = 0; i < nv; ++i) {
+        const double m = model.deltas[s].row(i).norm();
+        if (m > best[size_t(i)]) best[size_t(i)] = m, region[size_t(i)] = int(r);
+      }
+    }
+  }
+  return region;
+}
+
+MatrixX3f apply(const Eigen::Matrix4d& T, const MatrixX3f& P) { return transform_points(P, T); }
+
+struct FrameErrors {
+  double vis_rms = 0, vis_p95 = 0, all_rms = 0;
+  std::vector<double> region_sq;  // per region: sum of squared error over visible vertices
+  std::vector<int> region_n;
+};
+
+FrameErrors errors(const MatrixX3f& V, const MatrixX3f& truth, const std::vector<uint8_t>& visible,
+                   const std::vector<int>& region, int nregions) {
+  FrameErrors e;
+  e.region_sq.assign(size_t(nregions) + 1, 0.0);
+  e.region_n.assign(size_t(nregions) + 1, 0);
+  std::vector<double> ev;
+  double sa = 0;
+  const Eigen::Index n = truth.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double d2 = (V.row(i) - truth.row(i)).squaredNorm();
+    sa += d2;
+    if (!visible[size_t(i)]) continue;
+    ev.push_back(std::sqrt(d2));
+    const int r = region[size_t(i)] < 0 ? nregions : region[size_t(i)];
+    e.region_sq[size_t(r)] += d2;
+    e.region_n[size_t(r)] += 1;
+  }
+  e.all_rms = std::sqrt(sa / double(std::max<Eigen::Index>(1, n)));
+  if (!ev.empty()) {
+    double s = 0;
+    for (double x : ev) s += x * x;
+    e.vis_rms = std::sqrt(s / double(ev.size()));
+    std::sort(ev.begin(), ev.end());
+    e.vis_p95 = ev[size_t(0.95 * double(ev.size() - 1))];
+  }
+  return e;
+}
+
+// RMS over vertices and inner frames of x[t+1] - 2 x[t] + x[t-1] (mm per frame^2).
+double jitter(const std::vector<MatrixX3f>& frames) {
+  double s = 0;
+  int64_t n = 0;
+  for (size_t t = 1; t + 1 < frames.size(); ++t) {
+    if (frames[t - 1].rows() == 0 || frames[t].rows() == 0 || frames[t + 1].rows() == 0) continue;
+    s += (frames[t + 1] - 2 * frames[t] + frames[t - 1]).rowwise().squaredNorm().sum();
+    n += frames[t].rows();
+  }
+  return n ? std::sqrt(s / double(n)) : 0.0;
+}
+
+struct Knobs {
+  double smooth_sigma_frames = 0;  // > 0: a centred Gaussian over each vertex's trajectory after tracking
+  TrackParams track;
+  TargetParams target;
+  VirtualDepthCameraParams camera;
+};
+
+// --set NAME=VALUE: the parameters an experiment may change.
+bool set_knob(Knobs& k, const std::string& spec) {
+  const size_t eq = spec.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string name = spec.substr(0, eq);
+  const double v = std::atof(spec.c_str() + eq + 1);
+  DeformationGraphParams& g = k.track.plan.graph;
+  RigidIcpParams& r = k.track.plan.rigid;
+  const std::map<std::string, std::function<void()>> knobs = {
+      {"graph.node_spacing_mm", [&] { g.node_spacing_mm = v; }},
+      {"graph.w_fit", [&] { g.w_fit = v; }},
+      {"graph.w_point", [&] { g.w_point = v; }},
+      {"graph.w_point_end", [&] { g.w_point_end = v; }},
+      {"graph.w_plane", [&] { g.w_plane = v; }},
+      {"graph.w_reverse", [&] { g.w_reverse = v; }},
+      {"graph.w_conf", [&] { g.w_conf = v; }},
+      {"graph.w_rigid_end", [&] { g.w_rigid_end = v; }},
+      {"graph.w_smooth_end", [&] { g.w_smooth_end = v; }},
+      {"graph.w_rigid_start", [&] { g.w_rigid_start = v; }},
+      {"graph.w_smooth_start", [&] { g.w_smooth_start = v; }},
+      {"graph.max_iterations", [&] { g.max_iterations = int(v); }},
+      {"graph.prior_iterations", [&] { g.prior_iterations = int(v); }},
+      {"graph.temporal_scale_mm", [&] { g.temporal_scale_mm = v; }},
+      {"graph.iterations_per_stage", [&] { g.iterations_per_stage = int(v); }},
+      {"graph.nodes_per_vertex", [&] { g.nodes_per_vertex = int(v); }},
+      {"graph.adaptive_sigma", [&] { g.correspondence.adaptive_rejection_sigma = v; }},
+      {"graph.max_dist_mm", [&] { g.correspondence.max_correspondence_dist_mm = v; }},
+      {"graph.max_angle_deg", [&] { g.correspondence.max_normal_angle_deg = v; }},
+      {"rigid.max_iterations", [&] { r.max_iterations = int(v); }},
+      {"rigid.adaptive_sigma", [&] { r.correspondence.adaptive_rejection_sigma = v; }},
+      {"rigid.max_dist_mm", [&] { r.correspondence.max_correspondence_dist_mm = v; }},
+      {"rigid.point_to_point", [&] { r.metric = v != 0 ? IcpMetric::PointToPoint : IcpMetric::PointToPlane; }},
+      {"rigid.projective", [&] { r.correspondence.search = v != 0 ? CorrespondenceSearch::Projective : CorrespondenceSearch::KdTree; }},
+      {"track.warm_rigid_iterations", [&] { k.track.warm_rigid_iterations = int(v); }},
+      {"track.warm_stiffness_factor", [&] { k.track.warm_stiffness_factor = v; }},
+      {"track.w_temporal", [&] { k.track.w_temporal = v; }},
+      {"target.denoise_px", [&] { k.target.denoise_radius_px = v; }},
+      {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
+      {"camera.noise", [&] { k.camera.noise = v != 0; }},
+      {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},
+      {"camera.axial_sigma_base_mm", [&] { k.camera.axial_sigma_base_mm = v; }},
+  };
+  const auto it = knobs.find(name);
+  if (it == knobs.end()) return false;
+  it->second();
+  return true;
+}
+
+struct MethodRun {
+  std::string name;
+  RegisterMethod method = RegisterMethod::Rigid;
+  std::vector<FrameErrors> err;
+  std::vector<MatrixX3f> V;
+  std::vector<double> cpu;
+  int failed = 0;
+};
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs,
+             const std::vector<RegisterMethod>& methods) {
+  // Subject: the face, the head and neck and the eyeballs (what a depth camera sees); the base model
+  // tracked onto it is the face part alone, as a face scan from photogrammetry would be.
+  std::vector<Eigen::Vector3i> tris;
+  auto rendered = [](int v) { return v <= 11247 || (v >= 21451 && v <= 24590); };
+  for (Eigen::Index f = 0; f < model.neutral.F.rows(); ++f) {
+    const Eigen::Vector3i t = model.neutral.F.row(f).transpose();
+    if (rendered(t[0]) && rendered(t[1]) && rendered(t[2])) tris.push_back(t);
+  }
+  MatrixX3i F_subject(Eigen::Index(tris.size()), 3);
+  for (size_t i = 0; i < tris.size(); ++i) F_subject.row(Eigen::Index(i)) = tris[i].transpose();
+  const Mesh source = ict_face_part(model.neutral);
+  const int nv = int(source.V.rows());
+  const std::vector<int> region = face_regions(model, nv);
+  const int nregions = int(region_shapes().size());
+  const Eigen::Vector3d centre = source.V.cast<double>().colwise().mean().transpose();
+
+  std::vector<MethodRun> runs;
+  for (RegisterMethod m : methods) {
+    MethodRun r;
+    r.name = method_name(m);
+    r.method = m;
+    runs.push_back(std::move(r));
+  }
+  MethodRun best;
+  best.name = "best rigid (Kabsch onto the truth)";
+  std::vector<Tracker> trackers;
+  for (const MethodRun& r : runs) {
+    TrackParams tp = knobs.track;
+    tp.plan.method = r.method;
+    trackers.emplace_back(source, tp);
+  }
+  std::vector<MatrixX3f> truth_frames;
+  std::vector<std::vector<uint8_t>> visible_frames;
+  const int frames = int(take.weights.size());
+  for (int f = 0; f < frames; ++f) {
+    // Model frame: the expression, the head's motion about its centre; camera: the face seen from 800 mm.
+    const MatrixX3f X = model.pose(take.weights[size_t(f)]);
+    Eigen::Matrix4d head = Eigen::Matrix4d::Identity();
+    head.topLeftCorner<3, 3>() = take.R_head[size_t(f)];
+    head.topRightCorner<3, 1>() = centre - take.R_head[size_t(f)] * centre + take.t_head_mm[size_t(f)];
+    Eigen::Matrix4d cam = Eigen::Matrix4d::Identity();
+    cam.topLeftCorner<3, 3>() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    cam.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 800) - cam.topLeftCorner<3, 3>() * centre;
+    const Eigen::Matrix4d T_cam_model = cam * head;
+    VirtualDepthCameraParams cp = knobs.camera;
+    cp.seed = 1000 + uint64_t(f);
+    const VirtualDepthResult scan = render_depth(X, F_subject, Eigen::Isometry3d(T_cam_model), cp);
+    auto target = make_target(back_project(scan.frame), knobs.target);
+    if (!target) {
+      std::fprintf(stderr, "%s frame %d: %s\n", take.name.c_str(), f, target.error().message.c_str());
+      return 1;
+    }
+    const MatrixX3f truth = apply(T_cam_model, MatrixX3f(X.topRows(nv)));
+    truth_frames.push_back(truth);
+    const std::vector<uint8_t> visible(scan.vertex_visible.begin(), scan.vertex_visible.begin() + nv);
+    visible_frames.push_back(visible);
+    // The floor: the neutral model rigidly fitted to the true visible positions.
+    {
+      std::vector<int> idx;
+      for (int i = 0; i < nv; ++i)
+        if (visible[size_t(i)]) idx.push_back(i);
+      MatrixX3d S(Eigen::Index(idx.size()), 3), T(Eigen::Index(idx.size()), 3);
+      for (size_t k = 0; k < idx.size(); ++k) {
+        S.row(Eigen::Index(k)) = source.V.row(idx[k]).cast<double>();
+        T.row(Eigen::Index(k)) = truth.row(idx[k]).cast<double>();
+      }
+      const RigidFit fit = fit_rigid(S, T);
+      const MatrixX3f Vb = apply(fit.T_target_source, source.V);
+      best.err.push_back(errors(Vb, truth, visible, region, nregions));
+      best.V.push_back(Vb);
+    }
+    std::fprintf(stderr, "%s frame %3d: %6lld pts, best rigid %.3f", take.name.c_str(), f, (long long)target->size(),
+                 best.err.back().vis_rms);
+    for (size_t m = 0; m < runs.size(); ++m) {
+      const std::clock_t c0 = std::clock();
+      const TrackFrameResult r = trackers[m].track(*target);
+      runs[m].cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
+      if (!r.ok) ++runs[m].failed;
+      const MatrixX3f V = r.V.rows() == nv ? r.V : best.V.back();
+      runs[m].err.push_back(errors(V, truth, visible, region, nregions));
+      runs[m].V.push_back(V);
+      std::fprintf(stderr, " | %s %.3f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
+                   runs[m].cpu.back(), r.ok ? "" : ", FAILED");
+    }
+    std::fprintf(stderr, "\n");
+  }
+
+  if (knobs.smooth_sigma_frames > 0) {
+    for (MethodRun& r : runs) {
+      const std::vector<MatrixX3f> raw = r.V;
+      const int h = int(std::ceil(3 * knobs.smooth_sigma_frames));
+      for (int f = 0; f < frames; ++f) {
+        MatrixX3f acc = MatrixX3f::Zero(nv, 3);
+        double wsum = 0;
+        for (int k = std::max(0, f - h); k <= std::min(frames - 1, f + h); ++k) {
+          const double w = std::exp(-0.5 * (k - f) * (k - f) / (knobs.smooth_sigma_frames * knobs.smooth_sigma_frames));
+          acc += float(w) * raw[size_t(k)];
+          wsum += w;
+        }
+        r.V[size_t(f)] = acc / float(wsum);
+      }
+    }
+    // Errors again, on the smoothed frames (the truth and visibility of each frame are re-derived cheaply from
+    // what errors() needs: kept per frame below).
+    for (MethodRun& r : runs)
+      for (int f = 0; f < frames; ++f)
+        r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
+  }
+
+  // Tables.
+  std::printf("### take `%s`: %s\n\n", take.name.c_str(), take.description.c_str());
+  const double truth_jitter = jitter(truth_frames);
+  std::printf("| method | mean visible RMS | worst frame | all-face RMS | visible p95 | jitter (truth %.3f) | CPU s/frame | failed |\n",
+              truth_jitter);
+  std::printf("|---|---|---|---|---|---|---|---|\n");
+  auto row = [&](const MethodRun& r) {
+    std::vector<double> v, a, p;
+    for (const FrameErrors& e : r.err) v.push_back(e.vis_rms), a.push_back(e.all_rms), p.push_back(e.vis_p95);
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", r.name.c_str(), mean(v),
+                *std::max_element(v.begin(), v.end()), mean(a), mean(p), jitter(r.V),
+                r.cpu.empty() ? "-" : (std::to_string(mean(r.cpu)).substr(0, 4)).c_str(),
+                r.cpu.empty() ? "-" : std::to_string(r.failed).c_str());
+  };
+  row(best);
+  for (const MethodRun& r : runs) row(r);
+  std::printf("\nVisible RMS per region (mm, RMS over the take's frames):\n\n| method |");
+  for (const auto& [name, _] : region_shapes()) std::printf(" %s |", name.c_str());
+  std::printf(" still |\n|---|");
+  for (int r = 0; r <= nregions; ++r) std::printf("---|");
+  std::printf("\n");
+  auto region_row = [&](const MethodRun& m) {
+    std::printf("| %s |", m.name.c_str());
+    for (int r = 0; r <= nregions; ++r) {
+      double s = 0;
+      int n = 0;
+      for (const FrameErrors& e : m.err) s += e.region_sq[size_t(r)], n += e.region_n[size_t(r)];
+      std::printf(" %.3f |", n ? std::sqrt(s / n) : 0.0);
+    }
+    std::printf("\n");
+  };
+  region_row(best);
+  for (const MethodRun& r : runs) region_row(r);
+  // The targets: per frame against rigid tracking and the best rigid alignment.
+  const MethodRun* rigid = nullptr;
+  const MethodRun* graph = nullptr;
+  for (const MethodRun& r : runs) {
+    if (r.method == RegisterMethod::Rigid) rigid = &r;
+    if (r.method == RegisterMethod::Graph) graph = &r;
+  }
+  std::printf("\n");
+  if (graph) {
+    int worse_than_rigid = 0, worse_than_best = 0;
+    double worst_excess = 0, worst_rigid_excess = 0, sg = 0, sb = 0;
+    for (int f = 0; f < frames; ++f) {
+      const double g = graph->err[size_t(f)].vis_rms, b = best.err[size_t(f)].vis_rms;
+      if (rigid && g > rigid->err[size_t(f)].vis_rms) ++worse_than_rigid;
+      if (rigid) worst_rigid_excess = std::max(worst_rigid_excess, g - rigid->err[size_t(f)].vis_rms);
+      if (g > b) ++worse_than_best;
+      worst_excess = std::max(worst_excess, g - b);
+      sg += g, sb += b;
+    }
+    // Excess in mm, not a ratio: on a neutral frame the best rigid alignment is exact (0 mm).
+    std::printf("Graph: worse than rigid tracking on %s of %d frames (by up to %.3f mm); worse than the best rigid "
+                "alignment on %d (by up to %.3f mm); mean %.2fx the best rigid alignment's mean; jitter %.2fx the "
+                "truth's.\n",
+                rigid ? std::to_string(worse_than_rigid).c_str() : "(rigid not run)", frames, worst_rigid_excess,
+                worse_than_best, worst_excess, sg / std::max(1e-12, sb),
+                jitter(graph->V) / std::max(1e-12, truth_jitter));
+  }
+  if (rigid) {
+    double d = 0;
+    for (int f = 0; f < frames; ++f) d += rigid->err[size_t(f)].vis_rms - best.err[size_t(f)].vis_rms;
+    std::printf("Rigid tracking: %.3f mm visible RMS above the best rigid alignment on average.\n", d / frames);
+  }
+  std::printf("\n");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string take = "all", data = std::string(MESHREEL_SOURCE_DIR) + "/../shared/data";
+  int frames = 0, stride = 1;
+  std::vector<RegisterMethod> methods = {RegisterMethod::Rigid, RegisterMethod::Graph};
+  Knobs knobs;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--take") take = value();
+    else if (a == "--frames") frames = std::atoi(value().c_str());
+    else if (a == "--stride") stride = std::max(1, std::atoi(value().c_str()));
+    else if (a == "--data") data = value();
+    else if (a == "--methods") {
+      methods.clear();
+      std::string list = value();
+      for (size_t s = 0; s <= list.size();) {
+        const size_t e = std::min(list.find(',', s), list.size());
+        auto m = parse_method(list.substr(s, e - s));
+        if (!m) {
+          std::fprintf(stderr, "unknown method in %s\n", list.c_str());
+          return 2;
+        }
+        methods.push_back(*m);
+        s = e + 1;
+      }
+    } else if (a == "--set") {
+      const std::string spec = value();
+      if (!set_knob(knobs, spec)) {
+        std::fprintf(stderr, "unknown --set %s\n", spec.c_str());
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  auto model = load_ict_face_model(data + "/ict-facekit");
+  if (!model) {
+    std::fprintf(stderr, "%s\n", model.error().message.c_str());
+    return 1;
+  }
+  std::vector<TakeSpec> takes;
+  const int synth_frames = frames > 0 ? frames : 20;
+  if (take == "dao" || take == "all") {
+    auto t = dao_take(data, *model, stride);
+    if (!t) return 1;
+    if (frames > 0 && int(t->weights.size()) > frames) {
+      t->weights.resize(size_t(frames));
+      t->R_head.resize(size_t(frames));
+      t->t_head_mm.resize(size_t(frames));
+      t->description += ", the first " + std::to_string(frames) + " of them";
+    }
+    takes.push_back(std::move(*t));
+  }
+  if (take == "moderate" || take == "all") takes.push_back(synthetic_take(*model, "moderate", synth_frames, 0.3, 0.4, 3, 5));
+  if (take == "strong" || take == "all") takes.push_back(synthetic_take(*model, "strong", synth_frames, 0.8, 1.0, 8, 9));
+  if (take == "still" || take == "all") takes.push_back(still_take(*model, synth_frames));
+  if (takes.empty()) {
+    std::fprintf(stderr, "unknown take %s (dao, moderate, strong, still or all)\n", take.c_str());
+    return 2;
+  }
+  std::printf("Errors are distances to the true vertex positions (mm) of the face part of the ICT model (9409 "
+              "vertices); visible: the vertices the virtual camera sees. Jitter: RMS of each vertex's "
+              "frame-to-frame acceleration (mm/frame^2), beside the truth's own. CPU: one core, per frame.\n\n");
+  int rc = 0;
+  for (const TakeSpec& t : takes) rc |= run_take(t, *model, knobs, methods);
+  return rc;
+}

@@ -1,0 +1,147 @@
+// Tracking quality on virtual Kinect scans of the ICT face (../shared/data/ict-facekit): the rigid stage on a
+// noisy scan, the deformation graph on a scan of the undeformed face (nothing to deform: what it adds is noise
+// it fitted), and the temporal term on a still take (noise must not make it shimmer).
+// Most scans are 320 x 240 to keep the suite fast; tests/bench/tracking_bench measures full-size takes.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "meshreel/depth_frame.h"
+#include "meshreel/ict_sequence.h"
+#include "meshreel/kabsch.h"
+#include "meshreel/register_pipeline.h"
+#include "meshreel/virtual_depth_camera.h"
+
+namespace meshreel {
+namespace {
+
+const std::string kIct = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
+
+struct Face {
+  Mesh source;                      // the face part, model frame (mm)
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+};
+
+const Face* face() {
+  static const Face* f = [] {
+    Face* out = nullptr;
+    if (!std::filesystem::exists(kIct + "/ict_expressions_f32.bin")) return out;
+    auto model = load_ict_face_model(kIct);
+    if (!model) return out;
+    out = new Face;
+    out->source = ict_face_part(model->neutral);
+    out->centre = out->source.V.cast<double>().colwise().mean().transpose();
+    return out;
+  }();
+  return f;
+}
+
+// The face seen from 800 mm, turned by (yaw, pitch) degrees: model to camera (x right, y down, z forward).
+Eigen::Matrix4d camera_pose(const Face& f, double yaw_deg, double pitch_deg, const Eigen::Vector3d& shift_mm) {
+  const double d = 3.14159265358979323846 / 180.0;
+  Eigen::Matrix3d R = (Eigen::AngleAxisd(3.14159265358979323846, Eigen::Vector3d::UnitX()) *
+                       Eigen::AngleAxisd(yaw_deg * d, Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(pitch_deg * d, Eigen::Vector3d::UnitX()))
+                          .toRotationMatrix();
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = R;
+  T.topRightCorner<3, 1>() = Eigen::Vector3d(0, 0, 800) + shift_mm - R * f.centre;
+  return T;
+}
+
+struct Scan {
+  RegistrationTarget target;
+  MatrixX3f truth;               // the source's vertices where they truly are (camera frame)
+  std::vector<uint8_t> visible;  // per source vertex
+};
+
+Scan scan_of(const Face& f, const MatrixX3f& V_model, const Eigen::Matrix4d& T_cam_model, uint64_t seed,
+             bool full_size = false) {
+  VirtualDepthCameraParams cp;
+  if (!full_size) cp.intrinsics = CameraIntrinsics{320, 240, 262.5, 262.5, 159.5, 119.5};
+  cp.seed = seed;
+  const VirtualDepthResult r = render_depth(V_model, f.source.F, Eigen::Isometry3d(T_cam_model), cp);
+  auto t = make_target(back_project(r.frame));
+  EXPECT_TRUE(t.ok());
+  Scan s;
+  if (t) s.target = std::move(*t);
+  s.truth = transform_points(V_model, T_cam_model);
+  s.visible = r.vertex_visible;
+  return s;
+}
+
+double visible_rms(const MatrixX3f& V, const Scan& s) {
+  double acc = 0;
+  int n = 0;
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (s.visible[size_t(i)]) acc += (V.row(i) - s.truth.row(i)).squaredNorm(), ++n;
+  return n ? std::sqrt(acc / n) : 1e9;
+}
+
+TEST(TrackingQuality, RigidStageRecoversTheHeadPoseOnANoisyScan) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  const Scan s = scan_of(*f, f->source.V, camera_pose(*f, 12, -6, {8, -5, 10}), 3);
+  RegisterPlan plan;  // the defaults: automatic start, point-to-plane ICP
+  auto r = register_mesh(s.target, f->source, plan);
+  ASSERT_TRUE(r) << r.error().message;
+  // The best rigid answer is exact here (the face is undeformed): the rigid stage's error is its bias and
+  // noise alone; ~1.2 mm of axial noise per pixel averages down to well under a tenth of a millimetre.
+  EXPECT_LT(visible_rms(r->V, s), 0.15) << r->message;
+}
+
+TEST(TrackingQuality, GraphOnAnUndeformedScanStaysWithTheRigidAnswer) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  // Full size: at 320 x 240 a node sees a quarter of the points and the graph fits twice the noise.
+  const Scan s = scan_of(*f, f->source.V, camera_pose(*f, -8, 5, {-6, 4, 0}), 5, true);
+  RegisterPlan plan;
+  auto rigid = register_mesh(s.target, f->source, plan);
+  ASSERT_TRUE(rigid) << rigid.error().message;
+  plan.method = RegisterMethod::Graph;
+  plan.start.kind = StartKind::Given;
+  plan.start.T_target_source_mm = rigid->T_target_source;
+  auto graph = register_mesh(s.target, f->source, plan);
+  ASSERT_TRUE(graph) << graph.error().message;
+  const double e_rigid = visible_rms(rigid->V, s), e_graph = visible_rms(graph->V, s);
+  std::printf("undeformed face: rigid %.3f mm, graph %.3f mm (visible RMS to the truth)\n", e_rigid, e_graph);
+  // Nothing to deform: whatever the graph moves is noise it fitted. Measured in tracking_bench: rigid 0.06 mm,
+  // graph 0.36 mm; the bound catches the graph getting worse, and the gap is the open part of the
+  // tracking-quality issue (docs/benchmarks.md, "tracking").
+  EXPECT_LT(e_graph, e_rigid + 0.4) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
+  EXPECT_LT(graph->rms_mm, 1.5 * rigid->rms_mm + 0.05) << "the graph fits the scan at least about as well";
+}
+
+TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  const Eigen::Matrix4d T = camera_pose(*f, 5, 0, {0, 0, 0});
+  const int frames = 6;
+  std::vector<Scan> take;
+  for (int k = 0; k < frames; ++k) take.push_back(scan_of(*f, f->source.V, T, 100 + uint64_t(k)));
+  // Jitter: RMS over vertices of the frame-to-frame acceleration; the truth's is 0 (nothing moves).
+  auto jitter_of = [&](double w_temporal) {
+    TrackParams tp;
+    tp.plan.method = RegisterMethod::Graph;
+    tp.w_temporal = w_temporal;
+    Tracker tracker(f->source, tp);
+    std::vector<MatrixX3f> out;
+    for (const Scan& s : take) {
+      const TrackFrameResult r = tracker.track(s.target);
+      EXPECT_TRUE(r.ok) << r.message;
+      out.push_back(r.V);
+    }
+    double acc = 0;
+    for (int k = 1; k + 1 < frames; ++k) acc += (out[k + 1] - 2 * out[k] + out[k - 1]).rowwise().squaredNorm().mean();
+    return std::sqrt(acc / (frames - 2));
+  };
+  const double free = jitter_of(0.0), tied = jitter_of(100.0);
+  std::printf("still take jitter: %.3f mm/frame^2 free, %.3f with w_temporal 100\n", free, tied);
+  EXPECT_LT(tied, 0.6 * free) << "jitter " << free << " mm/frame^2 free, " << tied << " with the temporal term";
+}
+
+}  // namespace
+}  // namespace meshreel
