@@ -5,9 +5,10 @@
 //    (the MSE-optimal choice under an orthonormal transform), predicted from already-coded mesh neighbours
 //    (neighbouring vertices have similar coefficients) in breadth-first order;
 //  - both entropy-coded with an adaptive binary range coder (contexts per component and neighbour activity);
-//  - triangles and UV indices with meshoptimizer's index codec, UVs quantised to uv_bits with its vertex
-//    codec, both then zstd; optional embedded texture (PNG/JPEG bytes).
-// Container: magic, version, sections each with tag, sizes and CRC-32. docs/formats-compression.md has the layout.
+//  - triangles with meshoptimizer's index codec, then zstd; UVs quantised to uv_bits and range-coded with the
+//    per-corner UV indices (predicted from the triangle's earlier corners); optional embedded texture
+//    (PNG/JPEG bytes).
+// Container: magic, version, sections each with tag, sizes and CRC-32. docs/formats.md has the layout.
 #pragma once
 
 #include <string>

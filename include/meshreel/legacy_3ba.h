@@ -5,7 +5,7 @@
 //   int T, then T x 3 corners of {int vertex index, int texture-coordinate index}
 //   int U, then U x {float u, float v}
 // Positions are in millimetres. A mesh without UVs is written with texture index -1 and U = 0.
-// See docs/formats-compression.md (to merge into docs/formats.md).
+// See docs/formats.md.
 #pragma once
 
 #include <string>

@@ -123,10 +123,10 @@ struct TrackParams {
   // frame runs a short, soft schedule instead of the first frame's full one.
   double warm_stiffness_factor = 10.0;
   // Later frames' graph: E_temporal's weight towards the previous frame's node maps, moved by this frame's rigid
-  // step (DeformationGraphParams::w_temporal; per node and mm^2, like w_fit). 0 by default, as measured: on
-  // the recorded performance (30 fps) tracking without it ends at 0.76x the best rigid alignment's mean error
-  // with jitter 1.2x the truth's, with w_temporal 30 at 0.90x (a face that moves by less than the noise per
-  // frame lags). On a still take it cuts the jitter severalfold (tests: TrackingQuality).
+  // step (DeformationGraphParams::w_temporal; per node and mm^2, like w_fit). 0 by default, as measured on the
+  // recorded performance at 30 fps (tracking_bench, no point-to-point share): 0.76x the best rigid alignment's
+  // mean error without it, 0.90x with w_temporal 30 (a face that moves by less than the noise per frame lags).
+  // On a still take it cuts the jitter severalfold (tests: TrackingQuality).
   double w_temporal = 0.0;
   double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
   double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails

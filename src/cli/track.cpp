@@ -9,12 +9,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
 #include "args.h"
 #include "commands.h"
 #include "meshreel/capture/take.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/registration_io.h"
@@ -45,6 +47,9 @@ and DIR/<frame>.status for every frame.
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
   --node-spacing-mm D   deformation graph node spacing (default 18)
+  --stabilize           write every frame in the base model's own frame: the head's rigid pose is estimated
+                        from the parts that did not deform (robust Kabsch) and removed; each frame's pose
+                        (model to take, mm) goes into the report and NAME.head beside NAME.obj
   --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
                         default 0): damps jitter on a face that moves slowly, lags on one that moves fast
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
@@ -63,6 +68,7 @@ struct FrameStatus {
   double rms_mm = 0, inlier_fraction = 0, seconds = 0;
   int iterations = 0;
   std::string message;
+  std::optional<Eigen::Matrix4d> head_pose_mm;  // --stabilize: model to take
 };
 
 Status write_status(const std::string& path, const FrameStatus& f, const TrackState& s) {
@@ -123,7 +129,7 @@ int cmd_track(const Argv& argv) {
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
-            {"help", "resume"});
+            {"help", "resume", "stabilize"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -157,6 +163,8 @@ int cmd_track(const Argv& argv) {
   const double s_src = mm_per_unit(src->file_unit);
 
   Tracker tracker(src->mesh, tp);
+  const bool stabilize = args.flag("stabilize");
+  HeadStabilizer stabilizer(src->mesh.V);
   std::vector<FrameStatus> statuses;
   ProgressBar bar("track");
   int failed = 0;
@@ -174,6 +182,9 @@ int cmd_track(const Argv& argv) {
         old.skipped = true;
         if (old.ok) tracker.resume(st);
         else ++failed;
+        if (old.ok && stabilize) {
+          if (auto T = read_transform((fs::path(*out_dir) / (fst.name + ".head")).string())) old.head_pose_mm = *T;
+        }
         statuses.push_back(old);
         if (auto sk = (*take)->skip(); !sk) throw UsageError(sk.error().message);
         continue;
@@ -205,9 +216,20 @@ int cmd_track(const Argv& argv) {
     fst.iterations = r.iterations;
     fst.seconds = r.seconds;
     fst.message = r.message;
+    MatrixX3f V = r.V;
+    if (fst.ok && stabilize) {
+      auto st = stabilizer.add(r.V);
+      if (!st) throw UsageError(st.error().message);
+      V = std::move(st->V);
+      fst.head_pose_mm = st->T_frame_model;
+      const std::string head = (fs::path(*out_dir) / (fst.name + ".head")).string();
+      if (Status s = write_transform(head, st->T_frame_model, "head pose, model to take (mm): meshreel track --stabilize");
+          !s)
+        throw UsageError(s.error().message);
+    }
     if (!fst.ok) {
       ++failed;
-    } else if (Status s = write_like_source(obj, *src_path, *src, r.V); !s) {
+    } else if (Status s = write_like_source(obj, *src_path, *src, V); !s) {
       throw UsageError(s.error().message);
     }
     if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);
@@ -230,9 +252,11 @@ int cmd_track(const Argv& argv) {
                       {"inlier_fraction", f.inlier_fraction},
                       {"iterations", f.iterations},
                       {"seconds", f.seconds},
+                      {"head_pose_mm", f.head_pose_mm ? matrix_json(*f.head_pose_mm) : nlohmann::ordered_json()},
                       {"message", f.message}});
     write_report(*rpath, {{"source", *src_path},
                           {"method", method_name(method)},
+                          {"frame", stabilize ? "model (stabilised; head_pose_mm per frame)" : "take (camera)"},
                           {"frames_ok", done},
                           {"frames_failed", failed},
                           {"frames", list}});

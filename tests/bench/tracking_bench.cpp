@@ -23,6 +23,7 @@
 
 #include "meshreel/arkit_performance.h"
 #include "meshreel/depth_frame.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/ict_sequence.h"
 #include "meshreel/kabsch.h"
 #include "meshreel/register_pipeline.h"
@@ -332,7 +333,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     tp.plan.method = r.method;
     trackers.emplace_back(source, tp);
   }
-  std::vector<MatrixX3f> truth_frames;
+  std::vector<MatrixX3f> truth_frames, truth_model_frames;
+  std::vector<Eigen::Matrix4d> truth_poses;
   std::vector<std::vector<uint8_t>> visible_frames;
   const int frames = int(take.weights.size());
   for (int f = 0; f < frames; ++f) {
@@ -355,6 +357,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     }
     const MatrixX3f truth = apply(T_cam_model, MatrixX3f(X.topRows(nv)));
     truth_frames.push_back(truth);
+    truth_model_frames.push_back(X.topRows(nv));
+    truth_poses.push_back(T_cam_model);
     const std::vector<uint8_t> visible(scan.vertex_visible.begin(), scan.vertex_visible.begin() + nv);
     visible_frames.push_back(visible);
     // The floor: the neutral model rigidly fitted to the true visible positions.
@@ -443,6 +447,28 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   };
   region_row(best);
   for (const MethodRun& r : runs) region_row(r);
+  // Head stabilisation (head_stabilization.h) of each method's frames: the recovered head pose against the
+  // true one, and the stabilised frames against the true expression in the model's frame, beside the
+  // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
+  std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
+  std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS |\n|---|---|---|---|---|\n");
+  for (const MethodRun& r : runs) {
+    auto st = stabilize_take(source.V, r.V);
+    if (!st) {
+      std::printf("| %s | %s | | | |\n", r.name.c_str(), st.error().message.c_str());
+      continue;
+    }
+    double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0, unstab = 0;
+    for (int f = 0; f < frames; ++f) {
+      const PoseError e = pose_error(st->T_frame_model[size_t(f)], truth_poses[size_t(f)], centre);
+      rot += e.rotation_deg, tr += e.translation_mm;
+      rot_max = std::max(rot_max, e.rotation_deg), tr_max = std::max(tr_max, e.translation_mm);
+      stab += errors(st->frames[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
+      unstab += r.err[size_t(f)].vis_rms;
+    }
+    std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f |\n", r.name.c_str(), rot / frames, rot_max, tr / frames,
+                tr_max, stab / frames, unstab / frames);
+  }
   // The targets: per frame against rigid tracking and the best rigid alignment.
   const MethodRun* rigid = nullptr;
   const MethodRun* graph = nullptr;
@@ -462,13 +488,16 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       worst_excess = std::max(worst_excess, g - b);
       sg += g, sb += b;
     }
-    // Excess in mm, not a ratio: on a neutral frame the best rigid alignment is exact (0 mm).
+    // Excess in mm, not a ratio: on a neutral frame the best rigid alignment is exact (0 mm), and a still
+    // take's truth does not move at all, so those ratios are not given.
+    char ratio[64] = "n/a (the best rigid alignment is exact)", jit[64] = "n/a (the truth is still)";
+    if (sb > 1e-3 * frames) std::snprintf(ratio, sizeof ratio, "%.2fx", sg / sb);
+    if (truth_jitter > 1e-3) std::snprintf(jit, sizeof jit, "%.2fx", jitter(graph->V) / truth_jitter);
     std::printf("Graph: worse than rigid tracking on %s of %d frames (by up to %.3f mm); worse than the best rigid "
-                "alignment on %d (by up to %.3f mm); mean %.2fx the best rigid alignment's mean; jitter %.2fx the "
+                "alignment on %d (by up to %.3f mm); mean %s the best rigid alignment's mean; jitter %s the "
                 "truth's.\n",
                 rigid ? std::to_string(worse_than_rigid).c_str() : "(rigid not run)", frames, worst_rigid_excess,
-                worse_than_best, worst_excess, sg / std::max(1e-12, sb),
-                jitter(graph->V) / std::max(1e-12, truth_jitter));
+                worse_than_best, worst_excess, ratio, jit);
   }
   if (rigid) {
     double d = 0;

@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Geometry>
+
 #include <array>
 #include <cmath>
 #include <iterator>
@@ -14,6 +16,8 @@
 #include "cli_support.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
+#include "meshreel/register_pipeline.h"
+#include "meshreel/registration_io.h"
 
 namespace fs = std::filesystem;
 
@@ -256,6 +260,66 @@ meshreel::Mesh bent_strip(double c) {
 }
 
 }  // namespace
+
+TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
+  // The strip with its last third bending (a "jaw": z += c (x - 80)^2 beyond x = 80 mm, up to 5 mm) while the
+  // whole is carried by a known rigid motion (the "head"): --stabilize must give back the bend in the
+  // model's frame and the motion as each frame's pose.
+  auto jaw = [](double c) {
+    meshreel::Mesh m = bent_strip(0.0);
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+      if (m.V(i, 0) > 80) m.V(i, 2) += float(c * (m.V(i, 0) - 80) * (m.V(i, 0) - 80));
+    return m;
+  };
+  const fs::path d = temp_dir("track_stab");
+  fs::create_directories(d / "frames");
+  ASSERT_TRUE(meshreel::write_mesh((d / "base.obj").string(), bent_strip(0.0)).ok());
+  const double curv[4] = {0.0, 0.001, 0.002, 0.003};
+  std::vector<Eigen::Matrix4d> poses;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.03 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+    T.topRightCorner<3, 1>() = Eigen::Vector3d(2.0 * k, -1.0 * k, 1.5 * k);
+    poses.push_back(T);
+    meshreel::Mesh m = jaw(curv[k]);
+    m.V = meshreel::transform_points(m.V, T);
+    ASSERT_TRUE(meshreel::write_mesh((d / "frames" / ("f" + std::to_string(k) + ".obj")).string(), m).ok());
+  }
+  {
+    std::ofstream t(d / "identity.txt");
+    t << "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  }
+  const RunResult r = run("track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
+                          " --out-dir " + (d / "out").string() + " --units mm --init " + (d / "identity.txt").string() +
+                          " --stabilize --report " + (d / "report.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const Eigen::Vector3d centre(60, 30, 0);
+  for (int k = 0; k < 4; ++k) {
+    const std::string name = "f" + std::to_string(k);
+    meshreel::ReadMeshParams rp;
+    rp.units = meshreel::Unit::Millimetre;
+    auto m = meshreel::read_mesh((d / "out" / (name + ".obj")).string(), rp);
+    ASSERT_TRUE(m.ok());
+    const meshreel::Mesh truth = jaw(curv[k]);  // the bend in the model's frame
+    const double rms = std::sqrt((m->mesh.V - truth.V).rowwise().squaredNorm().mean());
+    const double moved = std::sqrt((meshreel::transform_points(truth.V, poses[size_t(k)]) - truth.V).rowwise().squaredNorm().mean());
+    EXPECT_LT(rms, 1.0) << name << ": the stabilised frame is not the bend (the motion moves it " << moved << " mm)";
+    if (k == 3) {
+      EXPECT_GT(moved, 4.0 * rms) << "the motion is large beside the error";
+    }
+    auto T = meshreel::read_transform((d / "out" / (name + ".head")).string());
+    ASSERT_TRUE(T.ok()) << name;
+    const Eigen::Matrix3d dR = T->topLeftCorner<3, 3>() * poses[size_t(k)].topLeftCorner<3, 3>().transpose();
+    EXPECT_LT(Eigen::AngleAxisd(dR).angle() * 180 / M_PI, 0.5) << name;
+    const Eigen::Vector3d a = T->topLeftCorner<3, 3>() * centre + T->topRightCorner<3, 1>();
+    const Eigen::Vector3d b = poses[size_t(k)].topLeftCorner<3, 3>() * centre + poses[size_t(k)].topRightCorner<3, 1>();
+    EXPECT_LT((a - b).norm(), 1.0) << name;
+  }
+  std::ifstream in(d / "report.json");
+  const auto report = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(report.is_discarded());
+  EXPECT_TRUE(report["frames"][2]["head_pose_mm"].is_array()) << report.dump(2);
+}
 
 TEST(Cli, TrackFollowsABendingStripAndResumes) {
   const fs::path d = temp_dir("track");

@@ -1,0 +1,71 @@
+// Head stabilisation: a tracked take, every frame in the base model's topology but in the camera's frame, is
+// split into the head's rigid pose per frame and the face's deformation in the model's own frame.
+//
+// The pose of frame k is the rigid motion T_k that best maps the model's rest shape onto the frame over the
+// vertices that did not deform: a robust (iteratively reweighted) Kabsch fit (Kabsch 1976; the weights after
+// Holland & Welsch 1977, Welsch's function w = exp(-(r / c)^2), with c narrowing from 16 c to c over the
+// rounds so that a poor start does not lock in), so the jaw, lips and brows, which move
+// by millimetres against the forehead, nose bridge and temples, fall out of the fit on their own without a
+// list of regions (the base model may be any face). The stabilised frame is T_k^-1 applied to the frame.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "meshreel/status.h"
+#include "meshreel/types.h"
+
+namespace meshreel {
+
+struct StabilizeParams {
+  int iterations = 12;             // reweighting rounds per frame
+  double scale_mm = 0.5;           // c: a vertex off the rigid fit by c weighs e^-1, by 2c e^-4
+  // Frame k's fit starts from frame k-1's pose (a face deforms smoothly), the first frame's from the fit
+  // over all vertices.
+};
+
+struct StabilizeResult {
+  std::vector<Eigen::Matrix4d> T_frame_model;  // per frame: model (rest) frame to the frame's frame, mm
+  std::vector<MatrixX3f> frames;               // per frame, in the model frame (T^-1 applied), mm
+  std::vector<double> stable_rms_mm;           // per frame: weighted RMS residual of the fit (the stable part)
+  std::vector<double> stable_fraction;         // per frame: sum of weights / vertices (how much counted)
+};
+
+// One frame's split.
+struct StabilizedFrame {
+  Eigen::Matrix4d T_frame_model = Eigen::Matrix4d::Identity();
+  MatrixX3f V;                     // in the model frame
+  double stable_rms_mm = 0, stable_fraction = 0;
+};
+
+// Frame by frame, as a take is tracked (each frame starts from the last one's pose).
+class HeadStabilizer {
+ public:
+  HeadStabilizer(MatrixX3f rest, StabilizeParams params = {});
+  // Errors: a frame with another vertex count or non-finite vertices, a bad scale, fewer than 3 vertices.
+  Expected<StabilizedFrame> add(const MatrixX3f& frame);
+  // Forgets the last pose (the next frame starts from the fit over all vertices), e.g. after a failed frame.
+  void reset() { have_prev_ = false; }
+
+ private:
+  MatrixX3d rest_;
+  StabilizeParams params_;
+  Eigen::Matrix4d prev_ = Eigen::Matrix4d::Identity();
+  bool have_prev_ = false;
+  int64_t count_ = 0;
+};
+
+// rest: the base model's vertices in its own frame; frames: #V x 3 each, same topology. Frames with another
+// vertex count are an error naming the frame.
+Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vector<MatrixX3f>& frames,
+                                         const StabilizeParams& params = {});
+
+// The rigid motion error between two poses: rotation angle (degrees) and the translation of `at_mm` (mm).
+struct PoseError {
+  double rotation_deg = 0, translation_mm = 0;
+};
+PoseError pose_error(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B, const Eigen::Vector3d& at_mm);
+
+}  // namespace meshreel

@@ -1,0 +1,90 @@
+// Head stabilisation by robust Kabsch fits per frame (head_stabilization.h).
+#include "meshreel/head_stabilization.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "meshreel/kabsch.h"
+
+namespace meshreel {
+
+HeadStabilizer::HeadStabilizer(MatrixX3f rest, StabilizeParams params)
+    : rest_(rest.cast<double>()), params_(params) {}
+
+Expected<StabilizedFrame> HeadStabilizer::add(const MatrixX3f& frame) {
+  const MatrixX3d& P = rest_;
+  const Eigen::Index n = P.rows();
+  const std::string which = "stabilise: frame " + std::to_string(count_++);
+  if (n < 3) return Error{"stabilise: the base model needs 3 or more vertices"};
+  if (!(params_.scale_mm > 0)) return Error{"stabilise: scale_mm must be positive"};
+  if (frame.rows() != n)
+    return Error{which + " has " + std::to_string(frame.rows()) + " vertices, the base model " + std::to_string(n)};
+  if (!frame.allFinite()) return Error{which + " has non-finite vertices"};
+  const MatrixX3d Q = frame.cast<double>();
+  // Start: the previous frame's pose (its stable set is this frame's best guess), the first frame from the
+  // plain fit over every vertex.
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(n);
+  Eigen::Matrix4d T = have_prev_ ? prev_ : fit_rigid(P, Q, w).T_target_source;
+  // Graduated: the scale starts 16 times wider (robust to a poor start) and halves each round down to c.
+  double c = params_.scale_mm * 16.0;
+  for (int it = 0; it < std::max(1, params_.iterations); ++it) {
+    c = std::max(params_.scale_mm, 0.5 * c);
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = T.topRightCorner<3, 1>();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double r2 = (R * P.row(i).transpose() + t - Q.row(i).transpose()).squaredNorm();
+      w[i] = std::exp(-r2 / (c * c));
+    }
+    const RigidFit fit = fit_rigid(P, Q, w);
+    if (!fit.valid) break;
+    T = fit.T_target_source;
+  }
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = T.topRightCorner<3, 1>();
+  double acc = 0, wsum = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    acc += w[i] * (R * P.row(i).transpose() + t - Q.row(i).transpose()).squaredNorm();
+    wsum += w[i];
+  }
+  StabilizedFrame out;
+  out.T_frame_model = T;
+  const Eigen::Matrix4d Ti = T.inverse();
+  const Eigen::Matrix3f Ri = Ti.topLeftCorner<3, 3>().cast<float>();
+  const Eigen::RowVector3f ti = Ti.topRightCorner<3, 1>().cast<float>().transpose();
+  out.V = (frame * Ri.transpose()).rowwise() + ti;
+  out.stable_rms_mm = wsum > 0 ? std::sqrt(acc / wsum) : 0.0;
+  out.stable_fraction = wsum / double(n);
+  prev_ = T;
+  have_prev_ = true;
+  return out;
+}
+
+Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vector<MatrixX3f>& frames,
+                                         const StabilizeParams& params) {
+  if (rest.rows() < 3) return Error{"stabilise: the base model needs 3 or more vertices"};
+  if (!(params.scale_mm > 0)) return Error{"stabilise: scale_mm must be positive"};
+  HeadStabilizer st(rest, params);
+  StabilizeResult out;
+  for (const MatrixX3f& f : frames) {
+    auto r = st.add(f);
+    if (!r) return r.error();
+    out.T_frame_model.push_back(r->T_frame_model);
+    out.frames.push_back(std::move(r->V));
+    out.stable_rms_mm.push_back(r->stable_rms_mm);
+    out.stable_fraction.push_back(r->stable_fraction);
+  }
+  return out;
+}
+
+PoseError pose_error(const Eigen::Matrix4d& A, const Eigen::Matrix4d& B, const Eigen::Vector3d& at_mm) {
+  PoseError e;
+  const Eigen::Matrix3d dR = A.topLeftCorner<3, 3>() * B.topLeftCorner<3, 3>().transpose();
+  e.rotation_deg = Eigen::AngleAxisd(dR).angle() * 180.0 / 3.14159265358979323846;
+  const Eigen::Vector3d a = A.topLeftCorner<3, 3>() * at_mm + A.topRightCorner<3, 1>();
+  const Eigen::Vector3d b = B.topLeftCorner<3, 3>() * at_mm + B.topRightCorner<3, 1>();
+  e.translation_mm = (a - b).norm();
+  return e;
+}
+
+}  // namespace meshreel
