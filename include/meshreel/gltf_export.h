@@ -1,4 +1,4 @@
-// glTF 2.0 binary (.glb) export of a PCA-compressed animation: the base mesh (frame 0, split at texture
+// glTF 2.0 binary (.glb) export of a PCA-compressed animation, and of a static textured mesh (below): the base mesh (frame 0, split at texture
 // seams so each vertex has one UV), its texture, and the animation as morph targets with a weights
 // animation. The trajectory basis maps onto morph targets directly: component k along axis c is a target
 // whose displacement is C[k, v] on that axis, with weight EVn[3f + c, k] - EVn[c, k] at frame f; the mean
@@ -25,5 +25,14 @@ struct GltfExportResult {
 
 Expected<GltfExportResult> export_glb(const CompressedAnimation& compressed, const GltfExportParams& params = {});
 Status write_glb(const std::string& path, const CompressedAnimation& compressed, const GltfExportParams& params = {});
+
+// A static mesh as .glb: positions (split at texture seams), normals, TEXCOORD_0 and the base-colour texture
+// embedded (the material's encoded bytes, or its texture file when that is PNG or JPEG).
+struct GlbMeshParams {
+  double file_units_per_mm = 0.001;  // glTF's metres; write_mesh passes the unit asked for
+  bool embed_texture = true;
+};
+Expected<std::string> export_glb_mesh(const Mesh& mesh, const GlbMeshParams& params = {});
+Status write_glb_mesh(const std::string& path, const Mesh& mesh, const GlbMeshParams& params = {});
 
 }  // namespace meshreel

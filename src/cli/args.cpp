@@ -1,6 +1,7 @@
 #include "args.h"
 
 #include <charconv>
+#include <cmath>
 
 namespace meshreel::cli {
 
@@ -62,6 +63,24 @@ int Args::get_int(const std::string& name, int fallback) const {
   auto [p, ec] = std::from_chars(v->data(), v->data() + v->size(), x);
   if (ec != std::errc() || p != v->data() + v->size()) throw UsageError("--" + name + " expects a whole number, got '" + *v + "'");
   return x;
+}
+
+std::vector<double> number_list(const std::string& text, const std::string& name) {
+  std::vector<double> out;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    double v = 0;
+    const char* first = item.data() + (!item.empty() && item[0] == '+');  // from_chars refuses a leading '+'
+    auto [p, ec] = std::from_chars(first, item.data() + item.size(), v);
+    if (item.empty() || ec != std::errc() || p != item.data() + item.size() || !std::isfinite(v)) {
+      throw UsageError("--" + name + ": not a number: '" + item + "' in '" + text + "'");
+    }
+    out.push_back(v);
+    if (comma == std::string::npos) return out;
+    start = comma + 1;
+  }
 }
 
 std::optional<Unit> unit_option(const Args& args, const std::string& name) {

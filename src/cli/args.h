@@ -37,6 +37,9 @@ class Args {
   std::set<std::string> flags_;
 };
 
+// Comma-separated finite numbers ("1.5,-2,3e1"); a usage error naming --`name` and the bad item.
+std::vector<double> number_list(const std::string& text, const std::string& name);
+
 // Reads a unit option (mm, cm, m); empty when not given.
 std::optional<Unit> unit_option(const Args& args, const std::string& name);
 

@@ -22,6 +22,7 @@ int cmd_frames(const Argv& args);
 int cmd_repair(const Argv& args);
 int cmd_merge(const Argv& args);
 int cmd_track(const Argv& args);
+int cmd_prepare(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
 std::string sample_data_dir();

@@ -30,19 +30,6 @@ std::string lower_ext(const std::string& path) {
   return e;
 }
 
-std::vector<double> parse_list(const std::string& s, const std::string& name) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  std::string tok;
-  while (std::getline(ss, tok, ',')) {
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0') throw UsageError("--" + name + ": not a number: '" + tok + "'");
-    out.push_back(v);
-  }
-  return out;
-}
-
 // --denoise-mm R: MLS denoising radius for any target (0: off); default: automatic (depth images only).
 TargetParams target_params(const Args& args) {
   TargetParams tp;
@@ -61,7 +48,7 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   if (ext == "png" || ext == "tif" || ext == "tiff") {
     CameraIntrinsics K;
     if (auto s = args.get("intrinsics")) {
-      const auto v = parse_list(*s, "intrinsics");
+      const auto v = number_list(*s, "intrinsics");
       if (v.size() != 4) throw UsageError("--intrinsics expects fx,fy,cx,cy");
       K.fx = v[0];
       K.fy = v[1];

@@ -38,7 +38,7 @@ struct WriteMeshParams {
   bool ply_ascii = false;
 };
 
-// Writes OBJ or PLY by extension; glTF writing is not offered here.
+// Writes OBJ, PLY or binary glTF (.glb, texture embedded) by extension.
 Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshParams& params = {});
 
 }  // namespace meshreel

@@ -50,6 +50,65 @@ std::string mime_of(const std::vector<unsigned char>& b) {
   return {};
 }
 
+// TEXCOORD_0 (when the split has UVs) and the index accessor, whose number is returned.
+int add_uvs_and_indices(Bin& bin, const SeamSplit& split, json& attributes) {
+  const size_t S = split.source_vertex.size();
+  if (split.UV.rows() == Eigen::Index(S) && S > 0) {
+    std::vector<float> uv(2 * S);
+    for (size_t i = 0; i < S; ++i) {
+      uv[2 * i] = split.UV(Eigen::Index(i), 0);
+      uv[2 * i + 1] = 1.0f - split.UV(Eigen::Index(i), 1);  // glTF's image origin is top-left
+    }
+    attributes["TEXCOORD_0"] = bin.floats(uv, 2, "VEC2", false);
+  }
+  std::vector<uint32_t> idx(size_t(split.F.size()));
+  for (Eigen::Index i = 0; i < split.F.size(); ++i) idx[size_t(i)] = uint32_t(split.F.data()[i]);
+  const int iv = bin.view(idx.data(), idx.size() * 4, 34963);
+  bin.accessors.push_back({{"bufferView", iv}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}});
+  return int(bin.accessors.size()) - 1;
+}
+
+// The GLB container (glTF 2.0 section 4): header, the JSON chunk padded with spaces, the binary chunk.
+Expected<std::string> glb_container(const json& gltf, std::string bin) {
+  while (bin.size() % 4) bin.push_back('\0');
+  std::string js = gltf.dump();
+  while (js.size() % 4) js.push_back(' ');
+  const uint64_t total = 12 + 8 + js.size() + 8 + bin.size();
+  if (total > UINT32_MAX) return Error{"glTF export: the file would exceed the 4 GiB GLB limit"};
+  std::string bytes;
+  auto put32 = [&](uint32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
+  bytes.reserve(size_t(total));
+  bytes.append("glTF", 4);
+  put32(2);
+  put32(uint32_t(total));
+  put32(uint32_t(js.size()));
+  bytes.append("JSON", 4);
+  bytes += js;
+  put32(uint32_t(bin.size()));
+  bytes.append("BIN\0", 4);
+  bytes += bin;
+  return bytes;
+}
+
+// The encoded texture of `material` (its bytes, or its file) when it is PNG or JPEG; empty otherwise.
+std::vector<unsigned char> texture_bytes(const Material& material) {
+  std::vector<unsigned char> tex = material.texture_data;
+  if (tex.empty() && !material.texture_path.empty()) {
+    auto b = read_file_bytes(material.texture_path, size_t(256) << 20);
+    if (b) tex.assign(b->begin(), b->end());
+  }
+  return mime_of(tex).empty() ? std::vector<unsigned char>{} : tex;
+}
+
+// Adds the image, sampler and texture for `tex` and points the material's base colour at it.
+void embed_base_colour(json& gltf, json& material, Bin& bin, const std::vector<unsigned char>& tex) {
+  const int tv = bin.view(tex.data(), tex.size());
+  gltf["images"] = json::array({{{"bufferView", tv}, {"mimeType", mime_of(tex)}}});
+  gltf["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 10497}, {"wrapT", 10497}}});
+  gltf["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
+  material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+}
+
 }  // namespace
 
 Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfExportParams& params) {
@@ -70,19 +129,7 @@ Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfEx
     }
   }
   json attributes = {{"POSITION", bin.floats(pos, 3, "VEC3", true)}};
-  if (split.UV.rows() == Eigen::Index(S) && S > 0) {
-    std::vector<float> uv(2 * S);
-    for (size_t i = 0; i < S; ++i) {
-      uv[2 * i] = split.UV(Eigen::Index(i), 0);
-      uv[2 * i + 1] = 1.0f - split.UV(Eigen::Index(i), 1);  // glTF's image origin is top-left
-    }
-    attributes["TEXCOORD_0"] = bin.floats(uv, 2, "VEC2", false);
-  }
-  std::vector<uint32_t> idx(size_t(split.F.size()));
-  for (Eigen::Index i = 0; i < split.F.size(); ++i) idx[size_t(i)] = uint32_t(split.F.data()[i]);
-  const int iv = bin.view(idx.data(), idx.size() * 4, 34963);
-  bin.accessors.push_back({{"bufferView", iv}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}});
-  const int indices = int(bin.accessors.size()) - 1;
+  const int indices = add_uvs_and_indices(bin, split, attributes);
 
   // Morph targets: one per (component, axis) with any non-zero displacement.
   json targets = json::array();
@@ -128,22 +175,12 @@ Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfEx
                    {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
                    {"doubleSided", true}};
   json gltf = {{"asset", {{"version", "2.0"}, {"generator", "MeshReel"}}}};
-  std::vector<unsigned char> tex = c.topology.material.texture_data;
-  if (tex.empty() && params.embed_texture && !c.topology.material.texture_path.empty()) {
-    auto b = read_file_bytes(c.topology.material.texture_path, size_t(256) << 20);
-    if (b) tex.assign(b->begin(), b->end());
-  }
-  const std::string mime = mime_of(tex);
-  if (params.embed_texture && !mime.empty() && attributes.contains("TEXCOORD_0")) {
-    const int tv = bin.view(tex.data(), tex.size());
-    gltf["images"] = json::array({{{"bufferView", tv}, {"mimeType", mime}}});
-    gltf["samplers"] = json::array({{{"magFilter", 9729}, {"minFilter", 9987}, {"wrapS", 10497}, {"wrapT", 10497}}});
-    gltf["textures"] = json::array({{{"sampler", 0}, {"source", 0}}});
-    material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  const std::vector<unsigned char> tex = params.embed_texture ? texture_bytes(c.topology.material) : std::vector<unsigned char>{};
+  if (!tex.empty() && attributes.contains("TEXCOORD_0")) {
+    embed_base_colour(gltf, material, bin, tex);
   } else {
     material["pbrMetallicRoughness"]["baseColorFactor"] = {d.x(), d.y(), d.z(), 1.0f};
   }
-  while (bin.data.size() % 4) bin.data.push_back('\0');
   gltf["scene"] = 0;
   gltf["scenes"] = json::array({{{"nodes", {0}}}});
   gltf["nodes"] = json::array({{{"mesh", 0}, {"name", "animation"}}});
@@ -151,25 +188,13 @@ Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfEx
   gltf["materials"] = json::array({material});
   gltf["accessors"] = bin.accessors;
   gltf["bufferViews"] = bin.views;
-  gltf["buffers"] = json::array({{{"byteLength", bin.data.size()}}});
+  gltf["buffers"] = json::array({{{"byteLength", (bin.data.size() + 3) / 4 * 4}}});
   gltf["animations"] = json::array({{{"name", "animation"}, {"channels", channels}, {"samplers", samplers}}});
 
-  std::string js = gltf.dump();
-  while (js.size() % 4) js.push_back(' ');
+  auto bytes = glb_container(gltf, bin.data);
+  if (!bytes) return bytes.error();
   GltfExportResult r;
-  const uint64_t total = 12 + 8 + js.size() + 8 + bin.data.size();
-  if (total > UINT32_MAX) return Error{"glTF export: the file would exceed the 4 GiB GLB limit"};
-  auto put32 = [&](uint32_t v) { r.bytes.append(reinterpret_cast<const char*>(&v), 4); };
-  r.bytes.reserve(size_t(total));
-  r.bytes.append("glTF", 4);
-  put32(2);
-  put32(uint32_t(total));
-  put32(uint32_t(js.size()));
-  r.bytes.append("JSON", 4);
-  r.bytes += js;
-  put32(uint32_t(bin.data.size()));
-  r.bytes.append("BIN\0", 4);
-  r.bytes += bin.data;
+  r.bytes = std::move(bytes).value();
   r.morph_targets = int(T);
   r.vertices = int64_t(S);
   return r;
@@ -180,6 +205,61 @@ Status write_glb(const std::string& path, const CompressedAnimation& c, const Gl
   if (!r) return Error{path + ": " + r.error().message};
   return write_file_atomically(path, [&](std::ostream& out) {
     out.write(r->bytes.data(), std::streamsize(r->bytes.size()));
+    return Status::Ok();
+  });
+}
+
+}  // namespace meshreel
+
+namespace meshreel {
+
+Expected<std::string> export_glb_mesh(const Mesh& mesh, const GlbMeshParams& params) {
+  if (mesh.F.rows() == 0) return Error{"glTF export: the mesh has no triangles"};
+  const SeamSplit split = split_seams(mesh);
+  const size_t S = split.source_vertex.size();
+  const float s = float(params.file_units_per_mm);
+  Bin bin;
+  std::vector<float> pos(3 * S);
+  for (size_t i = 0; i < S; ++i) {
+    for (int a = 0; a < 3; ++a) pos[3 * i + size_t(a)] = s * mesh.V(split.source_vertex[i], a);
+  }
+  json attributes = {{"POSITION", bin.floats(pos, 3, "VEC3", true)}};
+  if (mesh.has_normals()) {
+    std::vector<float> nrm(3 * S);
+    for (size_t i = 0; i < S; ++i) {
+      for (int a = 0; a < 3; ++a) nrm[3 * i + size_t(a)] = mesh.N(split.source_vertex[i], a);
+    }
+    attributes["NORMAL"] = bin.floats(nrm, 3, "VEC3", false);
+  }
+  const int indices = add_uvs_and_indices(bin, split, attributes);
+
+  json gltf = {{"asset", {{"version", "2.0"}, {"generator", "MeshReel"}}}};
+  const Eigen::Vector3f d = mesh.material.diffuse;
+  json material = {{"name", mesh.material.name.empty() ? "material" : mesh.material.name},
+                   {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}}};
+  const std::vector<unsigned char> tex = params.embed_texture ? texture_bytes(mesh.material) : std::vector<unsigned char>{};
+  if (!tex.empty() && attributes.contains("TEXCOORD_0")) {
+    embed_base_colour(gltf, material, bin, tex);
+  } else {
+    material["pbrMetallicRoughness"]["baseColorFactor"] = {d.x(), d.y(), d.z(), 1.0f};
+  }
+  json prim = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}, {"material", 0}};
+  gltf["scene"] = 0;
+  gltf["scenes"] = json::array({{{"nodes", {0}}}});
+  gltf["nodes"] = json::array({{{"mesh", 0}, {"name", "mesh"}}});
+  gltf["meshes"] = json::array({{{"name", "mesh"}, {"primitives", json::array({prim})}}});
+  gltf["materials"] = json::array({material});
+  gltf["accessors"] = bin.accessors;
+  gltf["bufferViews"] = bin.views;
+  gltf["buffers"] = json::array({{{"byteLength", (bin.data.size() + 3) / 4 * 4}}});
+  return glb_container(gltf, bin.data);
+}
+
+Status write_glb_mesh(const std::string& path, const Mesh& mesh, const GlbMeshParams& params) {
+  auto bytes = export_glb_mesh(mesh, params);
+  if (!bytes) return Error{path + ": " + bytes.error().message};
+  return write_file_atomically(path, [&](std::ostream& out) {
+    out.write(bytes->data(), std::streamsize(bytes->size()));
     return Status::Ok();
   });
 }

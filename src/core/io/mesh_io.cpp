@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "meshreel/gltf_export.h"
 #include "meshreel/io/gltf.h"
 #include "meshreel/io/obj.h"
 #include "meshreel/io/ply.h"
@@ -59,8 +60,16 @@ Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& 
 
 Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshParams& params) {
   const MeshFormat format = format_from_path(path);
+  if (format == MeshFormat::Gltf) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != ".glb") return Error{path + ": glTF is written as .glb only"};
+    GlbMeshParams p;
+    p.file_units_per_mm = 1.0 / mm_per_unit(params.units);
+    return write_glb_mesh(path, mesh, p);
+  }
   if (format != MeshFormat::Obj && format != MeshFormat::Ply) {
-    return Error{path + ": can only write .obj or .ply here"};
+    return Error{path + ": can only write .obj, .ply or .glb here"};
   }
   const double s = 1.0 / mm_per_unit(params.units);
   const Mesh* to_write = &mesh;

@@ -221,9 +221,10 @@ TEST(WriteMesh, PlyAsciiFlag) {
   EXPECT_EQ(read_text(dir.file("b.ply")).find("format ascii 1.0"), std::string::npos);
 }
 
-TEST(WriteMesh, GltfAndUnknownExtensionsAreRefused) {
+// .glb is written (prepare_model_test.cpp reads one back); text glTF and unknown types are not.
+TEST(WriteMesh, GltfTextAndUnknownExtensionsAreRefused) {
   TempDir dir;
-  for (const char* name : {"x.gltf", "x.glb", "x.stl", "noext"}) {
+  for (const char* name : {"x.gltf", "x.stl", "noext"}) {
     SCOPED_TRACE(name);
     const Status s = write_mesh(dir.file(name), sample_mesh_mm());
     EXPECT_FALSE(s.ok());

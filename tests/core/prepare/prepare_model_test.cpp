@@ -1,0 +1,325 @@
+// The base-model preparation steps (orient_model.h, crop_mesh.h, clean_mesh.h, decimate_mesh.h) on small
+// meshes with known answers, and automatic orientation on the real head scan when ../shared/data has it.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+
+#include "../registration/synthetic.h"
+#include "../repair/test_shapes.h"
+#include "meshreel/clean_mesh.h"
+#include "meshreel/crop_mesh.h"
+#include "meshreel/decimate_mesh.h"
+#include "meshreel/gltf_export.h"
+#include "meshreel/io/gltf.h"
+#include "meshreel/io/mesh_io.h"
+#include "meshreel/orient_model.h"
+#include "test_support.h"
+
+using namespace meshreel;
+
+namespace {
+
+// Distance from p to triangle abc (Ericson, Real-Time Collision Detection, 5.1.5: the Voronoi regions).
+double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double den = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * den) + ac * (vc * den))).norm();
+}
+
+// Largest distance from a vertex of `from` to the surface of `to` (brute force: small meshes only).
+double max_distance_to_surface(const Mesh& from, const Mesh& to) {
+  double worst = 0;
+  for (Eigen::Index i = 0; i < from.V.rows(); ++i) {
+    const Eigen::Vector3d p = from.V.row(i).cast<double>().transpose();
+    double best = std::numeric_limits<double>::infinity();
+    for (Eigen::Index f = 0; f < to.F.rows(); ++f) {
+      best = std::min(best, point_triangle_distance(p, to.V.row(to.F(f, 0)).cast<double>().transpose(),
+                                                    to.V.row(to.F(f, 1)).cast<double>().transpose(),
+                                                    to.V.row(to.F(f, 2)).cast<double>().transpose()));
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+// The bumpy 120 x 60 mm height field with a texture in two UV islands split at x = 60 (a seam), each a
+// linear map of (x, y), so that the colour a UV points at is its island's (x, y).
+Mesh seamed_field() {
+  Mesh m = test::height_field(0, 120, 0, 60, 2.0);
+  const Eigen::Index n = m.V.rows();
+  m.UV.resize(2 * n, 2);  // row i: the left island's uv of vertex i, row n + i: the right island's
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const float x = m.V(i, 0), y = m.V(i, 1);
+    m.UV.row(i) << x / 120.0f * 0.9f, y / 60.0f;
+    m.UV.row(n + i) << 0.55f + (x - 60.0f) / 120.0f * 0.9f, y / 60.0f;
+  }
+  m.FUV.resize(m.F.rows(), 3);
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const float cx = (m.V(m.F(f, 0), 0) + m.V(m.F(f, 1), 0) + m.V(m.F(f, 2), 0)) / 3.0f;
+    for (int k = 0; k < 3; ++k) m.FUV(f, k) = m.F(f, k) + (cx < 60.0f ? 0 : int32_t(n));
+  }
+  // Reference the unused UVs of neither island: keep_faces drops them.
+  std::vector<char> all(size_t(m.F.rows()), 1);
+  keep_faces(m, all);
+  return m;
+}
+
+// The position a UV of seamed_field's texture shows.
+Eigen::Vector2d texel_position(const Eigen::Vector2f& uv) {
+  const double x = uv.x() < 0.5f ? uv.x() / 0.9 * 120.0 : 60.0 + (uv.x() - 0.55) / 0.9 * 120.0;
+  return {x, uv.y() * 60.0};
+}
+
+Eigen::Vector3d row3(const Mesh& m, Eigen::Index i) { return m.V.row(i).cast<double>().transpose(); }
+
+}  // namespace
+
+TEST(PrepareScale, TwoPointsAndTheirTrueDistance) {
+  auto r = scale_from_points({10, 0, 0}, {10, 0, 40}, 100.0);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(r->factor, 2.5, 1e-12);
+  EXPECT_NEAR(r->measured_distance_mm, 40.0, 1e-12);
+  Mesh m = test::icosphere(20.0, 1);
+  transform_mesh(m, r->T_out_in);
+  EXPECT_NEAR(m.V.row(0).norm(), 50.0, 1e-3);
+
+  auto same = scale_from_points({1, 2, 3}, {1, 2, 3}, 60.0);
+  ASSERT_FALSE(same.ok());
+  EXPECT_NE(same.error().message.find("coincide"), std::string::npos) << same.error().message;
+  EXPECT_FALSE(scale_from_points({0, 0, 0}, {1, 0, 0}, 0.0).ok());
+  EXPECT_FALSE(scale_from_points({0, 0, 0}, {NAN, 0, 0}, 5.0).ok());
+}
+
+TEST(PrepareOrient, ThreeLandmarksGiveTheFaceFrame) {
+  // A face looking along +z with +y up, then turned and moved: the landmarks must undo the turn.
+  const Eigen::Vector3d left(32, 40, 10), right(-32, 40, 10), chin(0, -60, 18);
+  const Eigen::Matrix4d T = test::make_transform(35, -70, 120, Eigen::Vector3d(5, -300, 40));
+  auto moved = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d((T * p.homogeneous()).head<3>()); };
+  auto r = orient_from_landmarks(moved(left), moved(right), moved(chin));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const Eigen::Matrix3d R = r->T_out_in.topLeftCorner<3, 3>() * T.topLeftCorner<3, 3>();
+  // The chin is not below the eyes along -y exactly (it is further forward), so the frame tilts by the angle
+  // of (0, -100, 8) from -y about x: the expected rotation is that tilt alone.
+  const double tilt = std::atan2(8.0, 100.0);
+  const Eigen::Matrix3d expected = Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_LT((R - expected).norm(), 1e-9) << R;
+  const double det = r->T_out_in.topLeftCorner<3, 3>().determinant();
+  EXPECT_NEAR(det, 1.0, 1e-12);
+
+  EXPECT_NE(orient_from_landmarks(left, left, chin).error().message.find("coincide"), std::string::npos);
+  EXPECT_NE(orient_from_landmarks(left, right, Eigen::Vector3d(0, 40, 10)).error().message.find("line"),
+            std::string::npos);
+}
+
+TEST(PrepareOrient, TransformKeepsTrianglesFacingOutwards) {
+  Mesh m = test::icosphere(10.0, 1);
+  m.N = vertex_normals(m.V, m.F);
+  Eigen::Matrix4d mirror = Eigen::Matrix4d::Identity();
+  mirror(0, 0) = -1;
+  transform_mesh(m, mirror);
+  const MatrixX3f N = vertex_normals(m.V, m.F);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    EXPECT_GT(N.row(i).dot(m.V.row(i)), 0.0f);
+    EXPECT_NEAR(m.N.row(i).dot(N.row(i)), 1.0f, 0.05f);
+  }
+}
+
+TEST(PrepareOrient, AutomaticOnTheRealHeadScanUndoesATurn) {
+  const std::string path = std::string(MESHREEL_SHARED_DATA_DIR) + "/photogrammetry/LeePerrySmith.glb";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent (../shared/data)";
+  auto imported = read_mesh(path, {});
+  ASSERT_TRUE(imported.ok()) << imported.error().message;
+  Mesh head = std::move(imported->mesh);
+  clean_mesh(head);  // glTF splits the seams; the weld closes the surface
+  // The scan faces +z with +y up; its axis of least spread tilts 15 degrees from z (a bust: the chest is
+  // further back than the chin), so "upright" is within 20 degrees.
+  auto base = orient_automatically(head);
+  ASSERT_TRUE(base.ok()) << base.error().message;
+  const Eigen::Matrix3d R0 = base->T_out_in.topLeftCorner<3, 3>();
+  EXPECT_LT(test::rotation_error_deg(base->T_out_in, Eigen::Matrix4d::Identity()), 20.0) << R0;
+  EXPECT_LT(base->symmetry_error_mm, 1.0);
+  for (const auto& angles : {Eigen::Vector3d(0, 180, 0), Eigen::Vector3d(90, 0, 30), Eigen::Vector3d(-60, 45, 170)}) {
+    const Eigen::Matrix4d T = test::make_transform(angles.x(), angles.y(), angles.z(), Eigen::Vector3d(40, -10, 7));
+    Mesh turned = head;
+    transform_mesh(turned, T);
+    auto r = orient_automatically(turned);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    // The same frame as the unturned scan's: the result must not depend on how the scan lay.
+    EXPECT_LT(test::rotation_error_deg(r->T_out_in * T, base->T_out_in), 2.0) << angles.transpose();
+  }
+}
+
+TEST(PrepareCrop, BoxKeepsOneOfTwoSpheresWithItsUvs) {
+  Mesh a = test::icosphere(10.0, 2), b = test::icosphere(10.0, 2, Eigen::Vector3d(50, 0, 0));
+  Mesh both;
+  both.V.resize(a.V.rows() * 2, 3);
+  both.V << a.V, b.V;
+  both.F.resize(a.F.rows() * 2, 3);
+  both.F << a.F, (b.F.array() + int32_t(a.V.rows())).matrix();
+  both.UV.resize(both.V.rows(), 2);
+  for (Eigen::Index i = 0; i < both.V.rows(); ++i) both.UV.row(i) << both.V(i, 0) / 100.0f, both.V(i, 1) / 100.0f;
+  both.FUV = both.F;
+  Mesh cropped = both;
+  CropParams cp;
+  cp.shape = CropShape::Box;
+  cp.box_min_mm = Eigen::Vector3d(30, -20, -20);
+  cp.box_max_mm = Eigen::Vector3d(70, 20, 20);
+  auto r = crop_mesh(cropped, cp);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->faces_removed, a.F.rows());
+  EXPECT_EQ(r->vertices_removed, a.V.rows());
+  EXPECT_EQ(validate_mesh(cropped), "");
+  EXPECT_EQ(cropped.UV.rows(), b.V.rows());
+  for (Eigen::Index f = 0; f < cropped.F.rows(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      // Each corner's UV still belongs to its vertex.
+      EXPECT_FLOAT_EQ(cropped.UV(cropped.FUV(f, k), 0), cropped.V(cropped.F(f, k), 0) / 100.0f);
+    }
+  }
+  // The same region in a turned frame: T_region_mesh maps the mesh into it.
+  Mesh turned = both;
+  const Eigen::Matrix4d T = test::make_transform(0, 0, 90, Eigen::Vector3d::Zero());
+  transform_mesh(turned, T);
+  cp.T_region_mesh = T.inverse();
+  ASSERT_TRUE(crop_mesh(turned, cp).ok());
+  EXPECT_EQ(turned.F.rows(), b.F.rows());
+
+  // A sphere that holds no whole triangle is an error, and the mesh is left as it was.
+  Mesh untouched = both;
+  CropParams nothing;
+  nothing.center_mm = Eigen::Vector3d(25, 0, 0);
+  nothing.radius_mm = 5.0;
+  auto none = crop_mesh(untouched, nothing);
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.error().message.find("removes all"), std::string::npos) << none.error().message;
+  EXPECT_EQ(untouched.F.rows(), both.F.rows());
+}
+
+TEST(PrepareClean, FloatersDuplicatesAndDegenerates) {
+  Mesh m = test::height_field(0, 40, 0, 40, 2.0);  // 441 vertices, 800 triangles
+  const Eigen::Index nv = m.V.rows(), nf = m.F.rows();
+  // A floater: a tetrahedron away from the field; a split copy of vertex 0 (as glTF writes seams) used
+  // by the first face; a face twice (flipped); a face with a repeated vertex; an unused vertex.
+  m.V.conservativeResize(nv + 6, 3);
+  m.V.row(nv + 0) << 100, 100, 0;
+  m.V.row(nv + 1) << 102, 100, 0;
+  m.V.row(nv + 2) << 100, 102, 0;
+  m.V.row(nv + 3) << 100, 100, 2;
+  m.V.row(nv + 4) = m.V.row(0);
+  m.V.row(nv + 5) << -50, -50, -50;
+  m.F(0, 0) = int32_t(nv + 4);
+  m.F.conservativeResize(nf + 6, 3);
+  const int32_t t = int32_t(nv);
+  m.F.row(nf + 0) << t, t + 2, t + 1;
+  m.F.row(nf + 1) << t, t + 1, t + 3;
+  m.F.row(nf + 2) << t, t + 3, t + 2;
+  m.F.row(nf + 3) << t + 1, t + 2, t + 3;
+  m.F.row(nf + 4) << m.F(5, 0), m.F(5, 2), m.F(5, 1);
+  m.F.row(nf + 5) << 7, 7, 8;
+  ASSERT_EQ(validate_mesh(m), "");
+
+  Mesh kept = m;
+  const CleanResult r = clean_mesh(kept);  // no part removal asked for
+  EXPECT_EQ(r.duplicate_vertices_merged, 1);
+  EXPECT_EQ(r.duplicate_faces_removed, 1);
+  EXPECT_EQ(r.degenerate_faces_removed, 1);
+  EXPECT_EQ(r.unreferenced_vertices_removed, 1);
+  EXPECT_EQ(r.parts_found, 2);
+  EXPECT_EQ(r.parts_removed, 0);
+  EXPECT_EQ(kept.F.rows(), nf + 4);
+
+  CleanParams p;
+  p.min_part_vertex_fraction = 0.05;  // 4 of 445 vertices is under 5%
+  const CleanResult floaters = clean_mesh(m, p);
+  EXPECT_EQ(floaters.parts_removed, 1);
+  EXPECT_EQ(floaters.part_faces_removed, 4);
+  EXPECT_EQ(floaters.part_vertices_removed, 4);
+  EXPECT_EQ(m.V.rows(), nv);
+  EXPECT_EQ(m.F.rows(), nf);
+  EXPECT_EQ(validate_mesh(m), "");
+  EXPECT_EQ(floaters.nonmanifold_edges, 0);
+}
+
+TEST(PrepareDecimate, BudgetWithinErrorBoundAndTextureStillMatches) {
+  const Mesh original = seamed_field();  // 1891 vertices
+  Mesh m = original;
+  DecimateParams p;
+  p.target_vertices = 400;
+  auto r = decimate_mesh(m, p);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(double(r->vertices_after), 400.0, 400.0 * 0.05);
+  EXPECT_EQ(m.V.rows(), r->vertices_after);
+  EXPECT_EQ(validate_mesh(m), "");
+  EXPECT_GT(r->error_mm, 0.0);
+  // Every original vertex lies near the result: the error the simplifier reports bounds it, up to the
+  // quadrics measuring distance to planes rather than to the final triangles.
+  EXPECT_LT(max_distance_to_surface(original, m), 2.0 * r->error_mm + 1e-3) << r->error_mm;
+  // The boundary stays: the grid's outline is the same rectangle.
+  const AlignedBox3 b0 = bounding_box(original.V), b1 = bounding_box(m.V);
+  EXPECT_LT((b0.min - b1.min).norm() + (b0.max - b1.max).norm(), 1e-4);
+  // Each triangle's UVs still show the texture where the triangle is: at its centroid the texel's position is
+  // the centroid's (a triangle joining the two islands across the seam would point into the gap).
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    Eigen::Vector2f uv = Eigen::Vector2f::Zero();
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      uv += m.UV.row(m.FUV(f, k)).transpose() / 3.0f;
+      c += row3(m, m.F(f, k)) / 3.0;
+    }
+    ASSERT_LT((texel_position(uv) - c.head<2>()).norm(), 1e-3) << "face " << f;
+  }
+}
+
+TEST(PrepareDecimate, ErrorBoundAndBadBudgets) {
+  const Mesh original = seamed_field();
+  Mesh m = original;
+  DecimateParams p;
+  p.target_error_mm = 0.05;
+  auto r = decimate_mesh(m, p);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LE(r->error_mm, 0.05 + 1e-9);
+  EXPECT_LT(r->vertices_after, original.V.rows());
+  EXPECT_LT(max_distance_to_surface(original, m), 0.1);
+
+  Mesh same = original;
+  DecimateParams too_many;
+  too_many.target_vertices = original.V.rows();
+  auto big = decimate_mesh(same, too_many);
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.error().message.find("not below"), std::string::npos) << big.error().message;
+  EXPECT_EQ(same.V.rows(), original.V.rows());
+  EXPECT_FALSE(decimate_mesh(same, DecimateParams{}).ok());
+}
+
+TEST(PrepareGlb, StaticMeshWithEmbeddedTextureReadsBack) {
+  test_support::TempDir dir;
+  Mesh m = seamed_field();
+  const std::string png("\x89PNG\r\n\x1a\n0000 not a real image body", 32);
+  m.material.texture_data.assign(png.begin(), png.end());
+  ASSERT_TRUE(write_mesh(dir.file("field.glb"), m, {}).ok());
+  auto back = read_gltf(dir.file("field.glb"));
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  EXPECT_EQ(back->F.rows(), m.F.rows());
+  EXPECT_EQ(std::string(back->material.texture_data.begin(), back->material.texture_data.end()), png);
+  // glTF has one UV per vertex: the seam's vertices come back split, and welding joins them again.
+  EXPECT_GT(back->V.rows(), m.V.rows());
+  clean_mesh(*back);
+  EXPECT_EQ(back->V.rows(), m.V.rows());
+  EXPECT_FALSE(write_mesh(dir.file("field.gltf"), m, {}).ok());
+}
