@@ -10,6 +10,7 @@ struct CompressedAnimation {
   PcaBasis pca;   // in millimetres
   Mesh topology;  // F, optional UV/FUV and material (texture); V is frame 0 once decoded
   double fps = 30.0;
+  std::vector<Eigen::Matrix4d> head_poses;  // Animation::head_poses (empty: none)
 };
 
 // The frames, decoded in float: EVn * C + m.

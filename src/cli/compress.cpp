@@ -81,6 +81,11 @@ int cmd_compress(const Argv& argv) {
   bool met = true;
   const auto t1 = std::chrono::steady_clock::now();
   if (format == "legacy") {
+    // The thesis's layout has no place for a head track: the stabilised frames are stored, the motion is not.
+    if (!a.head_poses.empty())
+      std::fprintf(stderr, "meshreel compress: the legacy layout cannot store the head track of %s; %s holds the "
+                           "stabilised face only (use --format v1 to keep the head's motion)\n",
+                   in->c_str(), out->c_str());
     PcaParams pp;
     pp.components = n;
     pp.max_error_mm = max_mm;

@@ -2,6 +2,7 @@
 #include <filesystem>
 
 #include "args.h"
+#include "meshreel/register_pipeline.h"
 #include "commands.h"
 #include "meshreel/animation_io.h"
 #include "meshreel/io/obj.h"
@@ -12,19 +13,21 @@ namespace meshreel::cli {
 
 namespace {
 
-constexpr const char* kHelp = R"(usage: meshreel decompress ANIM.3ba --out-dir DIR [--format obj|pc2] [--units U]
+constexpr const char* kHelp = R"(usage: meshreel decompress ANIM.3ba --out-dir DIR [--format obj|pc2] [--units U] [--repose]
 
 Decodes a .3ba (legacy or v1) and writes its frames back.
   --out-dir DIR   created when missing
   --format obj    DIR/frame_00000.obj ... with triangles and UVs (default)
   --format pc2    DIR/animation.pc2 and DIR/topology.obj (frame 0)
   --units U       the unit to write (mm, cm, m; default mm)
+  --repose        a stabilised take (v1 with a head track): the frames moved back by the head's pose of each
+                  frame, where the camera saw them (default: the stabilised frames, in the model's frame)
 )";
 
 }  // namespace
 
 int cmd_decompress(const Argv& argv) {
-  Args args(argv, {"out-dir", "format", "units"}, {"help"});
+  Args args(argv, {"out-dir", "format", "units"}, {"help", "repose"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -37,7 +40,13 @@ int cmd_decompress(const Argv& argv) {
   const Unit units = unit_option(args, "units").value_or(Unit::Millimetre);
   auto c = read_3ba(args.positional()[0]);
   if (!c) throw UsageError(c.error().message);
-  const Animation a = decode_animation(*c);
+  Animation a = decode_animation(*c);
+  if (args.flag("repose")) {
+    if (a.head_poses.size() != a.frames.size())
+      throw UsageError(args.positional()[0] + ": --repose needs a head track, and this file has none");
+    for (size_t f = 0; f < a.frames.size(); ++f) a.frames[f] = transform_points(a.frames[f], a.head_poses[f]);
+    if (!a.frames.empty()) a.topology.V = a.frames[0];
+  }
   ProgressBar bar("decompress");
   if (format == "obj") {
     if (Status st = write_obj_frames(*dir, a, units, bar.callback()); !st) throw UsageError(st.error().message);

@@ -319,6 +319,26 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   const auto report = nlohmann::json::parse(in, nullptr, false);
   ASSERT_FALSE(report.is_discarded());
   EXPECT_TRUE(report["frames"][2]["head_pose_mm"].is_array()) << report.dump(2);
+  // The head track travels: compress reads the .head files, v1 stores them, decompress --repose puts each
+  // frame back where the camera saw it.
+  const std::string anim = (d / "take.3ba").string();
+  const RunResult c = run("compress --in " + (d / "out").string() + " --out " + anim + " --units mm --max-error-mm 0.05");
+  ASSERT_EQ(c.exit_code, 0) << c.out;
+  const RunResult x = run("decompress " + anim + " --out-dir " + (d / "reposed").string() + " --repose");
+  ASSERT_EQ(x.exit_code, 0) << x.out;
+  for (int k = 0; k < 4; ++k) {
+    meshreel::ReadMeshParams rp;
+    rp.units = meshreel::Unit::Millimetre;
+    char name[32];
+    std::snprintf(name, sizeof name, "frame_%05d.obj", k);
+    auto back = meshreel::read_mesh((d / "reposed" / name).string(), rp);
+    auto seen = meshreel::read_mesh((d / "frames" / ("f" + std::to_string(k) + ".obj")).string(), rp);
+    ASSERT_TRUE(back.ok() && seen.ok());
+    const double rms = std::sqrt((back->mesh.V - seen->mesh.V).rowwise().squaredNorm().mean());
+    EXPECT_LT(rms, 1.0) << name << ": re-posed frames lie where the camera saw them";
+  }
+  const RunResult plain = run("decompress " + anim + " --out-dir " + (d / "stab").string());
+  EXPECT_EQ(plain.exit_code, 0) << plain.out;
 }
 
 TEST(Cli, TrackFollowsABendingStripAndResumes) {

@@ -14,6 +14,7 @@
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/obj.h"
+#include "meshreel/registration_io.h"
 
 namespace meshreel {
 
@@ -79,6 +80,23 @@ Expected<LoadedAnimation> load_obj_frames(const std::string& input, const Animat
   }
   out.file_unit = pick_unit(params, out.animation.frames[0], out.unit_was_guessed);
   to_mm(out.animation.frames, out.animation.topology, out.file_unit);
+  // A stabilised take (meshreel track --stabilize) has each frame's head pose beside it, NAME.head (mm):
+  // all of them or none, so that a half-copied folder is not played with half a head track.
+  size_t with_pose = 0;
+  for (const std::string& f : *files) with_pose += fs::exists(fs::path(f).replace_extension(".head"));
+  if (with_pose > 0 && with_pose < files->size()) {
+    for (const std::string& f : *files)
+      if (!fs::exists(fs::path(f).replace_extension(".head")))
+        return Error{fs::path(f).replace_extension(".head").string() + ": missing, while " +
+                     std::to_string(with_pose) + " other frames of " + input + " have their head pose"};
+  }
+  if (with_pose == files->size()) {
+    for (const std::string& f : *files) {
+      auto T = read_transform(fs::path(f).replace_extension(".head").string());
+      if (!T) return T.error();
+      out.animation.head_poses.push_back(*T);
+    }
+  }
   return out;
 }
 

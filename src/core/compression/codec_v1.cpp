@@ -9,6 +9,8 @@
 #include <meshoptimizer.h>
 #include <zstd.h>
 
+#include <Eigen/LU>
+
 #include <Eigen/Cholesky>
 #include <chrono>
 #include <cmath>
@@ -548,6 +550,9 @@ bool is_v1(const std::string& bytes) { return bytes.size() >= 8 && std::memcmp(b
 
 Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& params, const ProgressFn& progress) {
   const auto t0 = std::chrono::steady_clock::now();
+  if (!a.head_poses.empty() && a.head_poses.size() != a.frames.size())
+    return Error{"v1 codec: the head track has " + std::to_string(a.head_poses.size()) + " poses for " +
+                 std::to_string(a.frames.size()) + " frames"};
   if (params.components < 0 || params.max_error_mm < 0 || params.kg_percent < 0 || params.coefficient_step_mm < 0) {
     return Error{"v1 codec: counts, bounds and steps must not be negative"};
   }
@@ -757,6 +762,14 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
     add_section(out, "UVS ", uvs, false, 0, &sz.uvs);
   }
   if (!texture.empty()) add_section(out, "TEXR", texture, false, 0, &sz.texture);
+  if (!a.head_poses.empty()) {
+    // The head track: per frame the top three rows of the pose, row-major float64 (96 bytes a frame).
+    std::string poses;
+    for (const Eigen::Matrix4d& T : a.head_poses)
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) put(poses, T(r, c));
+    add_section(out, "HPOS", poses, true, params.zstd_level, &sz.header);
+  }
   add_section(out, "END ", std::string(), false, 0, &sz.header);
   sz.total = out.size();
 
@@ -892,6 +905,19 @@ Expected<CompressedAnimation> decode_v1(const std::string& bytes, const std::str
       c.topology.UV(Eigen::Index(i), 1) = float(vmin + (vmax - vmin) * (qv[size_t(i)][1] / levels));
     }
     if (!c.topology.UV.allFinite()) return fail(uvs.at, "texture coordinates are not finite");
+  }
+  if (secs.count("HPOS")) {
+    const Sec& hp = secs["HPOS"];
+    if (hp.data.size() != 96 * F) return fail(hp.at, "head track has " + std::to_string(hp.data.size()) + " bytes, expected " + std::to_string(96 * F));
+    for (uint64_t f = 0; f < F; ++f) {
+      Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+      for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 4; ++col) T(r, col) = get<double>(hp.data.data() + 96 * f + 8 * (4 * r + col));
+      const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+      if (!T.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-4 || R.determinant() < 0)
+        return fail(hp.at, "head pose of frame " + std::to_string(f) + " is not a rigid motion");
+      c.head_poses.push_back(T);
+    }
   }
   if (h.has_texture) {
     if (!secs.count("TEXR")) return fail(pos, "texture announced but missing");

@@ -8,6 +8,7 @@ Animation decode_animation(const CompressedAnimation& c) {
   Animation a;
   a.topology = c.topology;
   a.fps = c.fps;
+  a.head_poses = c.head_poses;
   const MatrixXfR D = pca_reconstruct(c.pca);
   const int64_t F = c.pca.num_frames();
   a.frames.reserve(size_t(F));
@@ -25,6 +26,7 @@ CompressedAnimation make_compressed(const Animation& animation, PcaBasis pca) {
   c.topology.source_polygon_count = animation.topology.source_polygon_count;
   c.topology.V = animation.frames.empty() ? animation.topology.V : animation.frames[0];
   c.fps = animation.fps;
+  c.head_poses = animation.head_poses;
   c.pca = std::move(pca);
   return c;
 }

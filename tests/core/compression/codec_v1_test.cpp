@@ -3,12 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+
+#include <Eigen/Geometry>
 #include <filesystem>
 
 #include "compression/synthetic.h"
 #include "meshreel/ict_sequence.h"
 #include "meshreel/io/three_ba.h"
 #include "meshreel/legacy_3ba.h"
+#include "meshreel/compressed_animation.h"
 
 namespace meshreel {
 namespace {
@@ -44,6 +47,36 @@ TEST(CodecV1, MeetsMaxErrorBoundAndDecodesToWhatItReports) {
   EXPECT_LE(e.max_mm, 0.05);
   // Smaller than the legacy layout at the same components.
   EXPECT_LT(r->bytes.size(), legacy_3ba_size(40, a.num_vertices(), r->components, a.topology.F.rows(), a.topology.UV.rows()));
+}
+
+TEST(CodecV1, CarriesTheHeadTrack) {
+  Animation a = test::rank_k_animation(24, 12, 4);
+  for (int64_t f = 0; f < a.num_frames(); ++f) {
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.02 * double(f), Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+    T.topRightCorner<3, 1>() = Eigen::Vector3d(1.5 * double(f), -2, 750);
+    a.head_poses.push_back(T);
+  }
+  CodecV1Params p;
+  p.max_error_mm = 0.05;
+  auto r = encode_v1(a, p);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  auto back = decode_v1(r->bytes, "mem.3ba");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  ASSERT_EQ(back->head_poses.size(), a.head_poses.size());
+  for (size_t f = 0; f < a.head_poses.size(); ++f) EXPECT_EQ(back->head_poses[f], a.head_poses[f]) << "frame " << f;
+  EXPECT_EQ(decode_animation(*back).head_poses.size(), a.head_poses.size());
+  // Without one, none comes back; a track of the wrong length is refused.
+  Animation plain = a;
+  plain.head_poses.clear();
+  auto rp = encode_v1(plain, p);
+  ASSERT_TRUE(rp.ok());
+  auto bp = decode_v1(rp->bytes, "mem.3ba");
+  ASSERT_TRUE(bp.ok());
+  EXPECT_TRUE(bp->head_poses.empty());
+  EXPECT_LT(rp->bytes.size(), r->bytes.size());
+  a.head_poses.pop_back();
+  EXPECT_FALSE(encode_v1(a, p).ok());
 }
 
 TEST(CodecV1, KgBoundAndFixedComponents) {
