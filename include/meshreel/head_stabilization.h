@@ -3,7 +3,7 @@
 //
 // The pose of frame k is the rigid motion T_k that best maps the model's rest shape onto the frame over the
 // vertices that did not deform: a robust (iteratively reweighted) Kabsch fit (Kabsch 1976; the weights after
-// Holland & Welsch 1977, Welsch's function w = exp(-(r / c)^2), with c narrowing from 16 c to c over the
+// Holland & Welsch 1977, Welsch's function w = exp(-(r / c)^2), with c narrowing from 8 c to c over the
 // rounds so that a poor start does not lock in), so the jaw, lips and brows, which move
 // by millimetres against the forehead, nose bridge and temples, fall out of the fit on their own without a
 // list of regions (the base model may be any face). The stabilised frame is T_k^-1 applied to the frame.

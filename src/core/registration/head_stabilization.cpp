@@ -26,7 +26,7 @@ Expected<StabilizedFrame> HeadStabilizer::add(const MatrixX3f& frame) {
   // plain fit over every vertex.
   Eigen::VectorXd w = Eigen::VectorXd::Ones(n);
   Eigen::Matrix4d T = have_prev_ ? prev_ : fit_rigid(P, Q, w).T_target_source;
-  // Graduated: the scale starts 16 times wider (robust to a poor start) and halves each round down to c.
+  // Graduated: the first round uses 8 c (robust to a poor start), each next round half that, down to c.
   double c = params_.scale_mm * 16.0;
   for (int it = 0; it < std::max(1, params_.iterations); ++it) {
     c = std::max(params_.scale_mm, 0.5 * c);
