@@ -9,6 +9,7 @@
 #include <cmath>
 #include <iterator>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -339,6 +340,24 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   }
   const RunResult plain = run("decompress " + anim + " --out-dir " + (d / "stab").string());
   EXPECT_EQ(plain.exit_code, 0) << plain.out;
+  // glTF: the head track is the animated rotation and translation of a "head" node above the mesh.
+  const std::string glb = (d / "take.glb").string();
+  const RunResult g = run("export " + anim + " --out " + glb);
+  ASSERT_EQ(g.exit_code, 0) << g.out;
+  std::ifstream gin(glb, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(gin)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 20u);
+  uint32_t json_len = 0;
+  std::memcpy(&json_len, bytes.data() + 12, 4);
+  const auto gltf = nlohmann::json::parse(bytes.substr(20, json_len), nullptr, false);
+  ASSERT_FALSE(gltf.is_discarded());
+  ASSERT_EQ(gltf["nodes"].size(), 2u) << gltf["nodes"].dump();
+  EXPECT_EQ(gltf["nodes"][1]["name"], "head");
+  int head_channels = 0;
+  for (const auto& ch : gltf["animations"][0]["channels"]) head_channels += ch["target"]["node"] == 1;
+  EXPECT_EQ(head_channels, 2);
+  std::string why_not;
+  if (!meshreel::cli_test::expect_valid_gltf(glb, why_not)) std::printf("glTF-Validator not run: %s\n", why_not.c_str());
 }
 
 TEST(Cli, TrackFollowsABendingStripAndResumes) {

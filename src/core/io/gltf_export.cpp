@@ -3,6 +3,7 @@
 // byte offset and alignment is ours to check.
 #include "meshreel/gltf_export.h"
 
+#include <Eigen/Geometry>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -163,7 +164,32 @@ Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfEx
   channels.push_back({{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}});
   if (T > 0) {
     samplers.push_back({{"input", time_acc}, {"output", bin.floats(weights, 1, "SCALAR", false, 0)}, {"interpolation", "LINEAR"}});
-    channels.push_back({{"sampler", 1}, {"target", {{"node", 0}, {"path", "weights"}}}});
+    channels.push_back({{"sampler", int(samplers.size()) - 1}, {"target", {{"node", 0}, {"path", "weights"}}}});
+  }
+  // A stabilised take's head track: the mesh (the face in the model's frame) hangs under a "head" node whose
+  // rotation and translation follow the head's motion relative to the first frame, H_k = T_0^-1 T_k, so the
+  // model stays upright at the origin and moves as the head moved (an animator's head and face tracks).
+  const bool head = c.head_poses.size() == size_t(F) && F > 0;
+  if (head) {
+    std::vector<float> rot(4 * size_t(F)), pos_h(3 * size_t(F));
+    const Eigen::Matrix4d T0i = c.head_poses[0].inverse();
+    for (int64_t f = 0; f < F; ++f) {
+      const Eigen::Matrix4d H = T0i * c.head_poses[size_t(f)];
+      Eigen::Quaterniond q(Eigen::Matrix3d(H.topLeftCorner<3, 3>()));
+      q.normalize();
+      if (f > 0) {
+        const size_t b = 4 * size_t(f - 1);  // x, y, z, w like Eigen's coeffs()
+        if (q.coeffs().dot(Eigen::Vector4d(rot[b], rot[b + 1], rot[b + 2], rot[b + 3])) < 0)
+          q.coeffs() = -q.coeffs();  // the shorter way round, so LINEAR interpolation does not spin
+      }
+      rot[4 * size_t(f) + 0] = float(q.x()), rot[4 * size_t(f) + 1] = float(q.y());
+      rot[4 * size_t(f) + 2] = float(q.z()), rot[4 * size_t(f) + 3] = float(q.w());
+      for (int a = 0; a < 3; ++a) pos_h[3 * size_t(f) + size_t(a)] = s * float(H(a, 3));
+    }
+    samplers.push_back({{"input", time_acc}, {"output", bin.floats(rot, 4, "VEC4", false, 0)}, {"interpolation", "LINEAR"}});
+    channels.push_back({{"sampler", int(samplers.size()) - 1}, {"target", {{"node", 1}, {"path", "rotation"}}}});
+    samplers.push_back({{"input", time_acc}, {"output", bin.floats(pos_h, 3, "VEC3", false, 0)}, {"interpolation", "LINEAR"}});
+    channels.push_back({{"sampler", int(samplers.size()) - 1}, {"target", {{"node", 1}, {"path", "translation"}}}});
   }
   json prim = {{"attributes", attributes}, {"indices", indices}, {"mode", 4}, {"material", 0}};
   if (T > 0) prim["targets"] = targets;
@@ -182,8 +208,9 @@ Expected<GltfExportResult> export_glb(const CompressedAnimation& c, const GltfEx
     material["pbrMetallicRoughness"]["baseColorFactor"] = {d.x(), d.y(), d.z(), 1.0f};
   }
   gltf["scene"] = 0;
-  gltf["scenes"] = json::array({{{"nodes", {0}}}});
+  gltf["scenes"] = json::array({{{"nodes", {head ? 1 : 0}}}});
   gltf["nodes"] = json::array({{{"mesh", 0}, {"name", "animation"}}});
+  if (head) gltf["nodes"].push_back({{"name", "head"}, {"children", {0}}});
   gltf["meshes"] = json::array({mesh});
   gltf["materials"] = json::array({material});
   gltf["accessors"] = bin.accessors;
