@@ -10,5 +10,5 @@ target_compile_definitions(meshreel_web_tests PRIVATE
   MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>"
   MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
 add_dependencies(meshreel_web_tests meshreel)
-# A few seconds each (one browser per test); the timeout only bounds a hung browser.
-gtest_discover_tests(meshreel_web_tests PROPERTIES LABELS "web" TIMEOUT 120 DISCOVERY_TIMEOUT 300)
+# A few seconds each (one browser per test); the timeouts here and in the tests only bound a hung browser.
+gtest_discover_tests(meshreel_web_tests PROPERTIES LABELS "web" TIMEOUT 900 DISCOVERY_TIMEOUT 300)

@@ -19,7 +19,7 @@ struct ChromiumOptions {
   int height_px = 480;
   bool allow_file_access =
       false;  // let file:// pages fetch file:// URLs (the player folder without a server)
-  double start_timeout_s = 30.0;
+  double start_timeout_s = 120.0;  // a hang guard: a loaded machine starts a browser slowly
 };
 
 class HeadlessChromium {

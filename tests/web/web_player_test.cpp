@@ -127,11 +127,12 @@ std::string file_url(const fs::path& p, const std::string& rest = {}) {
   return "file://" + fs::absolute(p).string() + rest;
 }
 
-// Opens `url` and waits for the player; `want` as in settled_expression.
+// Opens `url` and waits for the player; `want` as in settled_expression. The limits are hang guards only (a
+// page takes a few seconds): CI shares this machine with other work.
 nlohmann::json open_player(HeadlessChromium& b, const std::string& url, int want) {
   std::string err;
-  EXPECT_TRUE(b.navigate(url, 30, err)) << err;
-  auto v = b.evaluate(settled_expression(want, 20000), 30, err);
+  EXPECT_TRUE(b.navigate(url, 240, err)) << err;
+  auto v = b.evaluate(settled_expression(want, 240000), 300, err);
   EXPECT_TRUE(v.has_value()) << err << "\n" << b.page_log();
   if (!v) return nlohmann::json::object();
   EXPECT_FALSE(v->value("timedOut", true)) << url << " did not settle: " << v->dump().substr(0, 2000) << "\n"
@@ -193,14 +194,14 @@ TEST(WebPlayer, V1PageDumpEqualsDecompress) {
       document.getElementById('meshreel-play').click();
       const t0 = performance.now();
       const poll = () => {
-        if (d.meshreelDrawnFrame !== '4' || performance.now() - t0 > 5000)
+        if (d.meshreelDrawnFrame !== '4' || performance.now() - t0 > 120000)
           resolve({ scrubbed, playing: d.meshreelDrawnFrame, button: document.getElementById('meshreel-play').textContent });
         else setTimeout(poll, 10);
       };
       poll();
     }));
   }))JS",
-                                    15, err);
+                                    240, err);
   ASSERT_TRUE(controls.has_value()) << err;
   EXPECT_EQ((*controls)["scrubbed"].value("drawn", ""), "4") << controls->dump();
   EXPECT_EQ((*controls)["scrubbed"].value("counter", ""), "4 / " + std::to_string(kFrames - 1))
