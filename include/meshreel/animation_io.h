@@ -36,6 +36,8 @@ struct LoadedAnimation {
   bool unit_was_guessed = false;
   std::vector<std::string> files;   // OBJ frames in the order used (empty for PC2 and glTF)
   std::string clip_name;            // glTF animation name
+  bool depth_camera_frame = false;  // OBJ frames whose first file says they are in a depth camera's frame
+                                    // (kDepthCameraFrameMarker: unstabilised `meshreel track` output)
 };
 
 // `input` is a folder of .obj files, a glob of them, a .pc2 file (with params.topology_path) or a .gltf/.glb.

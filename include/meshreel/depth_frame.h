@@ -11,6 +11,14 @@
 
 namespace meshreel {
 
+// The view frame: the camera frame turned 180 degrees about x, (x, -y, -z): y up and the subject facing +z, the
+// way models are built, so a scan is seen from the front beside its model instead of upside down from behind.
+// The workbench draws depth data in it; the demo writes its scan in it. A rotation: windings stay consistent.
+inline Eigen::Matrix4d view_from_camera() { return Eigen::Vector4d(1, -1, -1, 1).asDiagonal(); }
+void camera_to_view(MatrixX3f& rows);     // positions or normals, in place
+void camera_to_view(Mesh& mesh);          // V and N
+void camera_to_view(PointCloud& cloud);   // P and N
+
 // Pinhole intrinsics in pixels; pixel (u, v) has its centre at (u, v), so a 640x480 sensor has cx ~ 319.5.
 struct CameraIntrinsics {
   int width = 640;

@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <Eigen/LU>
+
 #include "commands.h"
 #include "meshreel/capture/depth_source.h"
 
@@ -371,7 +373,16 @@ void App::render_scene(int framebuffer_w, int framebuffer_h, float scale_x, floa
     item.visible = a.visible;
     item.color = static_cast<render::ColorMode>(a.coloring);
     Playback& pb = view_.playback;
+    // A stabilised animation: its frames are in the model's frame; the head's pose (a depth camera's frame,
+    // turned into the view frame like the scans) places it where it was seen.
+    std::optional<Eigen::Matrix4f> head;
     if (pb.asset == a.id && a.animation() != nullptr) {
+      const auto& poses = a.animation()->head_poses;
+      if (!poses.empty()) {
+        const size_t f = static_cast<size_t>(std::clamp<int64_t>(pb.shown_frame, 0, static_cast<int64_t>(poses.size()) - 1));
+        head = (view_from_camera() * poses[f]).cast<float>();
+      }
+      if (head && pb.head_motion) item.model = *head;
       if (pb.positions_key != 0) {
         item.positions = &pb.positions;
         item.positions_key = pb.positions_key;
@@ -396,6 +407,8 @@ void App::render_scene(int framebuffer_w, int framebuffer_h, float scale_x, floa
       scan.key = a.id | (1ull << 62);  // asset ids never reach bit 62
       scan.revision = a.revision * 1000003ull + static_cast<uint64_t>(f);
       scan.cloud = frames[static_cast<size_t>(f)].get();
+      // Beside the still face, the scan is moved with it (the inverse head pose), so the fit reads either way.
+      if (head && !pb.head_motion) scan.model = head->inverse();
       scan.visible = true;
       scan.color = render::ColorMode::Plain;
       items.push_back(scan);
@@ -660,12 +673,14 @@ bool App::apply_set(const AutomationStep& step) {
     compress_.save_path = v;
   } else if (key == "compress.export_to") {
     compress_.export_path = v;
-  } else if (key == "play.take") {
+  } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize") {
     if (v != "on" && v != "off") {
       log_.error(key + ": '" + v + "' is not on or off");
       return false;
     }
-    view_.playback.show_take = v == "on";
+    if (key == "play.take") view_.playback.show_take = v == "on";
+    else if (key == "play.head_motion") view_.playback.head_motion = v == "on";
+    else register_.settings.stabilize = v == "on";
   } else {
     log_.error(key + ": not a field");  // parse_options knows the same list
     return false;

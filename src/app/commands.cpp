@@ -13,6 +13,7 @@
 #include "meshreel/animation_io.h"
 #include "meshreel/codec_v1.h"
 #include "meshreel/gltf_export.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
 #include "meshreel/legacy_3ba.h"
@@ -36,6 +37,7 @@ JobFn make_open_mesh_job(std::string path, std::optional<Unit> unit) {
     if (!report(progress, 0.95, "adding")) return {};
 
     auto shared = std::make_shared<ImportedMesh>(std::move(*imported));
+    if (shared->depth_camera_frame) camera_to_view(shared->mesh);  // drawn upright, like the Capture tab's scans
     const Mesh& m = shared->mesh;
     char summary[256];
     std::snprintf(summary, sizeof summary, "%s: %lld vertices, %lld faces, %s%s in %s (%s)", path.c_str(),
@@ -52,6 +54,7 @@ JobFn make_open_mesh_job(std::string path, std::optional<Unit> unit) {
       a.file_unit = shared->file_unit;
       a.unit_was_guessed = shared->unit_was_guessed;
       a.unit_guess = shared->guess;
+      a.frame = shared->depth_camera_frame ? AssetFrame::DepthCamera : AssetFrame::Model;
       a.data = std::shared_ptr<const Mesh>(shared, &shared->mesh);  // aliasing: keeps the import alive
       ws.select(ws.add(std::move(a)));
     };
@@ -159,18 +162,25 @@ JobFn make_open_job(std::string path, OpenParams params) {
       Expected<LoadedAnimation> loaded = load_animation(path, lp, sub.fn());
       if (sub.cancelled) return {};
       if (!loaded) return JobOutput{{}, loaded.error(), {}};
+      const bool camera = loaded->depth_camera_frame;
+      if (camera) {
+        // Unstabilised tracked frames: drawn upright, like the scans they were tracked onto.
+        camera_to_view(loaded->animation.topology);
+        for (MatrixX3f& f : loaded->animation.frames) camera_to_view(f);
+      }
       auto anim = std::make_shared<const Animation>(std::move(loaded->animation));
       const Unit unit = loaded->file_unit;
       const bool guessed = loaded->unit_was_guessed;
       out.summary = path + ": " + std::to_string(anim->num_frames()) + " frames x " +
                     std::to_string(anim->num_vertices()) + " vertices at " +
                     format_summary("%.3g fps", anim->fps, 0, 0);
-      out.apply = [path, anim, unit, guessed](Workspace& ws) {
+      out.apply = [path, anim, unit, guessed, camera](Workspace& ws) {
         Asset a;
         a.name = file_name(path);
         a.source_path = path;
         a.file_unit = unit;
         a.unit_was_guessed = guessed;
+        a.frame = camera ? AssetFrame::DepthCamera : AssetFrame::Model;
         a.data = anim;
         ws.select(ws.add(std::move(a)));
       };
@@ -182,6 +192,7 @@ JobFn make_open_job(std::string path, OpenParams params) {
       bp.stride_px = std::max(1, params.depth_stride_px);
       OrganizedPointCloud organized = back_project(*frame, bp);
       if (organized.cloud.size() == 0) return JobOutput{{}, Error{path + ": no valid depth pixels"}, {}};
+      camera_to_view(organized.cloud);
       auto cloud = std::make_shared<const PointCloud>(std::move(organized.cloud));
       out.summary = path + ": " + std::to_string(cloud->size()) + " points from a " +
                     std::to_string(frame->width()) + "x" + std::to_string(frame->height()) + " depth image";
@@ -189,6 +200,7 @@ JobFn make_open_job(std::string path, OpenParams params) {
         Asset a;
         a.name = file_name(path);
         a.source_path = path;
+        a.frame = AssetFrame::DepthCamera;
         a.data = cloud;
         ws.select(ws.add(std::move(a)));
       };
@@ -491,7 +503,7 @@ namespace {
 
 // Depth data comes in the camera frame (x right, y down, z away); the store shows it turned 180 degrees about
 // x (the Capture tab's convention, docs/capture.md), so a tracked animation sits where its scans are shown.
-const Eigen::Matrix4d kViewFromCamera = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
+const Eigen::Matrix4d kViewFromCamera = view_from_camera();
 
 // A frame of a file take as it is shown beside the animation: every k-th point, in the view frame, so a long
 // take costs a few thousand points per frame instead of the whole scan.
@@ -567,6 +579,11 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     info->take = take_name;
     std::optional<MatrixX3f> last_good;
     bool cancelled = false;
+    // Stabilising: each frame (in the view frame) split into the head's pose and the face in the model's frame.
+    // The animation keeps the pose in a depth camera's frame, as `meshreel track` writes it and .3ba v1 stores
+    // it; the viewport turns it into the view frame like every camera-frame asset (view_from_camera).
+    HeadStabilizer stabilizer(source->V);
+    const bool camera_frame = take.store || T_view_take != Eigen::Matrix4d::Identity();
     for (int64_t k = 0; k < total; ++k) {
       const double k0 = double(k) / double(total), k1 = double(k + 1) / double(total);
       const std::string stage = "frame " + std::to_string(k + 1) + " of " + std::to_string(total);
@@ -603,6 +620,13 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       MatrixX3f V = r.ok ? r.V : last_good ? *last_good : (r.V.rows() == source->V.rows() ? r.V : source->V);
       if (r.ok) last_good = r.V;
       V = transform_points(V, T_view_take);
+      MatrixX3f V_model;
+      if (settings.stabilize) {
+        auto st = stabilizer.add(V);
+        if (!st) return JobOutput{{}, Error{take_name + ": " + frame_name + ": " + st.error().message}, {}};
+        V_model = std::move(st->V);
+        anim->head_poses.push_back(kViewFromCamera * st->T_frame_model);
+      }
       info->frame_names.push_back(frame_name);
       info->ok.push_back(r.ok ? 1 : 0);
       info->rms_mm.push_back(r.rms_mm);
@@ -615,7 +639,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         KdTree tree(shown->frames.back()->P);
         newest->Q = distances_to(tree, V);
       }
-      anim->frames.push_back(std::move(V));
+      anim->frames.push_back(settings.stabilize ? std::move(V_model) : std::move(V));
       {
         std::lock_guard lock(live->mutex);
         live->frames.push_back({frame_name, r.ok, r.rms_mm, r.inlier_fraction, r.seconds, r.iterations, r.message});
@@ -646,9 +670,11 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     std::shared_ptr<const Animation> result = anim;
     std::shared_ptr<const TakeFrames> frames = shown;
     std::shared_ptr<const TrackingInfo> tracking = info;
-    out.apply = [result, frames, tracking, name](Workspace& ws) {
+    const AssetFrame frame = !settings.stabilize && camera_frame ? AssetFrame::DepthCamera : AssetFrame::Model;
+    out.apply = [result, frames, tracking, name, frame](Workspace& ws) {
       Asset a;
       a.name = name;
+      a.frame = frame;
       a.data = result;
       a.tracked_take = frames;
       a.tracking = tracking;

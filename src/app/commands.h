@@ -72,6 +72,9 @@ struct RegisterSettings {
   // than the library's automatic -1; a take of depth data (a recording, depth images) denoises by default.
   TargetParams target{.denoise_radius_mm = 0.0};
   TrackParams track;  // its plan is `plan` when a take is tracked; the rest: warm start and failure bounds
+  // Tracking: remove the head's rigid motion from every frame (head_stabilization.h), so the animation is in
+  // the base model's frame and the head's pose per frame is its own track (Animation::head_poses).
+  bool stabilize = true;
 };
 
 using RegisterTargetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>>;

@@ -22,7 +22,7 @@ const std::vector<std::string>& known_set_fields() {
       "register.start",      "register.node_spacing_mm", "register.max_rms_mm", "register.denoise_mm",
       "register.max_depth_mm", "register.intrinsics", "register.depth_scale", "compress.codec",
       "compress.max_error_mm", "compress.components", "compress.save_to",    "compress.export_to",
-      "play.take"};
+      "register.stabilize",  "play.take",             "play.head_motion"};
   return fields;
 }
 

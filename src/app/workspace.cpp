@@ -14,6 +14,14 @@ const char* asset_kind_name(AssetKind kind) {
   return "?";
 }
 
+const char* asset_frame_text(AssetFrame frame) {
+  switch (frame) {
+    case AssetFrame::Model: return "its own (model)";
+    case AssetFrame::DepthCamera: return "a depth camera's, shown turned upright (180 deg about x)";
+  }
+  return "?";
+}
+
 const Mesh* Asset::mesh() const {
   if (auto* m = std::get_if<std::shared_ptr<const Mesh>>(&data)) return m->get();
   if (auto* a = std::get_if<std::shared_ptr<const Animation>>(&data)) return *a ? &(*a)->topology : nullptr;

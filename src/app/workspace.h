@@ -32,6 +32,13 @@ struct TakeFrames {
 enum class AssetKind { Mesh, PointCloud, Take, Animation };
 const char* asset_kind_name(AssetKind kind);
 
+// Which frame an asset's coordinates came in. The store draws everything in one view frame (y up, the subject
+// facing +z, like a base model): depth data, in a camera's frame (x right, y down, z away from the sensor), is
+// turned into it on the way in (depth_frame.h: view_from_camera), whether it comes from the Capture tab, a
+// depth image, or a file that says it is in a camera's frame (kDepthCameraFrameMarker), and the asset says so.
+enum class AssetFrame { Model, DepthCamera };
+const char* asset_frame_text(AssetFrame frame);
+
 using AssetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>,
                                std::shared_ptr<const TakeFrames>, std::shared_ptr<const Animation>>;
 
@@ -98,6 +105,7 @@ struct Asset {
 
   bool visible = true;
   Coloring coloring = Coloring::Auto;
+  AssetFrame frame = AssetFrame::Model;
 
   // Animation assets from a .3ba or a Compress run: the PCA form the GPU plays, how it was coded, and the
   // frames it was made from (when known: the original for the toggle and the error heatmap).

@@ -129,7 +129,9 @@ Expected<ConvertFramesResult> convert_frames(DepthSource& source, const std::str
     char name[64];
     std::snprintf(name, sizeof(name), "frame_%05lld.%s", static_cast<long long>(r.frames), params.format.c_str());
     const std::string path = (fs::path(out_dir) / name).string();
-    if (Status st = write_mesh(path, *m); !st) return st.error();
+    WriteMeshParams wm;
+    wm.depth_camera_frame = true;  // the sensor's frame, said in the header so viewers can turn it upright
+    if (Status st = write_mesh(path, *m, wm); !st) return st.error();
     r.files.push_back(path);
     r.points_total += m->V.rows();
     ++r.frames;

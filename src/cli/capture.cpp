@@ -156,7 +156,9 @@ int cmd_capture(const Argv& argv) {
   (*source)->close();
   bar.finish();
   if (!scan) throw UsageError(scan.error().message);
-  if (Status st = write_mesh(*out, scan->mesh); !st) throw UsageError(st.error().message);
+  WriteMeshParams wm;
+  wm.depth_camera_frame = true;  // as the sensor sees it; the workbench shows it upright
+  if (Status st = write_mesh(*out, scan->mesh, wm); !st) throw UsageError(st.error().message);
   const CameraIntrinsics& K = info.intrinsics;
   std::printf("static scan %s\n  source     %s\n  intrinsics %dx%d fx=%.2f fy=%.2f cx=%.2f cy=%.2f, %.0f units/m\n"
               "  frames     %d combined (%s, >= %d samples), read in %.2f s, combined in %.3f s\n"

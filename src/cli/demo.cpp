@@ -50,7 +50,7 @@ Exit code 0 when every stage worked, 1 otherwise (one line naming the file and t
 // Tracking and the truth work in the camera frame (x right, y down, z away); the files the demo writes are in
 // the view frame, the camera frame turned 180 degrees about x (y up, the face towards +z): how the workbench
 // shows captures, and glTF's y-up convention, so the animation plays upright beside the Capture tab's take.
-const Eigen::Matrix4d kViewFromCamera = Eigen::Vector4d(1, -1, -1, 1).asDiagonal();
+const Eigen::Matrix4d kViewFromCamera = view_from_camera();
 
 constexpr int kStillFrames = 10;       // the recording holds the neutral face still for its first 10 frames
 constexpr double kMaxDepthMm = 800;    // the face, not the wall 250 mm behind it

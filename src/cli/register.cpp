@@ -93,7 +93,7 @@ int cmd_register(const Argv& argv) {
   else if (!rep.rigid.converged)
     std::printf("  (%s)\n", rep.rigid.message.c_str());
   if (auto out = args.get("out"))
-    if (Status st = write_like_source(*out, *src_path, *src, rep.V); !st) throw UsageError(st.error().message);
+    if (Status st = write_like_source(*out, *src_path, *src, rep.V, tgt.depth_camera_frame); !st) throw UsageError(st.error().message);
   if (auto out = args.get("transform-out"))
     if (Status st = write_transform(*out, transform_from_mm(rep.T_target_source, s_src, s_tgt),
                                     "T_target_source: maps " + *src_path + " points into " + *tgt_path + " (file units)");

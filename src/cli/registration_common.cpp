@@ -63,6 +63,7 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
     auto t = make_target(back_project(*frame), target_params(args));
     if (!t) throw UsageError(path + ": " + t.error().message);
     lt.target = std::move(*t);
+    lt.depth_camera_frame = true;
     return lt;
   }
   ReadMeshParams rp;
@@ -74,6 +75,7 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
   if (!t) throw UsageError(path + ": " + t.error().message);
   lt.target = std::move(*t);
   lt.mm_per_unit = mm_per_unit(m->file_unit);
+  lt.depth_camera_frame = m->depth_camera_frame;
   return lt;
 }
 
@@ -124,7 +126,7 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
 }
 
 Status write_like_source(const std::string& out_path, const std::string& source_path, const ImportedMesh& source,
-                         const MatrixX3f& V_mm) {
+                         const MatrixX3f& V_mm, bool depth_camera_frame) {
   const double s = 1.0 / mm_per_unit(source.file_unit);
   if (source.format == MeshFormat::Obj && lower_ext(out_path) == "obj") {
     std::ifstream in(source_path);
@@ -133,7 +135,10 @@ Status write_like_source(const std::string& out_path, const std::string& source_
       std::string line;
       Eigen::Index k = 0;
       char buf[128];
+      if (depth_camera_frame) os << "# " << kDepthCameraFrameMarker << "\n";
       while (std::getline(in, line)) {
+        // The source's own marker is not copied: the output's frame is the one given here.
+        if (line.find(kDepthCameraFrameMarker) != std::string::npos) continue;
         if (line.size() > 2 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t')) {
           if (k >= V_mm.rows()) return Error{source_path + ": more vertices than the registered mesh"};
           std::snprintf(buf, sizeof(buf), "v %.9g %.9g %.9g", V_mm(k, 0) * s, V_mm(k, 1) * s, V_mm(k, 2) * s);
@@ -154,6 +159,7 @@ Status write_like_source(const std::string& out_path, const std::string& source_
   m.N.resize(0, 3);
   WriteMeshParams wp;
   wp.units = source.file_unit;
+  wp.depth_camera_frame = depth_camera_frame;
   return write_mesh(out_path, m, wp);
 }
 

@@ -22,6 +22,7 @@ RegisterMethod method_option(const Args& args, RegisterMethod fallback);
 struct LoadedTarget {
   RegistrationTarget target;
   double mm_per_unit = 1.0;  // of the target file (depth images: 1, positions are mm)
+  bool depth_camera_frame = false;  // a depth image, or a scan file marked as in a depth camera's frame
 };
 // PLY/OBJ/glTF, or a 16-bit PNG/TIFF depth image (needs --intrinsics fx,fy,cx,cy and --depth-scale).
 LoadedTarget load_target(const std::string& path, const Args& args);
@@ -36,8 +37,9 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method);
 
 // Writes V (mm, one row per source vertex) in the source file's unit. An OBJ source is copied line by line with
 // only its `v` lines replaced, so quads, UVs, normals' indices, groups and materials stay exactly as they were.
+// depth_camera_frame: V is in a depth camera's frame; the file says so (kDepthCameraFrameMarker).
 Status write_like_source(const std::string& out_path, const std::string& source_path, const ImportedMesh& source,
-                         const MatrixX3f& V_mm);
+                         const MatrixX3f& V_mm, bool depth_camera_frame = false);
 
 // A registration's diagnostics as JSON (method, start, transform, rigid stage, last stage).
 nlohmann::ordered_json result_json(const RegisterResult& r);

@@ -47,9 +47,11 @@ and DIR/<frame>.status for every frame.
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
   --node-spacing-mm D   deformation graph node spacing (default 18)
-  --stabilize           write every frame in the base model's own frame: the head's rigid pose is estimated
-                        from the parts that did not deform (robust Kabsch) and removed; each frame's pose
-                        (model to take, mm) goes into the report and NAME.head beside NAME.obj
+  --no-stabilize        keep every frame in the take's frame (a depth take's: the camera's, said in each
+                        OBJ's header), head motion and expression together. Default (--stabilize): every
+                        frame in the base model's own frame; the head's rigid pose is estimated from the
+                        parts that did not deform (robust Kabsch) and removed; each frame's pose (model to
+                        take, mm) goes into the report and NAME.head beside NAME.obj
   --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
                         default 0): damps jitter on a face that moves slowly, lags on one that moves fast
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
@@ -129,7 +131,7 @@ int cmd_track(const Argv& argv) {
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
-            {"help", "resume", "stabilize"});
+            {"help", "resume", "stabilize", "no-stabilize"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -163,7 +165,11 @@ int cmd_track(const Argv& argv) {
   const double s_src = mm_per_unit(src->file_unit);
 
   Tracker tracker(src->mesh, tp);
-  const bool stabilize = args.flag("stabilize");
+  // Stabilised by default (the frames in the model's frame, the head's pose beside them); --no-stabilize keeps
+  // the take's frame. Depth data is in the camera's frame, which unstabilised frames then say in their header.
+  if (args.flag("stabilize") && args.flag("no-stabilize")) throw UsageError("--stabilize and --no-stabilize contradict");
+  const bool stabilize = !args.flag("no-stabilize");
+  const bool camera_take = (*take)->kind() != capture::TakeKind::Scans;
   HeadStabilizer stabilizer(src->mesh.V);
   std::vector<FrameStatus> statuses;
   ProgressBar bar("track");
@@ -229,7 +235,7 @@ int cmd_track(const Argv& argv) {
     }
     if (!fst.ok) {
       ++failed;
-    } else if (Status s = write_like_source(obj, *src_path, *src, V); !s) {
+    } else if (Status s = write_like_source(obj, *src_path, *src, V, !stabilize && camera_take); !s) {
       throw UsageError(s.error().message);
     }
     if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);

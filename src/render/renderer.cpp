@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <glm/gtc/matrix_inverse.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <set>
 #include <system_error>
 
@@ -226,6 +227,12 @@ void Renderer::draw(std::span<const SceneItem> items, const OrbitCamera& camera,
     if (!m.has_normals()) glVertexAttrib3f(1, 0.0f, 0.0f, 1.0f);
     if (!m.has_scalar()) glVertexAttrib1f(3, 0.0f);
     if (!m.has_colors()) glVertexAttrib3f(4, 1.0f, 1.0f, 1.0f);
+    {
+      const glm::mat4 M = glm::make_mat4(item.model.data());  // both column-major
+      const glm::mat4 MV = view * M;
+      surface_.set("u_model_view", MV);
+      surface_.set("u_normal_matrix", glm::inverseTranspose(glm::mat3(MV)));
+    }
     surface_.set("u_mode", shader_mode);
     surface_.set("u_base_color", glm::vec3(m.base_color().x(), m.base_color().y(), m.base_color().z()));
     const float range = m.scalar_max() - m.scalar_min();

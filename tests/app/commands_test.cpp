@@ -204,7 +204,9 @@ TEST(Commands, DepthPngOpensAsAPointCloud) {
   const PointCloud* cloud = ws.assets().at(0).point_cloud();
   ASSERT_NE(cloud, nullptr);
   EXPECT_GT(cloud->size(), 64 * 48 / 2);
-  EXPECT_NEAR(cloud->P.col(2).mean(), 800.0f, 1.0f);
+  // In the view frame, as the Capture tab shows depth data: turned 180 degrees about x (the wall at z = -800).
+  EXPECT_NEAR(cloud->P.col(2).mean(), -800.0f, 1.0f);
+  EXPECT_EQ(ws.assets().at(0).frame, AssetFrame::DepthCamera);
   std::filesystem::remove(path);
 }
 
@@ -311,6 +313,7 @@ TEST(Commands, TrackJobMakesAnAnimationInTheModelsTopologyAtTheTakesRate) {
   RegisterSettings s;
   s.plan.method = RegisterMethod::Graph;
   s.plan.start.kind = StartKind::Given;
+  s.stabilize = false;  // the frames where they were seen (the stabilised default: the test below)
   const std::vector<double> bends = {0.0004, 0.0008, 0.0012};
   TakeInput in;
   in.store = store_take(bends);
@@ -343,6 +346,63 @@ TEST(Commands, TrackJobMakesAnAnimationInTheModelsTopologyAtTheTakesRate) {
   EXPECT_EQ(a.tracked_take->frames.size(), 3u);
   ASSERT_NE(a.tracking, nullptr);
   EXPECT_EQ(a.tracking->frames_failed, 0);
+  EXPECT_TRUE(anim->head_poses.empty());
+  EXPECT_EQ(a.frame, AssetFrame::DepthCamera) << "a store take's frames are depth data shown upright";
+}
+
+// The Register tab's default: the head's rigid motion comes out of every frame. A strip whose last third
+// bends (the "jaw") while the whole moves rigidly (the "head"): the animation holds the bend in the model's
+// frame, and each frame's head pose (kept in a depth camera's frame, drawn turned into the view frame) puts it
+// back where it was seen.
+TEST(Commands, TrackJobStabilisesTheHeadByDefault) {
+  auto jaw = [](double c) {
+    Mesh m = bent_bumpy(0.0);
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+      if (m.V(i, 0) > 80) m.V(i, 2) += float(c * (m.V(i, 0) - 80) * (m.V(i, 0) - 80));
+    return m;
+  };
+  auto source = std::make_shared<Mesh>(jaw(0.0));
+  RegisterSettings s;
+  ASSERT_TRUE(s.stabilize) << "on by default";
+  s.plan.method = RegisterMethod::Graph;
+  s.plan.start.kind = StartKind::Given;
+  auto take = std::make_shared<TakeFrames>();
+  take->fps = 30;
+  std::vector<Eigen::Matrix4d> poses;
+  const double curv[4] = {0.0, 0.001, 0.002, 0.003};
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.02 * k, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+    T.topRightCorner<3, 1>() = Eigen::Vector3d(1.5 * k, -1.0 * k, 1.0 * k);
+    poses.push_back(T);
+    auto cloud = std::make_shared<PointCloud>();
+    cloud->P = transform_points(jaw(curv[k]).V, T);
+    take->frames.push_back(cloud);
+  }
+  TakeInput in;
+  in.store = take;
+  auto live = std::make_shared<TrackLive>();
+  std::vector<double> fractions;
+  JobOutput out = run_direct(make_track_job(source, in, s, "stabilised", live), fractions);
+  ASSERT_FALSE(out.error) << out.error->message;
+  Workspace ws;
+  out.apply(ws);
+  const Asset& a = ws.assets().at(0);
+  const Animation* anim = a.animation();
+  ASSERT_NE(anim, nullptr);
+  ASSERT_EQ(anim->head_poses.size(), 4u);
+  EXPECT_EQ(a.frame, AssetFrame::Model);
+  for (int k = 0; k < 4; ++k) {
+    const MatrixX3f expression = jaw(curv[k]).V;
+    EXPECT_LT(std::sqrt((anim->frames[size_t(k)] - expression).rowwise().squaredNorm().mean()), 0.5)
+        << "frame " << k << ": the bend in the model's frame";
+    // Drawn: view_from_camera() * pose places the face where the store's take shows it.
+    const Eigen::Matrix4d shown = view_from_camera() * anim->head_poses[size_t(k)];
+    const MatrixX3f placed = transform_points(anim->frames[size_t(k)], shown);
+    EXPECT_LT(std::sqrt((placed - take->frames[size_t(k)]->P).rowwise().squaredNorm().mean()), 0.5) << "frame " << k;
+    const Eigen::Matrix3d dR = shown.topLeftCorner<3, 3>() * poses[size_t(k)].topLeftCorner<3, 3>().transpose();
+    EXPECT_LT(Eigen::AngleAxisd(dR).angle() * 180 / 3.14159265358979, 0.5) << "frame " << k;
+  }
 }
 
 TEST(Commands, TrackJobCancelKeepsTheFramesDoneAndBadTakesAreClearErrors) {

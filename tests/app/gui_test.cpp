@@ -153,6 +153,55 @@ TEST(StudioGui, FaceScreenshotDiffersFromEmptyOne) {
   EXPECT_GT(share, 0.08);
 }
 
+// Files in a depth camera's frame (y down, z away: scans, unstabilised tracked frames) are drawn upright in
+// the same view frame as the Capture tab's clouds. The ICT face turned into a camera's frame and marked as
+// such must look exactly like the face in its own frame; the same file without the mark is the control (it
+// is drawn as its numbers say: upside down and from behind).
+TEST(StudioGui, CameraFrameFilesAreDrawnUpright) {
+  REQUIRE_DISPLAY();
+  const std::string face = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/generic_neutral_mesh.obj";
+  if (!fs::exists(face)) GTEST_SKIP() << "real data absent: " << face;
+  meshreel::ReadMeshParams rp;
+  rp.units = meshreel::Unit::Centimetre;
+  auto m = meshreel::read_mesh(face, rp);
+  ASSERT_TRUE(m.ok()) << m.error().message;
+  meshreel::Mesh model = m->mesh, camera = m->mesh;
+  model.UV.resize(0, 2), model.FUV.resize(0, 3), model.material = {};
+  camera = model;
+  camera.V.col(1) = -camera.V.col(1);
+  camera.V.col(2) = -camera.V.col(2);
+  camera.N.resize(0, 3), model.N.resize(0, 3);
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "upright";
+  fs::create_directories(dir);
+  meshreel::WriteMeshParams wp;
+  ASSERT_TRUE(meshreel::write_mesh((dir / "model.obj").string(), model, wp).ok());
+  ASSERT_TRUE(meshreel::write_mesh((dir / "unmarked.obj").string(), camera, wp).ok());
+  wp.depth_camera_frame = true;
+  ASSERT_TRUE(meshreel::write_mesh((dir / "camera.obj").string(), camera, wp).ok());
+  auto open = [&](const char* name) {
+    return load_png(shot(std::string("upright_") + name + ".png", "--open '" + (dir / (std::string(name) + ".obj")).string() + "'"));
+  };
+  const Image a = open("model"), b = open("camera"), c = open("unmarked");
+  ASSERT_EQ(a.w, kWidth);
+  ASSERT_EQ(b.w, kWidth);
+  ASSERT_EQ(c.w, kWidth);
+  auto differing = [](const Image& x, const Image& y) {
+    const Region r;
+    size_t n = 0;
+    for (int v = r.y0; v < r.y1; ++v)
+      for (int u = r.x0; u < r.x1; ++u) {
+        const unsigned char *p = x.at(u, v), *q = y.at(u, v);
+        n += std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2]) > 24;
+      }
+    return double(n) / double((r.x1 - r.x0) * (r.y1 - r.y0));
+  };
+  const double marked = differing(a, b), unmarked = differing(a, c);
+  std::printf("view pixels differing from the model-frame face: marked camera-frame file %.2f%%, unmarked %.1f%%\n",
+              100 * marked, 100 * unmarked);
+  EXPECT_LT(marked, 0.005) << "the marked file is drawn as the model is";
+  EXPECT_GT(unmarked, 0.05) << "the control: an unmarked camera-frame file is upside down";
+}
+
 TEST(StudioGui, EveryTabRenders) {
   REQUIRE_DISPLAY();
   for (const char* tab : {"capture", "import", "register", "compress", "play"}) {

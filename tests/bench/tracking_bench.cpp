@@ -3,10 +3,15 @@
 // arkit_performance.h) or by synthetic expression curves, moved by a head motion, rendered by the virtual
 // Kinect (noise on) from 800 mm, and tracked frame by frame with the core Tracker, rigid and with the graph.
 // Every frame is measured against the true vertex positions, beside the best possible rigid alignment of the
-// neutral model (Kabsch onto the true visible vertices): the floor no rigid method can beat.
+// neutral model (Kabsch onto the true visible vertices): the floor no rigid method can beat. Each take's
+// tracked frames are then split into head pose and expression (head_stabilization.h), and the v1 file of
+// the take is measured at a 0.5 mm bound with and without that split (issue 17).
 //
-//   tracking_bench [--take dao|moderate|strong|still|all] [--frames N] [--stride S] [--methods rigid,graph]
+//   tracking_bench [--take dao|moderate|strong|still|turn|all] [--frames N] [--stride S] [--methods rigid,graph]
 //                  [--data DIR] [--set NAME=VALUE ...]
+// `all` is dao, moderate, strong and still; `turn` (300 frames, the head turning +-30 deg) is left out of it
+// because it alone takes about as long as all of them together (5-10 minutes, the graph at ~1 s a frame), so
+// it runs only when named.
 // --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
 // stderr one line per frame.
 #include <Eigen/Geometry>
@@ -17,11 +22,15 @@
 #include <ctime>
 #include <functional>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "meshreel/animation.h"
 #include "meshreel/arkit_performance.h"
+#include "meshreel/codec_v1.h"
+#include "meshreel/compressed_animation.h"
 #include "meshreel/depth_frame.h"
 #include "meshreel/head_stabilization.h"
 #include "meshreel/ict_sequence.h"
@@ -91,12 +100,15 @@ std::optional<TakeSpec> dao_take(const std::string& data, const IctFaceModel& mo
   return t;
 }
 
-// Three expressions rising and falling (sin^2 bumps, staggered) over the take, the head turning a few degrees.
-TakeSpec synthetic_take(const IctFaceModel& model, const std::string& name, int frames, double peak_lo,
-                        double peak_hi, double turn_deg, uint32_t seed) {
-  TakeSpec t;
-  t.name = name;
-  t.fps = 30;
+// `n` expressions rising and falling over `frames` frames: sin^2 bumps, each spanning `span` of the take,
+// the k-th starting at k * `stagger`, peaks drawn in [peak_lo, peak_hi]; `description` names them.
+struct ExpressionCurves {
+  std::vector<std::vector<double>> weights;
+  std::string description;
+};
+
+ExpressionCurves expression_bumps(const IctFaceModel& model, int frames, size_t n, double span, double stagger,
+                                  double peak_lo, double peak_hi, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
   // Expressions that move the visible face (not the pupils or the eyes' gaze).
@@ -105,34 +117,73 @@ TakeSpec synthetic_take(const IctFaceModel& model, const std::string& name, int 
                         "mouthFunnel",  "noseSneer_L",  "cheekSquint_R", "mouthLowerDown_L"};
   std::vector<int> shapes;
   std::vector<double> peaks;
-  while (shapes.size() < 3) {
+  while (shapes.size() < n) {
     const int s = model.shape_index(pool[size_t(u(rng) * std::size(pool)) % std::size(pool)]);
     if (s >= 0 && std::find(shapes.begin(), shapes.end(), s) == shapes.end()) {
       shapes.push_back(s);
       peaks.push_back(peak_lo + (peak_hi - peak_lo) * u(rng));
     }
   }
-  t.description = std::to_string(frames) + " frames, ";
-  for (size_t k = 0; k < 3; ++k) {
+  ExpressionCurves e;
+  for (size_t k = 0; k < n; ++k) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%s%s peak %.2f", k ? ", " : "", model.shape_names[size_t(shapes[k])].c_str(), peaks[k]);
-    t.description += buf;
+    e.description += buf;
   }
+  for (int f = 0; f < frames; ++f) {
+    std::vector<double> w(model.deltas.size(), 0.0);
+    const double x = double(f) / std::max(1, frames - 1);
+    for (size_t k = 0; k < n; ++k) {
+      const double s = (x - stagger * double(k)) / span;
+      if (s > 0 && s < 1) w[size_t(shapes[k])] = peaks[k] * std::pow(std::sin(kPi * s), 2);
+    }
+    e.weights.push_back(std::move(w));
+  }
+  return e;
+}
+
+// Three expressions rising and falling (each bump spans 60% of the take, starting at 0, 20% and 40%) over
+// the take, the head turning a few degrees.
+TakeSpec synthetic_take(const IctFaceModel& model, const std::string& name, int frames, double peak_lo,
+                        double peak_hi, double turn_deg, uint32_t seed) {
+  TakeSpec t;
+  t.name = name;
+  t.fps = 30;
+  ExpressionCurves e = expression_bumps(model, frames, 3, 0.6, 0.2, peak_lo, peak_hi, seed);
+  t.weights = std::move(e.weights);
+  t.description = std::to_string(frames) + " frames, " + e.description;
   char buf[64];
   std::snprintf(buf, sizeof buf, "; head turning +-%.0f deg", turn_deg);
   t.description += buf;
   for (int f = 0; f < frames; ++f) {
-    std::vector<double> w(model.deltas.size(), 0.0);
     const double x = double(f) / std::max(1, frames - 1);
-    for (size_t k = 0; k < 3; ++k) {
-      // Each bump spans 60% of the take, starting at 0, 20% and 40%.
-      const double s = (x - 0.2 * double(k)) / 0.6;
-      if (s > 0 && s < 1) w[size_t(shapes[k])] = peaks[k] * std::pow(std::sin(kPi * s), 2);
-    }
-    t.weights.push_back(std::move(w));
     const double deg = kPi / 180 * turn_deg;
     t.R_head.push_back(ypr(deg * std::sin(2 * kPi * x), 0.5 * deg * std::sin(2 * kPi * x + 1.0), 0));
     t.t_head_mm.emplace_back(4 * std::sin(2 * kPi * x), 2 * std::sin(2 * kPi * x + 2), 3 * std::sin(2 * kPi * x + 4));
+  }
+  return t;
+}
+
+// The long turning take (issue 17): in the camera's frame a head turn this large is a motion the PCA can
+// only spend components on, while stabilised frames keep the expression alone, so this is where the head
+// track (HPOS) must pay for itself. 300 frames at 30 fps (10 s): yaw +-30 deg in two 5 s periods (at most
+// 1.3 deg a frame), pitch +-5 deg and a drift of +-12, 5, 8 mm on other periods (so the motion is not one
+// rotation about one axis), six expressions at moderate weight rising and falling in turn (each over 30% of
+// the take). Motion and expressions are fixed per frame, so --frames N keeps the first N.
+TakeSpec turn_take(const IctFaceModel& model) {
+  constexpr int kFrames = 300;
+  TakeSpec t;
+  t.name = "turn";
+  t.fps = 30;
+  ExpressionCurves e = expression_bumps(model, kFrames, 6, 0.3, 0.14, 0.3, 0.45, 17);
+  t.weights = std::move(e.weights);
+  t.description = std::to_string(kFrames) + " frames at 30 fps, " + e.description +
+                  "; head yawing +-30 deg (two 5 s periods), pitching +-5 deg, drifting +-12, 5, 8 mm";
+  for (int f = 0; f < kFrames; ++f) {
+    const double tau = double(f) / t.fps, deg = kPi / 180;
+    t.R_head.push_back(ypr(30 * deg * std::sin(2 * kPi * tau / 5.0), 5 * deg * std::sin(2 * kPi * tau / 3.7 + 0.5), 0));
+    t.t_head_mm.emplace_back(12 * std::sin(2 * kPi * tau / 6.1), 5 * std::sin(2 * kPi * tau / 4.4 + 1.0),
+                             8 * std::sin(2 * kPi * tau / 7.3 + 2.0));
   }
   return t;
 }
@@ -294,6 +345,50 @@ struct MethodRun {
   int failed = 0;
 };
 
+constexpr double kSizeBoundMm = 0.5;
+
+struct V1Size {
+  int components = 0;
+  uint64_t bytes = 0;
+  double max_mm = 0;
+  bool met = true;
+  double seconds = 0;
+  CodecV1Sizes sizes;
+  std::string error;  // non-empty: not encoded
+};
+
+// The v1 file of `frames` (the topology's triangles) bounded at kSizeBoundMm. With head poses the file holds
+// them too, and the error is taken after moving each decoded frame by its pose, against `seen`.
+V1Size v1_size(const Mesh& topology, const std::vector<MatrixX3f>& frames, const std::vector<Eigen::Matrix4d>& poses,
+               const std::vector<MatrixX3f>& seen, double fps) {
+  Animation a;
+  a.topology = topology;
+  a.frames = frames;
+  a.fps = fps;
+  a.head_poses = poses;
+  CodecV1Params p;
+  p.max_error_mm = kSizeBoundMm;
+  auto r = encode_v1(a, p);
+  V1Size z;
+  if (!r) {
+    z.error = r.error().message;
+    return z;
+  }
+  z.components = r->components;
+  z.bytes = r->bytes.size();
+  z.seconds = r->seconds;
+  z.sizes = r->sizes;
+  const Animation d = decode_animation(r->decoded);
+  for (size_t f = 0; f < seen.size(); ++f) {
+    const MatrixX3f P = poses.empty() ? d.frames[f] : transform_points(d.frames[f], d.head_poses[f]);
+    z.max_mm = std::max(z.max_mm, double((P - seen[f]).rowwise().norm().maxCoeff()));
+  }
+  // The codec's own check, in the frames it was given: moving them back by float64 poses adds only float
+  // rounding (~1e-4 mm), which must not be reported as a missed bound.
+  z.met = r->bound_met;
+  return z;
+}
+
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -452,8 +547,10 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
   std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
   std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS |\n|---|---|---|---|---|\n");
+  std::vector<std::optional<StabilizeResult>> stabilised;  // per run, for the size table below
   for (const MethodRun& r : runs) {
     auto st = stabilize_take(source.V, r.V);
+    stabilised.emplace_back();
     if (!st) {
       std::printf("| %s | %s | | | |\n", r.name.c_str(), st.error().message.c_str());
       continue;
@@ -468,6 +565,59 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     }
     std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f |\n", r.name.c_str(), rot / frames, rot_max, tr / frames,
                 tr_max, stab / frames, unstab / frames);
+    stabilised.back() = std::move(*st);
+  }
+  // The v1 file of the take at a 0.5 mm bound (issue 17): as seen (camera frame) and split into the head
+  // track and the expression in the model frame, as the product writes a stabilised take. The issue expected
+  // rigid motion to cost PCA components in the camera frame. In v1's trajectory PCA (one column per vertex,
+  // 3F rows) it cannot: moving frame f rigidly turns its 3 rows by R_f and adds t_f, the mean over vertices
+  // takes t_f, so the centred matrix is only multiplied by an orthogonal block-diagonal matrix: the same
+  // singular values and per-vertex errors at every component count. What the split changes is how the mean
+  // and basis code in time, against the head track's cost; this table measures that balance.
+  // The error is where the file is played: each decoded frame moved by its head pose, against the frames as
+  // they were tracked (the bound holds in the model frame; the rigid poses keep it, float64 in the file).
+  std::printf("\nv1 size at %.1f mm max error (stabilised: the frames in the model frame plus the head track, HPOS; "
+              "error in the camera frame, as played back; ratio: stabilised / unstabilised bytes):\n\n",
+              kSizeBoundMm);
+  std::printf("| frames | components | file bytes | bpfv | achieved max error mm | ratio |\n|---|---|---|---|---|---|\n");
+  auto size_row = [&](const std::string& label, const V1Size& z, const V1Size* unstabilised) {
+    if (!z.error.empty()) {
+      std::printf("| %s | %s | | | | |\n", label.c_str(), z.error.c_str());
+      return;
+    }
+    char ratio[32] = "-";
+    if (unstabilised && unstabilised->error.empty() && unstabilised->bytes > 0)
+      std::snprintf(ratio, sizeof ratio, "%.3f", double(z.bytes) / double(unstabilised->bytes));
+    std::printf("| %s | %d | %llu | %.3f | %.3f%s | %s |\n", label.c_str(), z.components, (unsigned long long)z.bytes,
+                8.0 * double(z.bytes) / (double(frames) * nv), z.max_mm, z.met ? "" : " (bound NOT met)", ratio);
+  };
+  auto measured = [&](const std::string& what, const std::vector<MatrixX3f>& V, const std::vector<Eigen::Matrix4d>& poses,
+                      const std::vector<MatrixX3f>& seen) {
+    const V1Size z = v1_size(source, V, poses, seen, take.fps);
+    // The sections' shares on stderr: the header's includes the head track.
+    std::fprintf(stderr, "%s v1 %s: %d components, %llu bytes (header+HPOS %llu, mean %llu, basis %llu, coefficients "
+                 "%llu, triangles %llu), max %.3f mm, %.1f s%s%s\n", take.name.c_str(), what.c_str(), z.components,
+                 (unsigned long long)z.bytes, (unsigned long long)z.sizes.header, (unsigned long long)z.sizes.mean,
+                 (unsigned long long)z.sizes.basis, (unsigned long long)z.sizes.coefficients,
+                 (unsigned long long)z.sizes.topology, z.max_mm, z.seconds, z.error.empty() ? "" : ", ", z.error.c_str());
+    return z;
+  };
+  const V1Size truth_cam = measured("truth, camera frame", truth_frames, {}, truth_frames);
+  const V1Size truth_model = measured("truth, model frame", truth_model_frames, truth_poses, truth_frames);
+  size_row("ground truth, camera frame", truth_cam, nullptr);
+  size_row("ground truth, model frame (the expression) + true head track", truth_model, &truth_cam);
+  for (size_t m = 0; m < runs.size(); ++m) {
+    const MethodRun& r = runs[m];
+    const V1Size raw = measured(r.name + " unstabilised", r.V, {}, r.V);
+    size_row(r.name + ", unstabilised", raw, nullptr);
+    if (!stabilised[m]) {
+      V1Size none;
+      none.error = "not stabilised (see above)";
+      size_row(r.name + ", stabilised", none, nullptr);
+      continue;
+    }
+    const V1Size st = measured(r.name + " stabilised", stabilised[m]->frames, stabilised[m]->T_frame_model, r.V);
+    size_row(r.name + ", stabilised", st, &raw);
   }
   // The targets: per frame against rigid tracking and the best rigid alignment.
   const MethodRun* rigid = nullptr;
@@ -573,8 +723,18 @@ int main(int argc, char** argv) {
   if (take == "moderate" || take == "all") takes.push_back(synthetic_take(*model, "moderate", synth_frames, 0.3, 0.4, 3, 5));
   if (take == "strong" || take == "all") takes.push_back(synthetic_take(*model, "strong", synth_frames, 0.8, 1.0, 8, 9));
   if (take == "still" || take == "all") takes.push_back(still_take(*model, synth_frames));
+  if (take == "turn") {
+    TakeSpec t = turn_take(*model);
+    if (frames > 0 && int(t.weights.size()) > frames) {
+      t.weights.resize(size_t(frames));
+      t.R_head.resize(size_t(frames));
+      t.t_head_mm.resize(size_t(frames));
+      t.description += ", the first " + std::to_string(frames) + " of them";
+    }
+    takes.push_back(std::move(t));
+  }
   if (takes.empty()) {
-    std::fprintf(stderr, "unknown take %s (dao, moderate, strong, still or all)\n", take.c_str());
+    std::fprintf(stderr, "unknown take %s (dao, moderate, strong, still, turn or all)\n", take.c_str());
     return 2;
   }
   std::printf("Errors are distances to the true vertex positions (mm) of the face part of the ICT model (9409 "

@@ -264,7 +264,7 @@ meshreel::Mesh bent_strip(double c) {
 
 TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   // The strip with its last third bending (a "jaw": z += c (x - 80)^2 beyond x = 80 mm, up to 5 mm) while the
-  // whole is carried by a known rigid motion (the "head"): --stabilize must give back the bend in the
+  // whole is carried by a known rigid motion (the "head"): tracking (stabilised by default) must give back the bend in the
   // model's frame and the motion as each frame's pose.
   auto jaw = [](double c) {
     meshreel::Mesh m = bent_strip(0.0);
@@ -292,7 +292,7 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   }
   const RunResult r = run("track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
                           " --out-dir " + (d / "out").string() + " --units mm --init " + (d / "identity.txt").string() +
-                          " --stabilize --report " + (d / "report.json").string());
+                          " --report " + (d / "report.json").string());  // stabilised by default
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const Eigen::Vector3d centre(60, 30, 0);
   for (int k = 0; k < 4; ++k) {
@@ -373,7 +373,7 @@ TEST(Cli, TrackFollowsABendingStripAndResumes) {
   }
   const std::string common = "track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
                              " --out-dir " + (d / "out").string() + " --units mm --init " + (d / "identity.txt").string() +
-                             " --report " + (d / "report.json").string();
+                             " --no-stabilize --report " + (d / "report.json").string();
   const RunResult r = run(common);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (int k = 0; k < 4; ++k) {

@@ -23,8 +23,16 @@ struct ReadMeshParams {
   ProgressFn progress;        // reading progress; returning false cancels the read (an Error results)
 };
 
+// Files in a depth camera's frame (x right, y down, z away from the sensor: scans, unstabilised tracked
+// frames) carry this text in a header comment (OBJ `#`, PLY `comment`), so a viewer can show them upright.
+// A comment, not a transform: the coordinates stay as the sensor gave them.
+inline constexpr const char* kDepthCameraFrameMarker = "meshreel frame: depth camera (x right, y down, z away from the sensor)";
+// True when the file's first lines (its header) carry kDepthCameraFrameMarker. False for unreadable files.
+bool file_in_depth_camera_frame(const std::string& path);
+
 struct ImportedMesh {
   Mesh mesh;                // in millimetres
+  bool depth_camera_frame = false;  // the file says it is in a depth camera's frame (kDepthCameraFrameMarker)
   MeshFormat format = MeshFormat::Unknown;
   Unit file_unit = Unit::Millimetre;
   bool unit_was_guessed = false;
@@ -36,6 +44,7 @@ Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& 
 struct WriteMeshParams {
   Unit units = Unit::Millimetre;  // the unit to write positions in (the mesh itself is in mm)
   bool ply_ascii = false;
+  bool depth_camera_frame = false;  // OBJ/PLY: write kDepthCameraFrameMarker in the header
 };
 
 // Writes OBJ, PLY or binary glTF (.glb, texture embedded) by extension.

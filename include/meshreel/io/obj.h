@@ -20,6 +20,7 @@ Expected<Mesh> read_obj(const std::string& path, const ObjReadParams& params = {
 struct ObjWriteParams {
   int significant_digits = 9;  // 9 round-trips any float exactly
   std::string mtl_name;        // when set (and the mesh has a material or texture) also writes this .mtl
+  std::string header_comment;  // one more `#` line in the header (e.g. kDepthCameraFrameMarker)
 };
 
 // Writes V, UV/FUV, N and F as stored (no unit conversion: scale the mesh first).

@@ -19,6 +19,7 @@ enum class PlyFormat { Ascii, BinaryLittleEndian, BinaryBigEndian };
 
 struct PlyWriteParams {
   PlyFormat format = PlyFormat::BinaryLittleEndian;
+  std::string header_comment;  // one more `comment` line in the header (e.g. kDepthCameraFrameMarker)
 };
 
 // Writes x y z, optional normals, colours (uchar), Q as `quality`, and faces (uchar count, int indices).

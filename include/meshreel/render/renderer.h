@@ -34,6 +34,8 @@ struct SceneItem {
   const PointCloud* cloud = nullptr;
   bool visible = true;
   ColorMode color = ColorMode::Auto;
+  // Where the item's coordinates go in the scene (a rigid motion: a stabilised animation's head pose).
+  Eigen::Matrix4f model = Eigen::Matrix4f::Identity();
 
   // Playback. GPU path: `pca` set (uploaded once per revision), the vertex shader reconstructs `frame`.
   // CPU path: `positions` (#V x 3) replace the positions whenever `positions_key` changes (0: none).

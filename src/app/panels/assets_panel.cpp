@@ -51,6 +51,11 @@ void draw_asset_summary(const Asset& a) {
       row("confidence", "%s", s.has_scalar ? "yes" : "no");
     }
     if (s.frames > 0) row("frames", "%lld", static_cast<long long>(s.frames));
+    row("frame", "%s", asset_frame_text(a.frame));
+    if (const Animation* anim = a.animation(); anim && !anim->head_poses.empty()) {
+      row("head track", "%zu poses (stabilised: the face in the model's frame, the head's motion apart)",
+          anim->head_poses.size());
+    }
     if (!s.box.empty) {
       const Eigen::Vector3f size = s.box.size();
       const double per = mm_per_unit(a.file_unit);

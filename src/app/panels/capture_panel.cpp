@@ -41,19 +41,13 @@ AssetData mesh_or_cloud(Mesh mesh) {
 }
 
 // The Capture tab's one display convention: depth data comes in the camera frame (x right, y down, z away
-// from the camera), and enters the asset store turned 180 degrees about x, to (x, -y, -z): y up and the
-// subject facing +z, the way imported models are, so a scan sits beside its model seen from the front
-// instead of from behind. A rotation, so grid-mesh windings and normals stay consistent (docs/capture.md).
+// from the camera), and enters the asset store in the view frame (depth_frame.h: turned 180 degrees about x),
+// so a scan sits beside its model seen from the front instead of from behind (docs/capture.md).
 void to_view_frame(const MatrixX3f& camera, MatrixX3f& view) {
-  view.conservativeResize(camera.rows(), 3);  // same-size reuse keeps the buffer (see back_project)
-  view.col(0) = camera.col(0);
-  view.col(1) = -camera.col(1);
-  view.col(2) = -camera.col(2);
+  view = camera;  // same-size assignment keeps the buffer (see back_project)
+  camera_to_view(view);
 }
-void to_view_frame(Mesh& mesh) {
-  to_view_frame(mesh.V, mesh.V);
-  if (mesh.N.rows() > 0) to_view_frame(mesh.N, mesh.N);
-}
+void to_view_frame(Mesh& mesh) { camera_to_view(mesh); }
 
 // An image folder has no intrinsics of its own: it takes the tab's fx, fy, cx, cy and depth scale.
 void set_image_intrinsics(const float (&fx_fy_cx_cy)[4], float units_per_metre, capture::SourceSpec& spec) {
@@ -220,6 +214,7 @@ void CapturePanel::update(PanelContext& ctx) {
       } else {
         Asset a;
         a.name = "live depth";
+        a.frame = AssetFrame::DepthCamera;
         a.source_path = source_text;
         a.data = cloud;
         live_asset = ctx.workspace.add(std::move(a));
@@ -269,6 +264,7 @@ void CapturePanel::start_scan(PanelContext& ctx) {
     return {[data, name](Workspace& ws) {
               Asset a;
               a.name = name;
+              a.frame = AssetFrame::DepthCamera;
               a.data = *data;
               ws.select(ws.add(std::move(a)));
             },
@@ -360,6 +356,7 @@ void CapturePanel::start_generate(PanelContext& ctx) {
       return {[take, stem](Workspace& ws) {
                 Asset a;
                 a.name = stem + " take";
+                a.frame = AssetFrame::DepthCamera;
                 a.data = std::shared_ptr<const TakeFrames>(take);
                 ws.select(ws.add(std::move(a)));
               },

@@ -48,6 +48,8 @@ struct Playback {
   bool heatmap = false;           // per-vertex error of the decoded frame against the original
   bool gpu = true;                // reconstruct in the vertex shader; else decode on the CPU and upload
   bool show_take = false;         // a tracked animation: draw the scan of the shown frame beside it
+  bool head_motion = false;       // a stabilised animation: play the head's motion too (else the face in the
+                                  // model's frame, still; the take's scans then follow the face)
   // Filled by the app each frame.
   int64_t shown_frame = 0;
   int64_t frame_count = 0;

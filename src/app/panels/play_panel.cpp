@@ -83,6 +83,14 @@ void PlayPanel::Draw(PanelContext& ctx) {
                         a->tracked_take->frames.size(), a->tracked_take->source.c_str());
     }
   }
+  if (!anim.head_poses.empty()) {
+    ImGui::Checkbox("show the head's motion", &pb.head_motion);
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip(
+          "a stabilised animation: its frames are the face in the base model's frame, the head's pose per frame\n"
+          "a track of its own. On: the face moves with the head, where it was seen. Off: the face alone, still.");
+    }
+  }
   if (a->tracking) {
     const TrackingInfo& t = *a->tracking;
     const size_t f = static_cast<size_t>(pb.shown_frame);

@@ -368,6 +368,10 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     ImGui::EndDisabled();
     if (src == tgt && src) ImGui::TextDisabled("source and target must differ");
   } else {
+    ImGui::Checkbox("stabilise the head", &settings.stabilize);
+    tip("remove the head's rigid motion from every frame: the animation comes out in the base model's frame\n"
+        "(what an animator expects, and fewer PCA components), the head's pose per frame kept as its own\n"
+        "track (Play shows it on request; .3ba v1 and glTF carry it)");
     ImGui::BeginDisabled(!source_asset(ws) || tracking || busy);
     if (ImGui::Button("Track")) start_track(ctx);
     tip("register the model onto every frame in order, each from the last good one (on the worker)");

@@ -80,6 +80,7 @@ Expected<LoadedAnimation> load_obj_frames(const std::string& input, const Animat
   }
   out.file_unit = pick_unit(params, out.animation.frames[0], out.unit_was_guessed);
   to_mm(out.animation.frames, out.animation.topology, out.file_unit);
+  out.depth_camera_frame = file_in_depth_camera_frame((*files)[0]);
   // A stabilised take (meshreel track --stabilize) has each frame's head pose beside it, NAME.head (mm):
   // all of them or none, so that a half-copied folder is not played with half a head track.
   size_t with_pose = 0;

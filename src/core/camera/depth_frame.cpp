@@ -11,6 +11,20 @@
 
 namespace meshreel {
 
+void camera_to_view(MatrixX3f& rows) {
+  rows.col(1) = -rows.col(1);
+  rows.col(2) = -rows.col(2);
+}
+void camera_to_view(Mesh& mesh) {
+  camera_to_view(mesh.V);
+  camera_to_view(mesh.N);
+}
+void camera_to_view(PointCloud& cloud) {
+  camera_to_view(cloud.P);
+  camera_to_view(cloud.N);
+}
+
+
 OrganizedPointCloud back_project(const DepthFrame& frame, const BackProjectParams& params) {
   OrganizedPointCloud out;
   back_project(frame, params, out);

@@ -12,6 +12,9 @@
 #include <Eigen/LU>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -250,6 +253,80 @@ bool decode_basis(const std::string& bytes, MatrixXiR& B) {
     if (dec.overrun() > 8) return false;
   }
   return dec.overrun() <= 8;
+}
+
+// ---- The head track ----
+//
+// Per frame the pose as a unit quaternion (sign-aligned to the previous frame's, so it moves continuously
+// even near 180 degrees) and a translation, quantised (kHeadQuatStep: under 2e-5 rad, 3 um at 150 mm from
+// the axis; kHeadMmStep: 0.5 um) and predicted from the two frames before (a head moves smoothly), residuals
+// range-coded: ~10 bytes a frame instead of 96 raw.
+constexpr double kHeadQuatStep = 1e-5, kHeadMmStep = 1e-3;
+
+std::string encode_head_track(const std::vector<Eigen::Matrix4d>& poses) {
+  std::string out;
+  put(out, kHeadQuatStep);
+  put(out, kHeadMmStep);
+  entropy::RangeEncoder enc;
+  std::vector<entropy::IntModel> models(7);
+  std::array<int64_t, 7> p1{}, p2{};
+  std::array<int32_t, 7> prev_r{};
+  Eigen::Quaterniond last = Eigen::Quaterniond::Identity();
+  for (size_t f = 0; f < poses.size(); ++f) {
+    Eigen::Quaterniond q(Eigen::Matrix3d(poses[f].topLeftCorner<3, 3>()));
+    q.normalize();
+    if (f > 0 && q.coeffs().dot(last.coeffs()) < 0) q.coeffs() = -q.coeffs();
+    last = q;
+    const Eigen::Vector3d t = poses[f].topRightCorner<3, 1>();
+    const double v[7] = {q.w(), q.x(), q.y(), q.z(), t.x(), t.y(), t.z()};
+    for (int c = 0; c < 7; ++c) {
+      const double step = c < 4 ? kHeadQuatStep : kHeadMmStep;
+      const int64_t x = std::clamp<int64_t>(std::llround(v[c] / step), -kMaxQuant, kMaxQuant);
+      const int64_t pred = f >= 2 ? 2 * p1[size_t(c)] - p2[size_t(c)] : f == 1 ? p1[size_t(c)] : 0;
+      const int32_t r = int32_t(std::clamp<int64_t>(x - pred, -(int64_t(1) << 29), (int64_t(1) << 29)));
+      entropy::encode_int(enc, models[size_t(c)], entropy::activity_context(std::abs(int64_t(prev_r[size_t(c)])), 1), r);
+      prev_r[size_t(c)] = r;
+      p2[size_t(c)] = p1[size_t(c)];
+      p1[size_t(c)] = pred + r;
+    }
+  }
+  return out + enc.finish();
+}
+
+// Empty string on success, else what is wrong.
+std::string decode_head_track(const std::string& bytes, uint64_t F, std::vector<Eigen::Matrix4d>& poses) {
+  if (bytes.size() < 16) return "head track is truncated";
+  const double qstep = get<double>(bytes.data()), tstep = get<double>(bytes.data() + 8);
+  if (!(qstep > 0 && qstep < 0.1 && tstep > 0 && tstep < 100)) return "head track has bad quantisation steps";
+  entropy::RangeDecoder dec(bytes.data() + 16, bytes.size() - 16);
+  std::vector<entropy::IntModel> models(7);
+  std::array<int64_t, 7> p1{}, p2{};
+  std::array<int32_t, 7> prev_r{};
+  for (uint64_t f = 0; f < F; ++f) {
+    double v[7];
+    for (int c = 0; c < 7; ++c) {
+      const int64_t pred = f >= 2 ? 2 * p1[size_t(c)] - p2[size_t(c)] : f == 1 ? p1[size_t(c)] : 0;
+      int32_t r;
+      if (!entropy::decode_int(dec, models[size_t(c)], entropy::activity_context(std::abs(int64_t(prev_r[size_t(c)])), 1), r))
+        return "head track stream is corrupt";
+      const int64_t x = pred + r;
+      if (x < -kMaxQuant || x > kMaxQuant) return "head track value out of range at frame " + std::to_string(f);
+      prev_r[size_t(c)] = r;
+      p2[size_t(c)] = p1[size_t(c)];
+      p1[size_t(c)] = x;
+      v[c] = double(x) * (c < 4 ? qstep : tstep);
+    }
+    if (dec.overrun() > 8) return "head track stream is truncated";
+    Eigen::Quaterniond q(v[0], v[1], v[2], v[3]);
+    const double norm = q.norm();
+    if (!(norm > 0.5 && norm < 1.5)) return "head pose of frame " + std::to_string(f) + " is not a rotation";
+    q.normalize();
+    Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+    T.topLeftCorner<3, 3>() = q.toRotationMatrix();
+    T.topRightCorner<3, 1>() = Eigen::Vector3d(v[4], v[5], v[6]);
+    poses.push_back(T);
+  }
+  return {};
 }
 
 // ---- zstd and meshoptimizer helpers ----
@@ -762,14 +839,7 @@ Expected<CodecV1Result> encode_v1(const Animation& a, const CodecV1Params& param
     add_section(out, "UVS ", uvs, false, 0, &sz.uvs);
   }
   if (!texture.empty()) add_section(out, "TEXR", texture, false, 0, &sz.texture);
-  if (!a.head_poses.empty()) {
-    // The head track: per frame the top three rows of the pose, row-major float64 (96 bytes a frame).
-    std::string poses;
-    for (const Eigen::Matrix4d& T : a.head_poses)
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) put(poses, T(r, c));
-    add_section(out, "HPOS", poses, true, params.zstd_level, &sz.header);
-  }
+  if (!a.head_poses.empty()) add_section(out, "HPQ1", encode_head_track(a.head_poses), false, 0, &sz.header);
   add_section(out, "END ", std::string(), false, 0, &sz.header);
   sz.total = out.size();
 
@@ -906,7 +976,14 @@ Expected<CompressedAnimation> decode_v1(const std::string& bytes, const std::str
     }
     if (!c.topology.UV.allFinite()) return fail(uvs.at, "texture coordinates are not finite");
   }
-  if (secs.count("HPOS")) {
+  if (secs.count("HPQ1")) {
+    const Sec& hp = secs["HPQ1"];
+    // Cheap before decoding: every frame costs at least 7 range-coded values.
+    if (hp.data.size() < 16 + F / 64) return fail(hp.at, "head track is too short for " + std::to_string(F) + " frames");
+    const std::string why = decode_head_track(hp.data, F, c.head_poses);
+    if (!why.empty()) return fail(hp.at, why);
+  } else if (secs.count("HPOS")) {
+    // The first layout of the head track (raw float64), still read.
     const Sec& hp = secs["HPOS"];
     if (hp.data.size() != 96 * F) return fail(hp.at, "head track has " + std::to_string(hp.data.size()) + " bytes, expected " + std::to_string(96 * F));
     for (uint64_t f = 0; f < F; ++f) {

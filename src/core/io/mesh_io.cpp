@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 
 #include "meshreel/gltf_export.h"
 #include "meshreel/io/gltf.h"
@@ -29,6 +30,18 @@ const char* format_name(MeshFormat format) {
   return "unknown";
 }
 
+bool file_in_depth_camera_frame(const std::string& path) {
+  // The writers put the marker within the first few lines; a bounded read keeps this cheap on big files.
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::string line;
+  for (int i = 0; i < 16 && std::getline(in, line); ++i) {
+    if (line.find(kDepthCameraFrameMarker) != std::string::npos) return true;
+    if (line.rfind("end_header", 0) == 0) break;
+  }
+  return false;
+}
+
 Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& params) {
   ImportedMesh out;
   out.format = format_from_path(path);
@@ -48,6 +61,7 @@ Expected<ImportedMesh> read_mesh(const std::string& path, const ReadMeshParams& 
   if (!mesh) return mesh.error();
   if (!report(params.progress, 1.0, "read")) return Error{path + ": reading cancelled"};
   out.mesh = std::move(mesh).value();
+  out.depth_camera_frame = out.format != MeshFormat::Gltf && file_in_depth_camera_frame(path);
   const std::string problem = validate_mesh(out.mesh);
   if (!problem.empty()) return Error{path + ": " + problem};
   out.guess = guess_unit(bounding_box(out.mesh.V).largest_extent());
@@ -81,12 +95,14 @@ Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshPara
   }
   if (format == MeshFormat::Obj) {
     ObjWriteParams p;
+    if (params.depth_camera_frame) p.header_comment = kDepthCameraFrameMarker;
     if (!mesh.material.texture_path.empty()) {
       p.mtl_name = std::filesystem::path(path).stem().string() + ".mtl";
     }
     return write_obj(path, *to_write, p);
   }
   PlyWriteParams p;
+  if (params.depth_camera_frame) p.header_comment = kDepthCameraFrameMarker;
   p.format = params.ply_ascii ? PlyFormat::Ascii : PlyFormat::BinaryLittleEndian;
   return write_ply(path, *to_write, p);
 }

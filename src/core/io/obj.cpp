@@ -310,6 +310,7 @@ Status write_obj(const std::string& path, const Mesh& mesh, const ObjWriteParams
     const int d = params.significant_digits;
     char buf[160];
     out << "# MeshReel OBJ: " << mesh.V.rows() << " vertices, " << mesh.F.rows() << " triangles\n";
+    if (!params.header_comment.empty()) out << "# " << params.header_comment << "\n";
     if (write_mtl) {
       out << "mtllib " << params.mtl_name << "\nusemtl "
           << (mesh.material.name.empty() ? "material0" : mesh.material.name) << "\n";

@@ -405,6 +405,7 @@ Status write_ply(const std::string& path, const Mesh& mesh, const PlyWriteParams
         << (params.format == PlyFormat::Ascii ? "ascii" :
             params.format == PlyFormat::BinaryLittleEndian ? "binary_little_endian" : "binary_big_endian")
         << " 1.0\ncomment written by MeshReel\n";
+    if (!params.header_comment.empty()) out << "comment " << params.header_comment << "\n";
     out << "element vertex " << mesh.V.rows() << "\nproperty float x\nproperty float y\nproperty float z\n";
     if (normals) out << "property float nx\nproperty float ny\nproperty float nz\n";
     if (colors) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";

@@ -64,7 +64,15 @@ TEST(CodecV1, CarriesTheHeadTrack) {
   auto back = decode_v1(r->bytes, "mem.3ba");
   ASSERT_TRUE(back.ok()) << back.error().message;
   ASSERT_EQ(back->head_poses.size(), a.head_poses.size());
-  for (size_t f = 0; f < a.head_poses.size(); ++f) EXPECT_EQ(back->head_poses[f], a.head_poses[f]) << "frame " << f;
+  // Quantised (docs/formats.md, HPQ1): the rotation within 2e-5 (matrix entries), the translation within 0.5 um.
+  for (size_t f = 0; f < a.head_poses.size(); ++f) {
+    const Eigen::Matrix4d d = back->head_poses[f] - a.head_poses[f];
+    const double rot = d.topLeftCorner<3, 3>().cwiseAbs().maxCoeff();
+    const double mm = d.topRightCorner<3, 1>().cwiseAbs().maxCoeff();
+    EXPECT_LT(rot, 2e-5) << "frame " << f;
+    EXPECT_LE(mm, 0.5e-3 + 1e-9) << "frame " << f;
+    EXPECT_EQ(d.row(3).cwiseAbs().maxCoeff(), 0.0) << "frame " << f;
+  }
   EXPECT_EQ(decode_animation(*back).head_poses.size(), a.head_poses.size());
   // Without one, none comes back; a track of the wrong length is refused.
   Animation plain = a;
@@ -75,6 +83,9 @@ TEST(CodecV1, CarriesTheHeadTrack) {
   ASSERT_TRUE(bp.ok());
   EXPECT_TRUE(bp->head_poses.empty());
   EXPECT_LT(rp->bytes.size(), r->bytes.size());
+  // Predicted and range-coded: far below the 96 raw bytes a frame of the first layout.
+  EXPECT_LT(r->bytes.size() - rp->bytes.size(), 16 * a.head_poses.size() + 40)
+      << (r->bytes.size() - rp->bytes.size()) << " bytes for " << a.head_poses.size() << " poses";
   a.head_poses.pop_back();
   EXPECT_FALSE(encode_v1(a, p).ok());
 }

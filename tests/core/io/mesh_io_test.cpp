@@ -117,6 +117,35 @@ TEST(ReadMesh, ExplicitUnitsOverrideTheGuess) {
   EXPECT_NEAR(r->mesh.V(2, 1), 1.25f, 1e-6f);
 }
 
+// Scans and unstabilised tracked frames say in their header that they are in a depth camera's frame, so a
+// viewer can turn them upright; the coordinates are written as they are, and files without it read as not.
+TEST(ReadMesh, DepthCameraFrameMarkerRoundTrips) {
+  TempDir dir;
+  Mesh m;
+  m.V.resize(3, 3);
+  m.V << 0, 0, 800, 10, 0, 800, 0, 10, 800;
+  m.F.resize(1, 3);
+  m.F << 0, 1, 2;
+  for (const char* name : {"scan.obj", "scan.ply"}) {
+    WriteMeshParams wp;
+    wp.depth_camera_frame = true;
+    ASSERT_TRUE(write_mesh(dir.file(name), m, wp).ok());
+    EXPECT_TRUE(file_in_depth_camera_frame(dir.file(name))) << name;
+    ReadMeshParams rp;
+    rp.units = Unit::Millimetre;
+    auto r = read_mesh(dir.file(name), rp);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_TRUE(r->depth_camera_frame) << name;
+    EXPECT_EQ(r->mesh.V, m.V) << name << ": the coordinates as the sensor gave them";
+    const std::string plain = std::string("plain_") + name;
+    ASSERT_TRUE(write_mesh(dir.file(plain), m).ok());
+    auto q = read_mesh(dir.file(plain), rp);
+    ASSERT_TRUE(q.ok());
+    EXPECT_FALSE(q->depth_camera_frame) << plain;
+  }
+  EXPECT_FALSE(file_in_depth_camera_frame(dir.file("missing.obj")));
+}
+
 TEST(ReadMesh, ExplicitMillimetresLeavesNumbersAlone) {
   TempDir dir;
   const std::string path = dir.file("mm.obj");
