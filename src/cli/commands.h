@@ -23,6 +23,7 @@ int cmd_repair(const Argv& args);
 int cmd_merge(const Argv& args);
 int cmd_track(const Argv& args);
 int cmd_prepare(const Argv& args);
+int cmd_photos(const Argv& args);
 
 // The bundled sample folder (data/ beside the sources, or $MESHREEL_DATA_DIR).
 std::string sample_data_dir();

@@ -29,6 +29,8 @@ commands:
   register --source S --target T [--method rigid|affine|rbf|graph]   register a model onto a scan
   smooth IN OUT           Laplacian / Taubin smoothing, keeping the mesh layout
   repair IN OUT           fill holes, rebuild from points by screened Poisson, smooth (mesh or point files)
+  photos MODEL            check a photogrammetry shoot's photos (COLMAP text model or Meshroom cameras.sfm)
+                          against the thesis' rules: count, rings, gaps, focal length, coverage
   prepare IN OUT          a photogrammetry scan to a base model: scale, orient, crop, clean, decimate, keeping
                           its texture
   merge SCAN1 SCAN2... --out M.ply   align static scans from several views (rigid ICP) and merge them
@@ -57,7 +59,7 @@ int main(int argc, char** argv) {
       {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export},
       {"register", cmd_register}, {"smooth", cmd_smooth},         {"capture", cmd_capture},
       {"frames", cmd_frames},     {"repair", cmd_repair},         {"track", cmd_track},
-      {"merge", cmd_merge},       {"prepare", cmd_prepare}};
+      {"merge", cmd_merge},       {"prepare", cmd_prepare},       {"photos", cmd_photos}};
   // Commands that use OpenNI2 restart once with its private driver folder (for the virtual sensor); a failure
   // there leaves the system drivers, which is enough for cameras and recordings.
   if (cmd == "capture" || cmd == "frames" || cmd == "demo") {

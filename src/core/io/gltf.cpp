@@ -2,7 +2,11 @@
 #include "meshreel/io/gltf.h"
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 
 #include "io/gltf_internal.h"
 #include "meshreel/io/atomic_file.h"
@@ -136,28 +140,92 @@ Expected<std::vector<uint32_t>> read_indices(const tinygltf::Model& model, int i
 }
 
 Expected<tinygltf::Model> load_model(const std::string& path) {
-  // tinygltf reads the file itself; check existence and size here so the message is ours.
+  // tinygltf is given the bytes, not the path, so that compressed files can be patched on the way in
+  // (gltf_decompress.cpp); check existence and size here so the message is ours.
   std::error_code ec;
   if (!fs::exists(path, ec)) return Error{path + ": no such file"};
   if (fs::is_directory(path, ec)) return Error{path + ": is a directory, not a file"};
   const auto size = fs::file_size(path, ec);
   if (ec || size < 12) return Error{path + ": file is too small to be glTF"};
+  const std::string too_big = path + ": larger than 4 GiB, which tinygltf cannot load";
+  if (size > std::numeric_limits<unsigned int>::max()) return Error{too_big};
+  std::string bytes(size_t(size), '\0');
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in.read(bytes.data(), std::streamsize(bytes.size()))) return Error{path + ": cannot be read"};
+  }
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const bool glb = ext == ".glb";
+
+  // GLB layout (glTF 2.0 specification, 4.4 "Binary glTF Layout"): a 12-byte header (magic, version, total
+  // length), a JSON chunk (length, type, text), then chunks such as BIN. A file that does not look like that
+  // goes to tinygltf unchanged, to be refused in its words.
+  std::string_view json = bytes;
+  uint32_t glb_length = 0, json_length = 0;
+  if (glb) {
+    json = {};
+    uint32_t magic = 0, type = 0;
+    std::memcpy(&magic, bytes.data(), 4);
+    std::memcpy(&glb_length, bytes.data() + 8, 4);
+    if (bytes.size() >= 20) {
+      std::memcpy(&json_length, bytes.data() + 12, 4);
+      std::memcpy(&type, bytes.data() + 16, 4);
+    }
+    if (magic == 0x46546C67u && type == 0x4E4F534Au && glb_length <= bytes.size() &&
+        uint64_t(json_length) + 20 <= glb_length) {
+      json = std::string_view(bytes).substr(20, json_length);
+    }
+  }
+  CompressionPlan plan;
+  auto patched = prepare_compressed_json(json, glb, &plan, path);
+  if (!patched) return patched.error();
+  if (!patched->empty()) {
+    if (glb) {
+      std::string chunk = std::move(*patched);
+      while (chunk.size() % 4) chunk += ' ';
+      const size_t rest_at = 20 + size_t(json_length), rest = glb_length - rest_at;  // BIN and any others
+      const uint64_t total = 20 + uint64_t(chunk.size()) + rest;
+      if (total > std::numeric_limits<unsigned int>::max()) return Error{too_big};
+      const uint32_t total32 = uint32_t(total), chunk32 = uint32_t(chunk.size());
+      std::string rebuilt = bytes.substr(0, 8);
+      rebuilt.append(reinterpret_cast<const char*>(&total32), 4);
+      rebuilt.append(reinterpret_cast<const char*>(&chunk32), 4);
+      rebuilt.append(bytes, 16, 4);  // the JSON chunk type
+      rebuilt += chunk;
+      rebuilt.append(bytes, rest_at, rest);
+      bytes = std::move(rebuilt);
+    } else {
+      bytes = std::move(*patched);
+    }
+  }
+
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&keep_encoded_image, nullptr);
   tinygltf::Model model;
   std::string err, warn;
-  std::string ext = fs::path(path).extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const std::string base_dir = fs::path(path).parent_path().string();
   bool ok = false;
-  if (ext == ".glb") {
-    ok = loader.LoadBinaryFromFile(&model, &err, &warn, path);
-  } else {
-    ok = loader.LoadASCIIFromFile(&model, &err, &warn, path);
+  try {
+    if (glb) {
+      ok = loader.LoadBinaryFromMemory(&model, &err, &warn,
+                                       reinterpret_cast<const unsigned char*>(bytes.data()),
+                                       static_cast<unsigned int>(bytes.size()), base_dir);
+    } else {
+      ok = loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
+                                      static_cast<unsigned int>(bytes.size()), base_dir);
+    }
+  } catch (const std::exception& e) {  // e.g. std::out_of_range from a GLB buffer of byteLength 0
+    ok = false;
+    err = std::string("tinygltf failed: ") + e.what();
   }
   if (!ok) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     return Error{path + ": not a valid glTF file: " + (err.empty() ? std::string("unknown error") : err)};
   }
+  bytes = std::string();
+  if (Status st = check_required_extensions(model.extensionsRequired, path); !st) return st.error();
+  if (Status st = decompress(model, plan, path); !st) return st.error();
   return model;
 }
 
@@ -181,6 +249,64 @@ Eigen::Matrix4d node_matrix(const tinygltf::Node& node) {
   return t.matrix();
 }
 
+// Which TEXCOORD set the base-colour texture of `material` samples, and the KHR_texture_transform it applies
+// to that set, as the affine map uv -> A uv + b in glTF's UV space (origin top-left, v down).
+struct UvMapping {
+  int tex_coord = 0;
+  Eigen::Matrix2d A = Eigen::Matrix2d::Identity();
+  Eigen::Vector2d b = Eigen::Vector2d::Zero();
+};
+
+// An optional array of two finite numbers.
+bool read_pair(const tinygltf::Value& ext, const char* key, Eigen::Vector2d* out) {
+  if (!ext.Has(key)) return true;
+  const tinygltf::Value& v = ext.Get(key);
+  if (!v.IsArray() || v.ArrayLen() != 2 || !v.Get(0).IsNumber() || !v.Get(1).IsNumber()) return false;
+  *out = Eigen::Vector2d(v.Get(0).GetNumberAsDouble(), v.Get(1).GetNumberAsDouble());
+  return out->allFinite();
+}
+
+Expected<UvMapping> base_colour_uv(const tinygltf::Model& model, int material, const std::string& path) {
+  UvMapping map;
+  if (material < 0 || size_t(material) >= model.materials.size()) return map;
+  const tinygltf::TextureInfo& info = model.materials[size_t(material)].pbrMetallicRoughness.baseColorTexture;
+  if (info.index < 0) return map;
+  map.tex_coord = info.texCoord;
+  auto it = info.extensions.find("KHR_texture_transform");
+  if (it == info.extensions.end() || !it->second.IsObject()) return map;
+  const tinygltf::Value& ext = it->second;
+  const std::string where = path + ": material " + std::to_string(material) + ": KHR_texture_transform: ";
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero(), scale = Eigen::Vector2d::Ones();
+  if (!read_pair(ext, "offset", &offset)) return Error{where + "offset is not two numbers"};
+  if (!read_pair(ext, "scale", &scale)) return Error{where + "scale is not two numbers"};
+  double rotation = 0;
+  if (ext.Has("rotation")) {
+    if (!ext.Get("rotation").IsNumber() || !std::isfinite(ext.Get("rotation").GetNumberAsDouble())) {
+      return Error{where + "rotation is not a number"};
+    }
+    rotation = ext.Get("rotation").GetNumberAsDouble();
+  }
+  if (ext.Has("texCoord")) {
+    const tinygltf::Value& t = ext.Get("texCoord");
+    const double k = t.IsNumber() ? t.GetNumberAsDouble() : -1.0;
+    if (!(k >= 0 && k <= 1024 && std::floor(k) == k)) return Error{where + "texCoord is not a set number"};
+    map.tex_coord = int(k);  // the extension's texCoord overrides the textureInfo's
+  }
+  // KHR_texture_transform (Khronos glTF repository, extensions/2.0/Khronos/KHR_texture_transform/README.md):
+  // uv' = T(offset) R(rotation) S(scale) uv in glTF's UV space, with rotation "counter-clockwise" as seen in
+  // that v-down space. The README's GLSL listing spells R the other way round (KhronosGroup/glTF issue
+  // #1563); the README's own example ("lower left quadrant, rotated clockwise 90 degrees": offset [0, 1],
+  // rotation pi/2, scale 0.5) and, per that issue, Babylon.js, Blender and the sample model agree on
+  //   u' = sx cos(r) u + sy sin(r) v + ox,   v' = -sx sin(r) u + sy cos(r) v + oy,
+  // which is what is baked here.
+  const double c = std::cos(rotation), sn = std::sin(rotation);
+  Eigen::Matrix2d R;
+  R << c, sn, -sn, c;
+  map.A = R * scale.asDiagonal();
+  map.b = offset;
+  return map;
+}
+
 struct Builder {
   const tinygltf::Model& model;
   const std::string& path;
@@ -192,6 +318,9 @@ struct Builder {
 
   Status add_mesh(int mesh_index, const Eigen::Matrix4d& M) {
     const tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
+    // glTF 2.0 specification, "Meshes": the determinant of the node's global transform sets the winding
+    // order; a negative one (a mirror) turns counter-clockwise triangles clockwise, so they are flipped back.
+    const bool mirrored = M.topLeftCorner<3, 3>().determinant() < 0;
     for (const tinygltf::Primitive& prim : mesh.primitives) {
       if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;  // points/lines are not surfaces
       auto pos_it = prim.attributes.find("POSITION");
@@ -223,19 +352,25 @@ struct Builder {
       } else {
         all_have_normals = false;
       }
-      auto uv_it = prim.attributes.find("TEXCOORD_0");
+      auto mapping = base_colour_uv(model, prim.material, path);
+      if (!mapping) return mapping.error();
+      const std::string uv_name = "TEXCOORD_" + std::to_string(mapping->tex_coord);
+      auto uv_it = prim.attributes.find(uv_name);
       if (uv_it != prim.attributes.end() && all_have_uv) {
         auto uv = gltf::read_floats(model, uv_it->second, 2, path);
         if (!uv) return uv.error();
-        if (uv->size() / 2 != n) return Error{path + ": TEXCOORD_0 count differs from POSITION count"};
-        // glTF puts the image origin top-left; MeshReel (like OBJ) uses bottom-left.
+        if (uv->size() / 2 != n) return Error{path + ": " + uv_name + " count differs from POSITION count"};
+        // The texture transform is baked in glTF's UV space; then glTF's top-left image origin becomes
+        // MeshReel's (and OBJ's) bottom-left.
         for (size_t i = 0; i < n; ++i) {
-          UV.push_back((*uv)[2 * i]);
-          UV.push_back(1.0f - (*uv)[2 * i + 1]);
+          const Eigen::Vector2d t = mapping->A * Eigen::Vector2d((*uv)[2 * i], (*uv)[2 * i + 1]) + mapping->b;
+          UV.push_back(float(t.x()));
+          UV.push_back(float(1.0 - t.y()));
         }
       } else {
         all_have_uv = false;
       }
+      const size_t first_face = F.size();
       if (prim.indices >= 0) {
         auto idx = gltf::read_indices(model, prim.indices, path);
         if (!idx) return idx.error();
@@ -251,6 +386,9 @@ struct Builder {
         for (size_t i = 0; i + 2 < n; i += 3) {
           for (size_t k = 0; k < 3; ++k) F.push_back(int32_t(base + i + k));
         }
+      }
+      if (mirrored) {
+        for (size_t f = first_face; f + 2 < F.size(); f += 3) std::swap(F[f + 1], F[f + 2]);
       }
       if (material < 0) material = prim.material;
     }
