@@ -576,7 +576,100 @@ bool App::apply_set(const AutomationStep& step) {
     }
     return opening() != opening_.end();  // being opened now: the step runs again once it has landed
   };
+  // "X,Y,Z:X,Y,Z:..." (mm) with `count` points.
+  auto points = [&](size_t count, size_t extra, std::vector<double>& out) {
+    out.clear();
+    std::string text = v;
+    for (char& c : text)
+      if (c == ':') c = ',';
+    size_t start = 0;
+    while (start <= text.size()) {
+      const size_t comma = text.find(',', start);
+      const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+      char* end = nullptr;
+      const double x = std::strtod(item.c_str(), &end);
+      if (item.empty() || *end != '\0' || !std::isfinite(x)) {
+        log_.error(key + ": '" + item + "' in '" + v + "' is not a number");
+        return false;
+      }
+      out.push_back(x);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    if (out.size() != 3 * count + extra) {
+      log_.error(key + ": expected " + std::to_string(count) + " point(s) X,Y,Z" + (extra ? " and a radius" : "") +
+                 " (mm), got '" + v + "'");
+      return false;
+    }
+    return true;
+  };
+  // Points for the Import tab belong to the selected mesh as it is now (an edit forgets them).
+  auto import_points_here = [&] {
+    const Asset* a = workspace_.selected() ? workspace_.find(*workspace_.selected()) : nullptr;
+    import_.points_asset = a ? a->id : 0;
+    import_.points_revision = a ? a->revision : 0;
+  };
+  auto on_off = [&](bool& out) {
+    if (v != "on" && v != "off") {
+      log_.error(key + ": '" + v + "' is not on or off");
+      return false;
+    }
+    out = v == "on";
+    return true;
+  };
+  std::vector<double> p;
   double x = 0;
+  if (step.tab == "import") {
+    if (key == "import.scale_points") {
+      if (!points(2, 0, p)) return false;
+      import_points_here();
+      import_.scale_a = Eigen::Vector3d(p[0], p[1], p[2]);
+      import_.scale_b = Eigen::Vector3d(p[3], p[4], p[5]);
+    } else if (key == "import.scale_mm") {
+      if (!number(x, 1e-6)) return false;
+      import_.scale_true_mm = x;
+    } else if (key == "import.orient_points") {
+      if (!points(3, 0, p)) return false;
+      import_points_here();
+      import_.left_eye = Eigen::Vector3d(p[0], p[1], p[2]);
+      import_.right_eye = Eigen::Vector3d(p[3], p[4], p[5]);
+      import_.chin = Eigen::Vector3d(p[6], p[7], p[8]);
+    } else if (key == "import.crop_sphere") {
+      if (!points(1, 1, p)) return false;
+      if (!(p[3] > 0)) {
+        log_.error(key + ": the radius must be positive");
+        return false;
+      }
+      import_points_here();
+      import_.crop_centre = Eigen::Vector3d(p[0], p[1], p[2]);
+      import_.crop_radius_mm = p[3];
+    } else if (key == "import.keep_largest") {
+      return on_off(import_.keep_largest);
+    } else if (key == "import.min_part_fraction") {
+      if (!number(x, 0.0) || x >= 1.0) return false;
+      import_.keep_largest = false;
+      import_.min_part_fraction = x;
+    } else if (key == "import.decimate") {
+      if (!number(x, 3.0)) return false;
+      import_.decimate_vertices = static_cast<int>(x);
+      import_.decimate_error_mm = 0.0;
+    } else if (key == "import.decimate_error_mm") {
+      if (!number(x, 1e-9)) return false;
+      import_.decimate_error_mm = x;
+    } else if (key == "import.fill_holes") {
+      if (!number(x, 3.0)) return false;
+      import_.fill_max_edges = static_cast<int>(x);
+    } else if (key == "import.smooth") {
+      if (!number(x, 1.0)) return false;
+      import_.smooth_iterations = static_cast<int>(x);
+    } else if (key == "import.save_to") {
+      import_.save_path = v;
+    } else {
+      log_.error(key + ": not a field");
+      return false;
+    }
+    return true;
+  }
   if (key == "capture.source") {
     capture_.open_spec(ctx, v);
   } else if (key == "capture.frames") {
@@ -695,6 +788,18 @@ bool App::start_press(const AutomationStep& step) {
     return true;
   }
   std::optional<uint64_t> job;
+  if (step.tab == "import") {
+    static const std::pair<const char*, PrepareStepKind> steps[] = {
+        {"scale", PrepareStepKind::Scale},         {"orient", PrepareStepKind::Orient},
+        {"crop", PrepareStepKind::Crop},           {"clean", PrepareStepKind::Clean},
+        {"decimate", PrepareStepKind::Decimate},   {"fill_holes", PrepareStepKind::FillHoles},
+        {"smooth", PrepareStepKind::Smooth}};
+    for (const auto& [name, kind] : steps)
+      if (step.name == name) return import_.start_step(ctx, kind).has_value();
+    if (step.name == "undo") return import_.undo(ctx);
+    if (step.name == "redo") return import_.redo(ctx);
+    if (step.name == "save") return import_.start_save(ctx).has_value();
+  }
   if (step.tab == "register" && step.name == "run") job = register_.start_run(ctx, 0);
   else if (step.tab == "register" && step.name == "step") job = register_.start_run(ctx, 1);
   else if (step.tab == "register" && step.name == "track") job = register_.start_track(ctx);

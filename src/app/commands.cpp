@@ -68,6 +68,54 @@ uint64_t open_mesh(Jobs& jobs, const std::string& path, std::optional<Unit> unit
 }
 
 
+// ---- Preparing a base model --------------------------------------------------------------------------
+
+JobFn make_prepare_job(uint64_t asset_id, std::shared_ptr<const Mesh> mesh, PrepareStep step) {
+  return [asset_id, mesh, step](const ProgressFn& progress) -> JobOutput {
+    if (!mesh) return JobOutput{{}, Error{"prepare: no mesh"}, {}};
+    auto work = std::make_shared<Mesh>(*mesh);
+    auto r = run_prepare_step(*work, step, progress);
+    if (!r) {
+      if (r.error().message.find("cancelled") != std::string::npos) return {};
+      return JobOutput{{}, r.error(), {}};
+    }
+    JobOutput out;
+    out.summary = r->summary;
+    for (const std::string& w : r->warnings) out.summary += "; warning: " + w;
+    std::shared_ptr<const Mesh> result = work;
+    const std::string label = r->summary;
+    out.apply = [asset_id, mesh, result, label](Workspace& ws) {
+      const Asset* a = ws.find(asset_id);
+      // Another edit (an undo, a unit change) landed while this one ran: this one was made from older data.
+      if (!a || a->mesh() != mesh.get()) return;
+      ws.apply_edit(asset_id, result, label);
+    };
+    return out;
+  };
+}
+
+JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Unit unit) {
+  return [mesh, path, unit](const ProgressFn& progress) -> JobOutput {
+    if (!mesh) return JobOutput{{}, Error{path + ": nothing to save"}, {}};
+    if (!report(progress, 0.0, "writing")) return {};
+    Mesh m = *mesh;
+    std::string texture;
+    if (format_from_path(path) == MeshFormat::Obj) {
+      auto placed = place_texture_beside(m, path);
+      if (!placed) return JobOutput{{}, placed.error(), {}};
+      texture = *placed;
+    }
+    WriteMeshParams wp;
+    wp.units = unit;
+    if (Status st = write_mesh(path, m, wp); !st) return JobOutput{{}, st.error(), {}};
+    JobOutput out;
+    out.summary = path + ": " + std::to_string(m.V.rows()) + " vertices, " + std::to_string(m.F.rows()) + " triangles in " +
+                  unit_name(unit) + (texture.empty() ? "" : ", texture " + texture);
+    report(progress, 1.0, "done");
+    return out;
+  };
+}
+
 // ---- Opening any supported input ----------------------------------------------------------------------
 
 namespace {

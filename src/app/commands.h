@@ -11,6 +11,7 @@
 #include "jobs.h"
 #include "meshreel/capture/take.h"
 #include "meshreel/depth_frame.h"
+#include "meshreel/prepare_model.h"
 #include "meshreel/kdtree.h"
 #include "meshreel/register_pipeline.h"
 #include "meshreel/registration_target.h"
@@ -40,6 +41,14 @@ struct OpenParams {
 // .3ba: ThreeBa; .pc2, a folder, a glob, or glTF with as_animation: Animation; .png/.tif: DepthImage.
 OpenKind classify_open_path(const std::string& path, const OpenParams& params);
 JobFn make_open_job(std::string path, OpenParams params = {});
+
+// ---- Preparing a base model (the Import tab's steps) ---------------------------------------------------
+
+// Runs one step (prepare_model.h) on a copy of the mesh on the worker; applying it replaces the asset's mesh
+// as an undoable edit, unless the asset changed meanwhile (then nothing happens and the log says so).
+JobFn make_prepare_job(uint64_t asset_id, std::shared_ptr<const Mesh> mesh, PrepareStep step);
+// Writes the mesh as OBJ (the texture placed beside it), PLY or .glb (texture embedded), in `unit`.
+JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Unit unit);
 uint64_t open_file(Jobs& jobs, const std::string& path, const OpenParams& params = {});
 
 // ---- Compression --------------------------------------------------------------------------------------

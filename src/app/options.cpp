@@ -22,14 +22,21 @@ const std::vector<std::string>& known_set_fields() {
       "register.start",      "register.node_spacing_mm", "register.max_rms_mm", "register.denoise_mm",
       "register.max_depth_mm", "register.intrinsics", "register.depth_scale", "compress.codec",
       "compress.max_error_mm", "compress.components", "compress.save_to",    "compress.export_to",
-      "register.stabilize",  "play.take",             "play.head_motion"};
+      "register.stabilize",  "play.take",             "play.head_motion",
+      "import.scale_points", "import.scale_mm",       "import.orient_points", "import.crop_sphere",
+      "import.keep_largest", "import.min_part_fraction", "import.decimate",   "import.decimate_error_mm",
+      "import.fill_holes",   "import.smooth",         "import.save_to"};
   return fields;
 }
 
 const std::vector<std::string>& known_press_actions() {
   static const std::vector<std::string> actions = {"capture.scan",   "capture.record", "capture.generate",
                                                    "register.run",   "register.step",  "register.track",
-                                                   "compress.run",   "compress.save",  "compress.export"};
+                                                   "compress.run",   "compress.save",  "compress.export",
+                                                   "import.scale",   "import.orient",  "import.crop",
+                                                   "import.clean",   "import.decimate", "import.fill_holes",
+                                                   "import.smooth",  "import.undo",    "import.redo",
+                                                   "import.save"};
   return actions;
 }
 
@@ -65,7 +72,8 @@ std::string usage_text() {
          "                     register.method=graph, register.units=mm, compress.max_error_mm=0.5,\n"
          "                     compress.save_to=out.3ba (docs/gui.md lists them all); in order with --press\n"
          "  --press TAB.ACTION press a button: capture.scan|record|generate, register.run|step|track,\n"
-         "                     compress.run|save|export; repeatable, in order, each once the job before it\n"
+         "                     compress.run|save|export, import.scale|orient|crop|clean|decimate|fill_holes|\n"
+         "                     smooth|undo|redo|save; repeatable, in order, each once the job before it\n"
          "                     has finished; a failed one exits 1 with the error (with --frames: counted\n"
          "                     after them)\n"
          "  --capture-action NAME\n"

@@ -113,6 +113,39 @@ bool Workspace::set_data(uint64_t id, AssetData data) {
   return true;
 }
 
+bool Workspace::apply_edit(uint64_t id, AssetData data, std::string label) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->undo.push_back({std::move(label), std::move(a->data)});
+  if (a->undo.size() > kMaxUndo) a->undo.erase(a->undo.begin());
+  a->redo.clear();
+  a->data = std::move(data);
+  a->revision = next_revision_++;
+  return true;
+}
+
+std::optional<std::string> Workspace::undo(uint64_t id) {
+  Asset* a = find_mutable(id);
+  if (!a || a->undo.empty()) return std::nullopt;
+  Asset::Edit e = std::move(a->undo.back());
+  a->undo.pop_back();
+  a->redo.push_back({e.label, std::move(a->data)});
+  a->data = std::move(e.data);
+  a->revision = next_revision_++;
+  return e.label;
+}
+
+std::optional<std::string> Workspace::redo(uint64_t id) {
+  Asset* a = find_mutable(id);
+  if (!a || a->redo.empty()) return std::nullopt;
+  Asset::Edit e = std::move(a->redo.back());
+  a->redo.pop_back();
+  a->undo.push_back({e.label, std::move(a->data)});
+  a->data = std::move(e.data);
+  a->revision = next_revision_++;
+  return e.label;
+}
+
 bool Workspace::set_visible(uint64_t id, bool visible) {
   Asset* a = find_mutable(id);
   if (!a) return false;

@@ -116,6 +116,12 @@ struct Asset {
   // Tracked animations: the take's frames (for display beside it) and per-frame figures.
   std::shared_ptr<const TakeFrames> tracked_take;
   std::shared_ptr<const TrackingInfo> tracking;
+  // Edits (the Import tab's preparation steps): the data before each edit, for undo, and the undone ones.
+  struct Edit {
+    std::string label;  // what the edit did ("decimate: 264000 -> 20000 vertices, ...")
+    AssetData data;
+  };
+  std::vector<Edit> undo, redo;
 
   AssetKind kind() const { return static_cast<AssetKind>(data.index()); }
   const Mesh* mesh() const;              // also an animation's topology
@@ -150,6 +156,13 @@ class Workspace {
 
   // Replaces the data and moves the revision.
   bool set_data(uint64_t id, AssetData data);
+  // Replaces the data as an undoable edit (the redo list is dropped; the oldest of more than kMaxUndo
+  // edits is forgotten, since each holds a whole mesh).
+  static constexpr size_t kMaxUndo = 16;
+  bool apply_edit(uint64_t id, AssetData data, std::string label);
+  // Steps back or forward through the edits; the label of the edit undone or redone, or nothing.
+  std::optional<std::string> undo(uint64_t id);
+  std::optional<std::string> redo(uint64_t id);
   bool set_visible(uint64_t id, bool visible);
   bool set_coloring(uint64_t id, Coloring coloring);
   bool set_registration(uint64_t id, std::shared_ptr<const RegistrationInfo> info);

@@ -18,6 +18,7 @@
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/laplacian_smooth.h"
 #include "meshreel/orient_model.h"
+#include "meshreel/prepare_model.h"
 #include "progress_bar.h"
 #include "registration_common.h"
 
@@ -87,43 +88,6 @@ ojson mesh_json(const Mesh& m) {
           {"boundary_edges", count_boundary_edges(m.F)}};
 }
 
-std::string image_extension(const std::vector<unsigned char>& b) {
-  if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return ".png";
-  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8) return ".jpg";
-  return ".img";
-}
-
-// Puts the texture beside an OBJ output (relative paths in the .mtl need it there): embedded bytes are
-// written out, a texture file is copied. Returns the image's path, or empty when there is no texture.
-std::string place_texture_beside(Mesh& mesh, const std::string& out) {
-  const fs::path dir = fs::absolute(out).parent_path();
-  std::vector<unsigned char> bytes = mesh.material.texture_data;
-  fs::path target;
-  if (!bytes.empty()) {
-    target = dir / (fs::path(out).stem().string() + "_texture" + image_extension(bytes));
-  } else if (!mesh.material.texture_path.empty()) {
-    const fs::path src = fs::absolute(mesh.material.texture_path);
-    target = dir / src.filename();
-    std::error_code ec;
-    if (fs::equivalent(src, target, ec)) {
-      mesh.material.texture_path = target.string();
-      return target.string();
-    }
-    auto read = read_file_bytes(src.string(), size_t(1) << 30);
-    if (!read) throw UsageError(read.error().message);
-    bytes.assign(read->begin(), read->end());
-  } else {
-    return {};
-  }
-  Status st = write_file_atomically(target.string(), [&](std::ostream& os) -> Status {
-    os.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
-    return Status::Ok();
-  });
-  if (!st) throw UsageError(st.error().message);
-  mesh.material.texture_path = target.string();
-  mesh.material.texture_data.clear();
-  return target.string();
-}
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -222,51 +186,52 @@ int cmd_prepare(const Argv& argv) {
     return Eigen::Vector3d((T_cur_in * p_in.homogeneous()).head<3>());
   };
 
+  // Each step through run_prepare_step (prepare_model.h), as the Import tab runs them; the report gets each
+  // step's figures from its result.
+  auto run = [&](const PrepareStep& step, double lo, double hi) -> PrepareStepResult {
+    auto r = run_prepare_step(mesh, step, [&](double f, std::string_view s) { return bar.update(lo + (hi - lo) * f, s); });
+    if (!r) throw UsageError(in + ": " + r.error().message);
+    std::printf("%s\n", r->summary.c_str());
+    for (const std::string& w : r->warnings) warn(w);
+    T_cur_in = r->T_out_in * T_cur_in;
+    return std::move(*r);
+  };
   if (auto sp = args.get("scale-points")) {
-    const auto t = std::chrono::steady_clock::now();
     const auto pts = points_option(*sp, "scale-points", 2, u);
-    auto s = scale_from_points(to_current(pts[0]), to_current(pts[1]), scale_mm);
-    if (!s) throw UsageError("--scale-points: " + s.error().message);
-    transform_mesh(mesh, s->T_out_in);
-    T_cur_in = s->T_out_in * T_cur_in;
-    std::printf("scale: the points were %.4g mm apart, now %.4g mm: factor %.6g\n", s->measured_distance_mm, scale_mm,
-                s->factor);
-    steps.push_back(ojson{{"step", "scale"}, {"measured_distance_mm", s->measured_distance_mm}, {"true_distance_mm", scale_mm},
-                     {"factor", s->factor}, {"seconds", seconds_since(t)}});
+    PrepareStep st;
+    st.kind = PrepareStepKind::Scale;
+    st.scale_a_mm = to_current(pts[0]);
+    st.scale_b_mm = to_current(pts[1]);
+    st.scale_true_mm = scale_mm;
+    const PrepareStepResult r = run(st, 0.0, 0.1);
+    steps.push_back(ojson{{"step", "scale"}, {"measured_distance_mm", r.scale->measured_distance_mm},
+                          {"true_distance_mm", scale_mm}, {"factor", r.scale->factor}, {"seconds", r.seconds}});
   }
   if (auto o = args.get("orient")) {
-    const auto t = std::chrono::steady_clock::now();
-    bar.update(0.1, "orient");
-    Expected<OrientResult> r = Error{""};
-    if (*o == "auto") {
-      r = orient_automatically(mesh);
-    } else {
+    PrepareStep st;
+    st.kind = PrepareStepKind::Orient;
+    st.orient_auto = *o == "auto";
+    if (!st.orient_auto) {
       const auto pts = points_option(*o, "orient", 3, u);
-      r = orient_from_landmarks(to_current(pts[0]), to_current(pts[1]), to_current(pts[2]));
+      st.left_eye_mm = to_current(pts[0]);
+      st.right_eye_mm = to_current(pts[1]);
+      st.chin_mm = to_current(pts[2]);
     }
-    if (!r) throw UsageError("--orient: " + r.error().message);
-    transform_mesh(mesh, r->T_out_in);
-    T_cur_in = r->T_out_in * T_cur_in;
-    const Eigen::Matrix3d R = r->T_out_in.topLeftCorner<3, 3>();
-    const double angle_deg = std::acos(std::clamp((R.trace() - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / M_PI;
-    ojson j = {{"step", "orient"}, {"mode", *o == "auto" ? "auto" : "landmarks"}, {"rotation_deg", angle_deg},
-               {"pivot_mm", vec_json(r->pivot_mm)}, {"T_out_in", matrix_json(r->T_out_in)}};
-    if (*o == "auto") {
-      j["symmetry_error_mm"] = r->symmetry_error_mm;
-      j["forward_confidence"] = r->forward_confidence;
-      j["up_confidence"] = r->up_confidence;
-      std::printf("orient: turned %.1f degrees (mirror symmetry error %.3g mm; forward confidence %.2f, up %.2f)\n",
-                  angle_deg, r->symmetry_error_mm, r->forward_confidence, r->up_confidence);
-      if (r->forward_confidence < 0.05) warn("orient: the surface is closed, so forward is a guess; check the result");
-    } else {
-      std::printf("orient: turned %.1f degrees about the eyes' midpoint\n", angle_deg);
+    const PrepareStepResult r = run(st, 0.1, 0.2);
+    ojson j = {{"step", "orient"}, {"mode", st.orient_auto ? "auto" : "landmarks"}, {"rotation_deg", r.rotation_deg},
+               {"pivot_mm", vec_json(r.orient->pivot_mm)}, {"T_out_in", matrix_json(r.T_out_in)}};
+    if (st.orient_auto) {
+      j["symmetry_error_mm"] = r.orient->symmetry_error_mm;
+      j["forward_confidence"] = r.orient->forward_confidence;
+      j["up_confidence"] = r.orient->up_confidence;
     }
-    j["seconds"] = seconds_since(t);
+    j["seconds"] = r.seconds;
     steps.push_back(j);
   }
   if (args.get("crop-sphere") || args.get("crop-box")) {
-    const auto t = std::chrono::steady_clock::now();
-    CropParams cp;
+    PrepareStep st;
+    st.kind = PrepareStepKind::Crop;
+    CropParams& cp = st.crop;
     ojson j = {{"step", "crop"}};
     if (auto s = args.get("crop-sphere")) {
       const std::vector<double> v = number_list(*s, "crop-sphere");
@@ -288,27 +253,18 @@ int cmd_prepare(const Argv& argv) {
       j["max_mm"] = vec_json(cp.box_max_mm);
     }
     cp.T_region_mesh = T_cur_in.inverse();
-    auto r = crop_mesh(mesh, cp);
-    if (!r) throw UsageError(r.error().message);
-    std::printf("crop: %lld of %lld triangles and %lld vertices removed\n", (long long)r->faces_removed,
-                (long long)r->faces_before, (long long)r->vertices_removed);
-    j["faces_removed"] = r->faces_removed;
-    j["vertices_removed"] = r->vertices_removed;
-    j["seconds"] = seconds_since(t);
+    const PrepareStepResult r = run(st, 0.2, 0.3);
+    j["faces_removed"] = r.crop->faces_removed;
+    j["vertices_removed"] = r.crop->vertices_removed;
+    j["seconds"] = r.seconds;
     steps.push_back(j);
   }
   {
-    const auto t = std::chrono::steady_clock::now();
-    bar.update(0.3, "clean");
-    const CleanResult c = clean_mesh(mesh, clean);
-    if (mesh.F.rows() == 0) throw UsageError(in + ": no triangles left after cleaning (all degenerate)");
-    std::printf("clean: %lld duplicate vertices and %lld texture coordinates welded, %lld degenerate and %lld "
-                "duplicate triangles, %lld unused vertices; %lld of %lld parts removed (%lld triangles); %lld non-manifold edges left\n",
-                (long long)c.duplicate_vertices_merged, (long long)c.duplicate_uvs_merged,
-                (long long)c.degenerate_faces_removed,
-                (long long)c.duplicate_faces_removed, (long long)c.unreferenced_vertices_removed,
-                (long long)c.parts_removed, (long long)c.parts_found, (long long)c.part_faces_removed,
-                (long long)c.nonmanifold_edges);
+    PrepareStep st;
+    st.kind = PrepareStepKind::Clean;
+    st.clean = clean;
+    const PrepareStepResult r = run(st, 0.3, 0.4);
+    const CleanResult& c = *r.clean;
     steps.push_back(ojson{{"step", "clean"},
                      {"duplicate_vertices_merged", c.duplicate_vertices_merged},
                      {"duplicate_uvs_merged", c.duplicate_uvs_merged},
@@ -322,51 +278,43 @@ int cmd_prepare(const Argv& argv) {
                      {"nonmanifold_edges", c.nonmanifold_edges},
                      {"vertices", c.vertices_after},
                      {"faces", c.faces_after},
-                     {"seconds", seconds_since(t)}});
+                     {"seconds", r.seconds}});
   }
   if (dp.target_vertices > 0 || dp.target_error_mm > 0) {
-    auto r = decimate_mesh(mesh, dp, [&](double f, std::string_view s) { return bar.update(0.4 + 0.4 * f, s); });
-    if (!r) throw UsageError(r.error().message);
-    std::printf("decimate: %lld -> %lld vertices, %lld -> %lld triangles, error %.3g mm, %.2f s%s\n",
-                (long long)r->vertices_before, (long long)r->vertices_after, (long long)r->faces_before,
-                (long long)r->faces_after, r->error_mm, r->seconds,
-                r->reached_target ? "" : " (stopped above the budget: the boundary and seams limit it)");
-    if (r->vertices_after == r->vertices_before) warn("decimate: nothing could be removed within the bound");
+    PrepareStep st;
+    st.kind = PrepareStepKind::Decimate;
+    st.decimate = dp;
+    const PrepareStepResult pr = run(st, 0.4, 0.8);
+    const DecimateResult& r = *pr.decimate;
     steps.push_back(ojson{{"step", "decimate"},
                      {"target_vertices", dp.target_vertices},
                      {"target_error_mm", dp.target_error_mm},
-                     {"vertices_before", r->vertices_before},
-                     {"vertices", r->vertices_after},
-                     {"faces_before", r->faces_before},
-                     {"faces", r->faces_after},
-                     {"error_mm", r->error_mm},
-                     {"reached_target", r->reached_target},
-                     {"passes", r->passes},
-                     {"seconds", r->seconds}});
+                     {"vertices_before", r.vertices_before},
+                     {"vertices", r.vertices_after},
+                     {"faces_before", r.faces_before},
+                     {"faces", r.faces_after},
+                     {"error_mm", r.error_mm},
+                     {"reached_target", r.reached_target},
+                     {"passes", r.passes},
+                     {"seconds", r.seconds}});
   }
   if (fill > 0) {
-    HoleFillParams hp;
-    hp.max_hole_edges = fill;
-    const HoleFillResult hr = fill_holes(mesh, hp, [&](double f, std::string_view s) { return bar.update(0.8 + 0.1 * f, s); });
-    std::printf("holes: %lld found, %lld filled, %lld left (more than %d edges), %lld triangles added\n",
-                (long long)hr.holes_found, (long long)hr.holes_filled, (long long)hr.holes_skipped, fill,
-                (long long)hr.added_faces);
+    PrepareStep st;
+    st.kind = PrepareStepKind::FillHoles;
+    st.holes.max_hole_edges = fill;
+    const PrepareStepResult pr = run(st, 0.8, 0.9);
+    const HoleFillResult& hr = *pr.holes;
     steps.push_back(ojson{{"step", "fill_holes"}, {"max_hole_edges", fill}, {"holes_found", hr.holes_found},
                      {"holes_filled", hr.holes_filled}, {"holes_skipped", hr.holes_skipped},
                      {"added_vertices", hr.added_vertices}, {"added_faces", hr.added_faces},
                      {"fairing_converged", hr.fairing_converged}, {"seconds", hr.seconds}});
   }
   if (smooth > 0) {
-    const auto t = std::chrono::steady_clock::now();
-    // The pair `meshreel repair --smooth` uses: Taubin's mu for lambda 0.5, no shrinking.
-    LaplacianSmoothParams sp;
-    sp.iterations = smooth;
-    sp.lambda = 0.5;
-    sp.taubin_mu = -0.53;
-    mesh.V = laplacian_smooth(mesh.V, mesh.F, sp);
-    if (mesh.has_normals()) mesh.N = vertex_normals(mesh.V, mesh.F);
-    std::printf("smooth: %d Taubin iterations\n", smooth);
-    steps.push_back(ojson{{"step", "smooth"}, {"iterations", smooth}, {"seconds", seconds_since(t)}});
+    PrepareStep st;
+    st.kind = PrepareStepKind::Smooth;
+    st.smooth_iterations = smooth;
+    const PrepareStepResult r = run(st, 0.9, 0.9);
+    steps.push_back(ojson{{"step", "smooth"}, {"iterations", smooth}, {"seconds", r.seconds}});
   }
   bar.update(0.9, "write");
 
@@ -374,7 +322,9 @@ int cmd_prepare(const Argv& argv) {
   wp.units = unit_option(args, "out-units").value_or(file_unit);
   std::string texture_out;
   if (out_format == MeshFormat::Obj) {
-    texture_out = place_texture_beside(mesh, out);
+    auto placed = place_texture_beside(mesh, out);
+    if (!placed) throw UsageError(placed.error().message);
+    texture_out = *placed;
   } else if (out_format == MeshFormat::Ply && (!mesh.material.texture_data.empty() || !mesh.material.texture_path.empty())) {
     warn(out + ": PLY keeps no texture; write .obj or .glb to keep it");
   } else if (out_format == MeshFormat::Gltf && (!mesh.material.texture_data.empty() || !mesh.material.texture_path.empty())) {

@@ -576,6 +576,45 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
 // The example, as it stands: a base model and a glob of PLY scans in mm, tracked with the graph,
 // compressed and saved from the command line. The .3ba has the base model's vertex count, one frame per
 // scan, in the scans' frame and unit (each frame lands on its scan).
+// The Import tab's preparation steps end to end on the real textured head scan (lpshead: 8,844 vertices,
+// quads, a 4096x4096 texture), through the buttons' --press names: orient, clean, decimate, undo, redo, save.
+// The saved OBJ has the decimated vertex count, its texture copied beside it and the MTL naming it.
+TEST(StudioGui, ImportTabPreparesTheRealHeadScanWithUndo) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const std::string head = std::string(MESHREEL_SHARED_DATA_DIR) + "/photogrammetry/lpshead/head.obj";
+  if (!fs::exists(head)) GTEST_SKIP() << "real data absent: " << head;
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "prepare";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string out = (dir / "base.obj").string();
+  const RunResult r = run_studio("--open '" + head + "' --press import.orient --set import.keep_largest=on"
+                                 " --press import.clean --set import.decimate=3000 --press import.decimate"
+                                 " --press import.undo --press import.redo --set import.save_to='" + out +
+                                 "' --press import.save --frames 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("orient: turned"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("undone: decimate"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("redone: decimate"), std::string::npos) << r.output;
+  meshreel::ReadMeshParams rp;
+  rp.units = meshreel::Unit::Millimetre;
+  auto saved = meshreel::read_mesh(out, rp);
+  ASSERT_TRUE(saved.ok()) << saved.error().message;
+  // The budget is met within the simplifier's tolerance (2%), the texture mapping kept.
+  EXPECT_NEAR(double(saved->mesh.V.rows()), 3000.0, 60.0);
+  EXPECT_TRUE(saved->mesh.has_uvs());
+  ASSERT_FALSE(saved->mesh.material.texture_path.empty()) << "the MTL names the texture";
+  EXPECT_TRUE(fs::exists(saved->mesh.material.texture_path)) << saved->mesh.material.texture_path;
+  EXPECT_EQ(fs::path(saved->mesh.material.texture_path).parent_path(), fs::path(out).parent_path())
+      << "copied beside the OBJ";
+  // A step without what it needs fails with the reason (exit 1), and nothing is undone that was not done.
+  const RunResult bad = run_studio("--open '" + head + "' --press import.scale --frames 1");
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("pick the first point"), std::string::npos) << bad.output;
+  const RunResult none = run_studio("--open '" + head + "' --press import.undo --frames 1");
+  EXPECT_EQ(none.exit_code, 1) << none.output;
+  EXPECT_NE(none.output.find("nothing to undo"), std::string::npos) << none.output;
+}
+
 TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY";
   const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "scan_glob";

@@ -54,6 +54,32 @@ TEST(Workspace, RevisionMovesOnDataChangesOnly) {
   EXPECT_GT(ws.find(id)->revision, r0);
 }
 
+// The Import tab's steps are edits: undo gives back the data before, redo the edit again, a new edit drops
+// what was undone, and no more than kMaxUndo are kept.
+TEST(Workspace, EditsUndoAndRedo) {
+  Workspace ws;
+  const uint64_t id = ws.add(mesh_asset("m", 10));
+  const Mesh* original = ws.find(id)->mesh();
+  auto big = triangle(20), bigger = triangle(30);
+  ASSERT_TRUE(ws.apply_edit(id, big, "scale x2"));
+  ASSERT_TRUE(ws.apply_edit(id, bigger, "scale x1.5"));
+  EXPECT_EQ(ws.find(id)->mesh(), bigger.get());
+  EXPECT_EQ(ws.undo(id), std::optional<std::string>("scale x1.5"));
+  EXPECT_EQ(ws.find(id)->mesh(), big.get());
+  const uint64_t r = ws.find(id)->revision;
+  EXPECT_EQ(ws.undo(id), std::optional<std::string>("scale x2"));
+  EXPECT_EQ(ws.find(id)->mesh(), original);
+  EXPECT_GT(ws.find(id)->revision, r) << "an undo is a change the renderer must see";
+  EXPECT_FALSE(ws.undo(id).has_value()) << "nothing left to undo";
+  EXPECT_EQ(ws.redo(id), std::optional<std::string>("scale x2"));
+  EXPECT_EQ(ws.find(id)->mesh(), big.get());
+  ASSERT_TRUE(ws.apply_edit(id, triangle(5), "crop"));
+  EXPECT_FALSE(ws.redo(id).has_value()) << "a new edit drops the undone ones";
+  for (size_t k = 0; k < Workspace::kMaxUndo + 4; ++k) ws.apply_edit(id, triangle(float(k + 1)), "edit");
+  EXPECT_EQ(ws.find(id)->undo.size(), Workspace::kMaxUndo);
+  EXPECT_FALSE(ws.apply_edit(id + 100, triangle(1), "none")) << "an unknown asset";
+}
+
 TEST(Workspace, ChangingTheFileUnitRescalesByTheRatio) {
   Workspace ws;
   const uint64_t id = ws.add(mesh_asset("m", 100, Unit::Millimetre));  // 100 mm as read under "mm"

@@ -50,4 +50,9 @@ struct WriteMeshParams {
 // Writes OBJ, PLY or binary glTF (.glb, texture embedded) by extension.
 Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshParams& params = {});
 
+// Before writing `out_path` as OBJ: puts the mesh's texture beside it (the .mtl names it relative to itself):
+// embedded bytes (a glTF's) are written out as STEM_texture.png/.jpg, a texture file elsewhere is copied;
+// mesh.material then points at the placed image. Returns its path, or empty when there is no texture.
+Expected<std::string> place_texture_beside(Mesh& mesh, const std::string& out_path);
+
 }  // namespace meshreel

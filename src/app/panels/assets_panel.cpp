@@ -20,6 +20,18 @@ std::string format_length_mm(double mm) {
   return text;
 }
 
+void tip(const char* text) {
+  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", text);
+}
+
+bool job_running(const Jobs& jobs, const std::optional<uint64_t>& id) {
+  if (!id) return false;
+  for (const JobStatus& s : jobs.active()) {
+    if (s.id == *id) return true;
+  }
+  return false;
+}
+
 void draw_asset_summary(const Asset& a) {
   const AssetStats s = asset_stats(a);
   const Mesh* m = a.mesh();

@@ -11,14 +11,6 @@ namespace meshreel::app {
 
 namespace {
 
-bool job_running(const Jobs& jobs, const std::optional<uint64_t>& id) {
-  if (!id) return false;
-  for (const JobStatus& s : jobs.active()) {
-    if (s.id == *id) return true;
-  }
-  return false;
-}
-
 // Bits per frame and vertex against the largest error, one dot per n, on a draw-list plot.
 void draw_rate_distortion(const std::vector<RatePoint>& curve, int chosen) {
   if (curve.empty()) return;

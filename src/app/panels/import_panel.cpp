@@ -1,6 +1,9 @@
 #include <imgui.h>
 #include <imgui_stdlib.h>
 
+#include <cstdio>
+#include <filesystem>
+
 #include "../commands.h"
 #include "panels.h"
 
@@ -8,6 +11,253 @@ namespace meshreel::app {
 
 namespace {
 constexpr Unit kUnits[] = {Unit::Millimetre, Unit::Centimetre, Unit::Metre};
+
+// Known distances on an adult face for the scale step, mean values (Farkas, Anthropometry of the Head and
+// Face, 1994): a convenience when no ruler was in the shot; a measured distance is better.
+struct ScalePreset {
+  const char* name;
+  double mm;
+};
+constexpr ScalePreset kScalePresets[] = {
+    {"outer eye corners (ex-ex), ~90 mm", 90.0},
+    {"pupils (interpupillary), ~63 mm", 63.0},
+    {"inner eye corners (en-en), ~32 mm", 32.0},
+    {"mouth corners (ch-ch), ~50 mm", 50.0},
+    {"nose root to chin (n-gn), ~120 mm", 120.0},
+};
+
+std::string point_text(const std::optional<Eigen::Vector3d>& p) {
+  if (!p) return "not set";
+  char t[96];
+  std::snprintf(t, sizeof t, "%.1f, %.1f, %.1f", p->x(), p->y(), p->z());
+  return t;
+}
+
+}  // namespace
+
+std::optional<uint64_t> ImportPanel::start_step(PanelContext& ctx, PrepareStepKind kind) {
+  const Asset* a = ctx.workspace.selected() ? ctx.workspace.find(*ctx.workspace.selected()) : nullptr;
+  const std::string name = prepare_step_name(kind);
+  if (!a || a->kind() != AssetKind::Mesh || !a->mesh() || a->mesh()->num_faces() == 0) {
+    ctx.log.error(name + ": select a mesh with triangles (the base model to prepare)");
+    return std::nullopt;
+  }
+  if (job_running(ctx.jobs, job)) {
+    ctx.log.error(name + ": a step is still running");
+    return std::nullopt;
+  }
+  PrepareStep step;
+  step.kind = kind;
+  auto need = [&](const std::optional<Eigen::Vector3d>& p, const char* what) {
+    if (!p) ctx.log.error(name + ": pick " + what + " first");
+    return p.has_value();
+  };
+  switch (kind) {
+    case PrepareStepKind::Scale:
+      if (!need(scale_a, "the first point") || !need(scale_b, "the second point")) return std::nullopt;
+      step.scale_a_mm = *scale_a;
+      step.scale_b_mm = *scale_b;
+      step.scale_true_mm = scale_true_mm;
+      break;
+    case PrepareStepKind::Orient:
+      // Three points when all are picked, else the automatic orientation.
+      step.orient_auto = !(left_eye && right_eye && chin);
+      if (!step.orient_auto) {
+        step.left_eye_mm = *left_eye;
+        step.right_eye_mm = *right_eye;
+        step.chin_mm = *chin;
+      }
+      break;
+    case PrepareStepKind::Crop:
+      step.crop.shape = CropShape::Sphere;
+      step.crop.center_mm = crop_centre ? *crop_centre : bounding_box(a->mesh()->V).center().cast<double>();
+      step.crop.radius_mm = crop_radius_mm;
+      break;
+    case PrepareStepKind::Clean:
+      step.clean.keep_largest_part = keep_largest;
+      step.clean.min_part_vertex_fraction = keep_largest ? 0.0 : min_part_fraction;
+      break;
+    case PrepareStepKind::Decimate:
+      if (decimate_error_mm > 0) step.decimate.target_error_mm = decimate_error_mm;
+      else step.decimate.target_vertices = decimate_vertices;
+      break;
+    case PrepareStepKind::FillHoles: step.holes.max_hole_edges = fill_max_edges; break;
+    case PrepareStepKind::Smooth: step.smooth_iterations = smooth_iterations; break;
+  }
+  std::shared_ptr<const Mesh> mesh = std::get<std::shared_ptr<const Mesh>>(a->data);
+  job = ctx.jobs.submit("Prepare " + a->name, make_prepare_job(a->id, mesh, step));
+  return job;
+}
+
+std::optional<uint64_t> ImportPanel::start_save(PanelContext& ctx) {
+  const Asset* a = ctx.workspace.selected() ? ctx.workspace.find(*ctx.workspace.selected()) : nullptr;
+  if (!a || a->kind() != AssetKind::Mesh || !a->mesh()) {
+    ctx.log.error("save: select a mesh");
+    return std::nullopt;
+  }
+  if (save_path.empty()) {
+    ctx.log.error("save: give a path (.obj with its texture beside it, .glb, .ply)");
+    return std::nullopt;
+  }
+  job = ctx.jobs.submit("Save " + std::filesystem::path(save_path).filename().string(),
+                        make_save_mesh_job(std::get<std::shared_ptr<const Mesh>>(a->data), save_path, a->file_unit));
+  return job;
+}
+
+bool ImportPanel::undo(PanelContext& ctx) {
+  const std::optional<uint64_t> id = ctx.workspace.selected();
+  if (job_running(ctx.jobs, job)) return false;
+  auto label = id ? ctx.workspace.undo(*id) : std::nullopt;
+  if (!label) {
+    ctx.log.error("undo: nothing to undo");
+    return false;
+  }
+  ctx.log.info("undone: " + *label);
+  return true;
+}
+
+bool ImportPanel::redo(PanelContext& ctx) {
+  const std::optional<uint64_t> id = ctx.workspace.selected();
+  if (job_running(ctx.jobs, job)) return false;
+  auto label = id ? ctx.workspace.redo(*id) : std::nullopt;
+  if (!label) {
+    ctx.log.error("redo: nothing to redo");
+    return false;
+  }
+  ctx.log.info("redone: " + *label);
+  return true;
+}
+
+void ImportPanel::draw_prepare(PanelContext& ctx, const Asset& a) {
+  // Points belong to the mesh as it was when they were picked: an edit (a scale, a turn) forgets them.
+  if (points_asset != a.id || points_revision != a.revision) {
+    scale_a.reset(), scale_b.reset(), left_eye.reset(), right_eye.reset(), chin.reset(), crop_centre.reset();
+    picking = Pick::Off;
+    points_asset = a.id;
+    points_revision = a.revision;
+  }
+  const bool busy = job_running(ctx.jobs, job);
+  const Mesh& m = *a.mesh();
+  ImGui::Text("Prepare as a base model: %lld vertices, %lld triangles", static_cast<long long>(m.num_vertices()),
+              static_cast<long long>(m.num_faces()));
+  ImGui::BeginDisabled(busy || a.undo.empty());
+  if (ImGui::Button("Undo")) undo(ctx);
+  ImGui::EndDisabled();
+  if (!a.undo.empty()) tip(a.undo.back().label.c_str());
+  ImGui::SameLine();
+  ImGui::BeginDisabled(busy || a.redo.empty());
+  if (ImGui::Button("Redo")) redo(ctx);
+  ImGui::EndDisabled();
+  if (!a.redo.empty()) tip(a.redo.back().label.c_str());
+  if (busy) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel##prepare")) ctx.jobs.cancel(*job);
+    for (const JobStatus& st : ctx.jobs.active())
+      if (st.id == *job) ImGui::ProgressBar(static_cast<float>(st.fraction), ImVec2(-1.0f, 0.0f), st.stage.c_str());
+  }
+  ImGui::BeginDisabled(busy);
+  auto pick_button = [&](const char* label, Pick which, const std::optional<Eigen::Vector3d>& p) {
+    const bool on = picking == which;
+    if (on) ImGui::PushStyleColor(ImGuiCol_Button, ImVec4(0.8f, 0.45f, 0.1f, 1.0f));
+    if (ImGui::SmallButton(label)) picking = on ? Pick::Off : which;
+    if (on) ImGui::PopStyleColor();
+    ImGui::SameLine();
+    ImGui::TextDisabled("%s", point_text(p).c_str());
+  };
+  if (ImGui::TreeNodeEx("1 scale", ImGuiTreeNodeFlags_DefaultOpen)) {
+    pick_button("pick A", Pick::ScaleA, scale_a);
+    pick_button("pick B", Pick::ScaleB, scale_b);
+    if (scale_a && scale_b) ImGui::Text("now %.2f mm apart", (*scale_a - *scale_b).norm());
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputDouble("true distance mm", &scale_true_mm, 0, 0, "%.2f");
+    const char* preview = kScalePresets[std::clamp(scale_preset, 0, int(std::size(kScalePresets)) - 1)].name;
+    ImGui::SetNextItemWidth(-1.0f);
+    if (ImGui::BeginCombo("##preset", preview)) {
+      for (int i = 0; i < int(std::size(kScalePresets)); ++i)
+        if (ImGui::Selectable(kScalePresets[i].name, i == scale_preset)) {
+          scale_preset = i;
+          scale_true_mm = kScalePresets[i].mm;
+        }
+      ImGui::EndCombo();
+    }
+    tip("typical adult distances: a ruler or a measured distance in the shot is better");
+    if (ImGui::Button("Apply scale")) start_step(ctx, PrepareStepKind::Scale);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("2 orient", ImGuiTreeNodeFlags_DefaultOpen)) {
+    pick_button("left eye", Pick::LeftEye, left_eye);
+    tip("the outer corner of the subject's left eye (on the viewer's right when facing them)");
+    pick_button("right eye", Pick::RightEye, right_eye);
+    pick_button("chin", Pick::Chin, chin);
+    const bool points = left_eye && right_eye && chin;
+    if (ImGui::Button(points ? "Orient from the points" : "Orient automatically")) start_step(ctx, PrepareStepKind::Orient);
+    tip("face +z, +y up, the subject's left at +x; automatic: principal axes and the face's mirror symmetry");
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("3 crop", ImGuiTreeNodeFlags_DefaultOpen)) {
+    pick_button("centre", Pick::CropCentre, crop_centre);
+    tip("keep the triangles within the radius of this point (default: the bounding box's centre)");
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputDouble("radius mm", &crop_radius_mm, 0, 0, "%.1f");
+    if (ImGui::Button("Crop")) start_step(ctx, PrepareStepKind::Crop);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("4 clean", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::Checkbox("keep the largest part only", &keep_largest);
+    if (!keep_largest) {
+      ImGui::SetNextItemWidth(110.0f);
+      ImGui::InputDouble("min part fraction", &min_part_fraction, 0, 0, "%.3f");
+    }
+    if (ImGui::Button("Clean")) start_step(ctx, PrepareStepKind::Clean);
+    tip("weld duplicate vertices (seams stay in the UVs), drop degenerate and duplicate triangles, floaters");
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("5 decimate", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputInt("vertex budget", &decimate_vertices);
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputDouble("or error mm", &decimate_error_mm, 0, 0, "%.3f");
+    tip("> 0: decimate until the error reaches this instead of the budget");
+    if (ImGui::Button("Decimate")) start_step(ctx, PrepareStepKind::Decimate);
+    ImGui::TreePop();
+  }
+  if (ImGui::TreeNodeEx("6 repair", ImGuiTreeNodeFlags_DefaultOpen)) {
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputInt("max hole edges", &fill_max_edges);
+    ImGui::SameLine();
+    if (ImGui::Button("Fill holes")) start_step(ctx, PrepareStepKind::FillHoles);
+    ImGui::SetNextItemWidth(110.0f);
+    ImGui::InputInt("iterations", &smooth_iterations);
+    ImGui::SameLine();
+    if (ImGui::Button("Smooth")) start_step(ctx, PrepareStepKind::Smooth);
+    ImGui::TreePop();
+  }
+  ImGui::SetNextItemWidth(-60.0f);
+  ImGui::InputTextWithHint("##save", "/path/to/base.obj or .glb", &save_path);
+  ImGui::SameLine();
+  if (ImGui::Button("Save", ImVec2(-1.0f, 0.0f))) start_save(ctx);
+  ImGui::EndDisabled();
+
+  // Clicks in the view land in ctx.view.picks while a pick button is on; the points show as markers.
+  ctx.view.pick_asset.reset();
+  if (picking != Pick::Off) ctx.view.pick_asset = a.id;
+  for (const meshreel::app::Pick& p : std::exchange(ctx.view.picks, {})) {
+    if (p.asset != a.id) continue;
+    const Eigen::Vector3d q = p.point.cast<double>();
+    switch (picking) {
+      case Pick::ScaleA: scale_a = q; break;
+      case Pick::ScaleB: scale_b = q; break;
+      case Pick::LeftEye: left_eye = q; break;
+      case Pick::RightEye: right_eye = q; break;
+      case Pick::Chin: chin = q; break;
+      case Pick::CropCentre: crop_centre = q; break;
+      case Pick::Off: break;
+    }
+    picking = Pick::Off;
+  }
+  ctx.view.markers.clear();
+  for (const auto* p : {&scale_a, &scale_b, &left_eye, &right_eye, &chin, &crop_centre})
+    if (*p) ctx.view.markers.emplace_back((*p)->cast<float>(), p == &crop_centre ? 1 : 0);
 }
 
 void ImportPanel::Draw(PanelContext& ctx) {
@@ -107,6 +357,10 @@ void ImportPanel::Draw(PanelContext& ctx) {
   }
   ImGui::TextDisabled("%s, %s", format_name(a->format), a->source_path.c_str());
   ImGui::TextDisabled("Details and display options are in the asset list below.");
+  if (a->kind() == AssetKind::Mesh && a->mesh() && a->mesh()->num_faces() > 0) {
+    ImGui::Separator();
+    draw_prepare(ctx, *a);
+  }
 }
 
 }  // namespace meshreel::app

@@ -148,7 +148,35 @@ struct ImportPanel {
   std::string path;
   std::optional<Unit> unit;  // the file unit when opening; empty: guessed from the bounding box
   OpenParams params;    // animation and depth-image fields
+
+  // Preparing the selected mesh as a base model (prepare_model.h), step by step on the worker, each step an
+  // undoable edit of the asset. Points are in the mesh's current coordinates (mm), picked in the view or set.
+  enum class Pick { Off, ScaleA, ScaleB, LeftEye, RightEye, Chin, CropCentre };
+  Pick picking = Pick::Off;
+  std::optional<Eigen::Vector3d> scale_a, scale_b, left_eye, right_eye, chin, crop_centre;
+  uint64_t points_revision = 0;      // the asset revision the points were picked on (an edit forgets them)
+  uint64_t points_asset = 0;
+  double scale_true_mm = 90.0;       // the outer eye corners' distance, an adult's typical (see the presets)
+  int scale_preset = 0;
+  double crop_radius_mm = 130.0;
+  bool keep_largest = true;
+  double min_part_fraction = 0.0;
+  int decimate_vertices = 20000;
+  double decimate_error_mm = 0.0;    // > 0: decimate to this error instead of the budget
+  int fill_max_edges = 100;
+  int smooth_iterations = 5;
+  std::string save_path;
+  std::optional<uint64_t> job;       // the running step or save
+
+  // What the step buttons (and --press import.NAME) do: the job, or nothing with the reason in the log.
+  std::optional<uint64_t> start_step(PanelContext& ctx, PrepareStepKind kind);
+  std::optional<uint64_t> start_save(PanelContext& ctx);
+  bool undo(PanelContext& ctx);
+  bool redo(PanelContext& ctx);
   void Draw(PanelContext& ctx);
+
+ private:
+  void draw_prepare(PanelContext& ctx, const Asset& a);
 };
 
 struct RegisterPanel {
@@ -234,6 +262,10 @@ struct ViewportPanel {
 
 // Shared helpers for the info views.
 std::string format_length_mm(double mm);
+// The hovered item's tooltip.
+void tip(const char* text);
+// Whether the job `id` is queued or running.
+bool job_running(const Jobs& jobs, const std::optional<uint64_t>& id);
 void draw_asset_summary(const Asset& asset);  // kind, counts, box in mm and file unit, path, unit
 
 }  // namespace meshreel::app

@@ -29,18 +29,6 @@ void pick_geometry(const char* label, const Workspace& ws, std::optional<uint64_
   }
 }
 
-void tip(const char* text) {
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", text);
-}
-
-bool job_running(const Jobs& jobs, const std::optional<uint64_t>& id) {
-  if (!id) return false;
-  for (const JobStatus& s : jobs.active()) {
-    if (s.id == *id) return true;
-  }
-  return false;
-}
-
 std::shared_ptr<const Mesh> source_mesh(const Asset& a) {
   if (auto* m = std::get_if<std::shared_ptr<const Mesh>>(&a.data)) return *m;
   auto mesh = std::make_shared<Mesh>();

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "meshreel/gltf_export.h"
+#include "meshreel/io/atomic_file.h"
 #include "meshreel/io/gltf.h"
 #include "meshreel/io/obj.h"
 #include "meshreel/io/ply.h"
@@ -105,6 +106,47 @@ Status write_mesh(const std::string& path, const Mesh& mesh, const WriteMeshPara
   if (params.depth_camera_frame) p.header_comment = kDepthCameraFrameMarker;
   p.format = params.ply_ascii ? PlyFormat::Ascii : PlyFormat::BinaryLittleEndian;
   return write_ply(path, *to_write, p);
+}
+
+namespace {
+
+std::string image_extension(const std::vector<unsigned char>& b) {
+  if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return ".png";
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8) return ".jpg";
+  return ".img";
+}
+
+}  // namespace
+
+Expected<std::string> place_texture_beside(Mesh& mesh, const std::string& out) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::absolute(out).parent_path();
+  std::vector<unsigned char> bytes = mesh.material.texture_data;
+  fs::path target;
+  if (!bytes.empty()) {
+    target = dir / (fs::path(out).stem().string() + "_texture" + image_extension(bytes));
+  } else if (!mesh.material.texture_path.empty()) {
+    const fs::path src = fs::absolute(mesh.material.texture_path);
+    target = dir / src.filename();
+    std::error_code ec;
+    if (fs::equivalent(src, target, ec)) {
+      mesh.material.texture_path = target.string();
+      return target.string();
+    }
+    auto read = read_file_bytes(src.string(), size_t(1) << 30);
+    if (!read) return read.error();
+    bytes.assign(read->begin(), read->end());
+  } else {
+    return std::string();
+  }
+  Status st = write_file_atomically(target.string(), [&](std::ostream& os) -> Status {
+    os.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+    return Status::Ok();
+  });
+  if (!st) return st.error();
+  mesh.material.texture_path = target.string();
+  mesh.material.texture_data.clear();
+  return target.string();
 }
 
 }  // namespace meshreel
