@@ -664,6 +664,8 @@ bool App::apply_set(const AutomationStep& step) {
       import_.smooth_iterations = static_cast<int>(x);
     } else if (key == "import.save_to") {
       import_.save_path = v;
+    } else if (key == "import.photos") {
+      import_.photos_path = v;
     } else {
       log_.error(key + ": not a field");
       return false;
@@ -799,6 +801,7 @@ bool App::start_press(const AutomationStep& step) {
     if (step.name == "undo") return import_.undo(ctx);
     if (step.name == "redo") return import_.redo(ctx);
     if (step.name == "save") return import_.start_save(ctx).has_value();
+    if (step.name == "photos") return import_.start_photo_check(ctx).has_value();
   }
   if (step.tab == "register" && step.name == "run") job = register_.start_run(ctx, 0);
   else if (step.tab == "register" && step.name == "step") job = register_.start_run(ctx, 1);

@@ -94,6 +94,83 @@ JobFn make_prepare_job(uint64_t asset_id, std::shared_ptr<const Mesh> mesh, Prep
   };
 }
 
+JobFn make_photo_set_job(std::string path, PhotoCheckParams params) {
+  return [path, params](const ProgressFn& progress) -> JobOutput {
+    if (!report(progress, 0.0, "reading the camera poses")) return {};
+    auto set = read_photo_set(path);
+    if (!set) return JobOutput{{}, set.error(), {}};
+    if (!report(progress, 0.5, "checking")) return {};
+    auto check = std::make_shared<const PhotoCheckResult>(check_photo_set(*set, params));
+    // Frusta a sixth of the way to the subject: big enough to see around a head, small enough not to hide it.
+    const double depth = std::max(1e-9, (check->median_camera_distance > 0 ? check->median_camera_distance : 1.0) / 6.0);
+    const size_t n = set->cameras.size();
+    auto frusta = std::make_shared<Mesh>();
+    frusta->V.resize(Eigen::Index(5 * n), 3);
+    frusta->C.resize(Eigen::Index(5 * n), 3);
+    frusta->F.resize(Eigen::Index(6 * n), 3);
+    std::vector<int> ring_of(n, -1);
+    for (size_t r = 0; r < check->rings.size(); ++r)
+      if (check->rings[r].expected_polar_deg >= 0)
+        for (int c : check->rings[r].cameras)
+          if (c >= 0 && size_t(c) < n) ring_of[size_t(c)] = int(r);
+    const Eigen::Vector3f palette[] = {{0.2f, 0.6f, 1.0f}, {0.3f, 0.85f, 0.4f}, {1.0f, 0.8f, 0.2f}, {0.8f, 0.4f, 1.0f}};
+    for (size_t i = 0; i < n; ++i) {
+      const PhotoCamera& c = set->cameras[i];
+      const double f = c.focal_px > 0 ? c.focal_px : 1.0;
+      const double hw = c.width_px > 0 ? depth * 0.5 * c.width_px / f : 0.5 * depth;
+      const double hh = c.height_px > 0 ? depth * 0.5 * c.height_px / f : 0.375 * depth;
+      const Eigen::Vector3d base = c.center + depth * c.forward();
+      const Eigen::Index v = Eigen::Index(5 * i);
+      frusta->V.row(v) = c.center.cast<float>().transpose();
+      frusta->V.row(v + 1) = (base - hw * c.right() + hh * c.up()).cast<float>().transpose();
+      frusta->V.row(v + 2) = (base + hw * c.right() + hh * c.up()).cast<float>().transpose();
+      frusta->V.row(v + 3) = (base + hw * c.right() - hh * c.up()).cast<float>().transpose();
+      frusta->V.row(v + 4) = (base - hw * c.right() - hh * c.up()).cast<float>().transpose();
+      const Eigen::Vector3f colour = ring_of[i] >= 0 ? palette[size_t(ring_of[i]) % 4] : Eigen::Vector3f(1.0f, 0.2f, 0.15f);
+      for (int k = 0; k < 5; ++k) frusta->C.row(v + k) = colour.transpose();
+      const int a = int(v);
+      const Eigen::Index t = Eigen::Index(6 * i);
+      frusta->F.row(t) << a, a + 2, a + 1;
+      frusta->F.row(t + 1) << a, a + 3, a + 2;
+      frusta->F.row(t + 2) << a, a + 4, a + 3;
+      frusta->F.row(t + 3) << a, a + 1, a + 4;
+      frusta->F.row(t + 4) << a + 1, a + 2, a + 3;  // the image plane
+      frusta->F.row(t + 5) << a + 1, a + 3, a + 4;
+    }
+    std::shared_ptr<PointCloud> points;
+    if (set->points.rows() > 0) {
+      points = std::make_shared<PointCloud>();
+      points->P = set->points.cast<float>();
+    }
+    JobOutput out;
+    out.summary = path + ": " + std::to_string(check->photos) + " photos (" + photo_set_format_name(set->format) +
+                  "): " + verdict_name(check->verdict);
+    for (const PhotoCheck& c : check->checks)
+      if (c.verdict == Verdict::Fail || c.verdict == Verdict::Warn)
+        out.summary += "; " + c.name + " " + verdict_name(c.verdict) + ": " + c.message;
+    const std::string stem = std::filesystem::path(path).filename().string();
+    std::shared_ptr<const Mesh> cams = frusta;
+    std::shared_ptr<const PointCloud> pts = points;
+    out.apply = [cams, pts, check, stem, path](Workspace& ws) {
+      if (pts) {
+        Asset p;
+        p.name = stem + " points";
+        p.data = pts;
+        ws.add(std::move(p));
+      }
+      Asset a;
+      a.name = stem + " cameras";
+      a.source_path = path;
+      a.data = cams;
+      a.coloring = Coloring::VertexColor;
+      a.photo_check = check;
+      ws.select(ws.add(std::move(a)));
+    };
+    report(progress, 1.0, "done");
+    return out;
+  };
+}
+
 JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Unit unit) {
   return [mesh, path, unit](const ProgressFn& progress) -> JobOutput {
     if (!mesh) return JobOutput{{}, Error{path + ": nothing to save"}, {}};

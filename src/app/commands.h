@@ -47,6 +47,11 @@ JobFn make_open_job(std::string path, OpenParams params = {});
 // Runs one step (prepare_model.h) on a copy of the mesh on the worker; applying it replaces the asset's mesh
 // as an undoable edit, unless the asset changed meanwhile (then nothing happens and the log says so).
 JobFn make_prepare_job(uint64_t asset_id, std::shared_ptr<const Mesh> mesh, PrepareStep step);
+// Reads a reconstruction's camera poses (a COLMAP text model or Meshroom's cameras.sfm, photo_set.h) and
+// judges the shoot; adds the cameras as frusta (a mesh, one pyramid per photo pointing where it looked,
+// coloured by ring: red for photos on no ring) carrying the verdicts, and the sparse points when there are
+// any, in the reconstruction's own frame and unit.
+JobFn make_photo_set_job(std::string path, PhotoCheckParams params = {});
 // Writes the mesh as OBJ (the texture placed beside it), PLY or .glb (texture embedded), in `unit`.
 JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Unit unit);
 uint64_t open_file(Jobs& jobs, const std::string& path, const OpenParams& params = {});

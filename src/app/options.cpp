@@ -25,7 +25,7 @@ const std::vector<std::string>& known_set_fields() {
       "register.stabilize",  "play.take",             "play.head_motion",
       "import.scale_points", "import.scale_mm",       "import.orient_points", "import.crop_sphere",
       "import.keep_largest", "import.min_part_fraction", "import.decimate",   "import.decimate_error_mm",
-      "import.fill_holes",   "import.smooth",         "import.save_to"};
+      "import.fill_holes",   "import.smooth",         "import.save_to",      "import.photos"};
   return fields;
 }
 
@@ -36,7 +36,7 @@ const std::vector<std::string>& known_press_actions() {
                                                    "import.scale",   "import.orient",  "import.crop",
                                                    "import.clean",   "import.decimate", "import.fill_holes",
                                                    "import.smooth",  "import.undo",    "import.redo",
-                                                   "import.save"};
+                                                   "import.save",    "import.photos"};
   return actions;
 }
 
@@ -73,7 +73,7 @@ std::string usage_text() {
          "                     compress.save_to=out.3ba (docs/gui.md lists them all); in order with --press\n"
          "  --press TAB.ACTION press a button: capture.scan|record|generate, register.run|step|track,\n"
          "                     compress.run|save|export, import.scale|orient|crop|clean|decimate|fill_holes|\n"
-         "                     smooth|undo|redo|save; repeatable, in order, each once the job before it\n"
+         "                     smooth|undo|redo|save|photos; repeatable, in order, each once the job before it\n"
          "                     has finished; a failed one exits 1 with the error (with --frames: counted\n"
          "                     after them)\n"
          "  --capture-action NAME\n"

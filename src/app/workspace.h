@@ -15,6 +15,7 @@
 #include "meshreel/compressed_animation.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/mesh.h"
+#include "meshreel/photo_set.h"
 #include "meshreel/point_cloud.h"
 #include "meshreel/units.h"
 
@@ -122,6 +123,8 @@ struct Asset {
     AssetData data;
   };
   std::vector<Edit> undo, redo;
+  // A photo set's cameras (the Import tab's check): the verdicts, shown when the frusta asset is selected.
+  std::shared_ptr<const PhotoCheckResult> photo_check;
 
   AssetKind kind() const { return static_cast<AssetKind>(data.index()); }
   const Mesh* mesh() const;              // also an animation's topology

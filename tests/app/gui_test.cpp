@@ -17,6 +17,7 @@
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
 #include "synthetic.h"
+#include "../core/prepare/photo_set_synthetic.h"
 #include "meshreel/legacy_3ba.h"
 #include "meshreel/pca_codec.h"
 
@@ -613,6 +614,35 @@ TEST(StudioGui, ImportTabPreparesTheRealHeadScanWithUndo) {
   const RunResult none = run_studio("--open '" + head + "' --press import.undo --frames 1");
   EXPECT_EQ(none.exit_code, 1) << none.output;
   EXPECT_NE(none.output.find("nothing to undo"), std::string::npos) << none.output;
+}
+
+// The Import tab's photo-set check: a synthetic COLMAP model of a good shoot (three rings, 10 deg steps) and
+// of one missing its 135 deg ring with a 30 deg gap; the verdicts land in the log, the cameras as one frustum
+// (5 vertices) per photo beside the sparse points.
+TEST(StudioGui, ImportTabChecksAPhotoSet) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  using namespace meshreel::photo_test;
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "photos";
+  fs::remove_all(dir);
+  const Shoot good = make_shoot({});
+  write_colmap(dir / "good", good);
+  ShootParams sp;
+  sp.ring_polar_deg = {90.0, 45.0};
+  sp.skip_azimuths_deg = {130.0, 140.0, 150.0};
+  write_colmap(dir / "bad", make_shoot(sp));
+  const RunResult g = run_studio("--set import.photos='" + (dir / "good").string() + "' --press import.photos --list-assets"
+                                 " --screenshot '" + out_path("photos_good.png") + "' --frames 3");
+  ASSERT_EQ(g.exit_code, 0) << g.output;
+  EXPECT_NE(g.output.find(std::to_string(good.cameras.size()) + " photos (COLMAP text model): pass"), std::string::npos)
+      << g.output;
+  EXPECT_NE(g.output.find(std::to_string(5 * good.cameras.size())), std::string::npos) << "the frusta's vertices\n" << g.output;
+  const RunResult b = run_studio("--set import.photos='" + (dir / "bad").string() + "' --press import.photos --frames 2");
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_NE(b.output.find(": fail"), std::string::npos) << b.output;
+  EXPECT_NE(b.output.find("rings fail"), std::string::npos) << b.output;
+  const RunResult missing = run_studio("--set import.photos='" + (dir / "none").string() + "' --press import.photos --frames 1");
+  EXPECT_EQ(missing.exit_code, 1) << missing.output;
+  EXPECT_NE(missing.output.find((dir / "none").string()), std::string::npos) << "the error names the path\n" << missing.output;
 }
 
 TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {

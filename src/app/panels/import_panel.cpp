@@ -104,6 +104,47 @@ std::optional<uint64_t> ImportPanel::start_save(PanelContext& ctx) {
   return job;
 }
 
+std::optional<uint64_t> ImportPanel::start_photo_check(PanelContext& ctx) {
+  if (photos_path.empty()) {
+    ctx.log.error("photos: give a COLMAP text model folder or a Meshroom cameras.sfm");
+    return std::nullopt;
+  }
+  job = ctx.jobs.submit("Check photos " + std::filesystem::path(photos_path).filename().string(),
+                        make_photo_set_job(photos_path));
+  return job;
+}
+
+namespace {
+
+// The verdicts of a photo set, check by check, coloured.
+void draw_photo_check(const PhotoCheckResult& r) {
+  auto colour = [](Verdict v) {
+    switch (v) {
+      case Verdict::Pass: return ImVec4(0.4f, 0.85f, 0.4f, 1.0f);
+      case Verdict::Warn: return ImVec4(1.0f, 0.8f, 0.25f, 1.0f);
+      case Verdict::Fail: return ImVec4(1.0f, 0.35f, 0.3f, 1.0f);
+      case Verdict::Skip: break;
+    }
+    return ImVec4(0.6f, 0.6f, 0.6f, 1.0f);
+  };
+  ImGui::TextColored(colour(r.verdict), "photo set: %s (%d photos)", verdict_name(r.verdict), r.photos);
+  for (const PhotoCheck& c : r.checks) {
+    ImGui::TextColored(colour(c.verdict), "%-9s %-4s", c.name.c_str(), verdict_name(c.verdict));
+    ImGui::SameLine();
+    ImGui::TextWrapped("%s", c.message.c_str());
+  }
+  for (const PhotoRing& ring : r.rings) {
+    ImGui::TextDisabled("ring at %.0f deg: %zu photos, largest gap %.0f deg", ring.polar_deg, ring.cameras.size(),
+                        ring.largest_gap_deg);
+  }
+  for (double m : r.missing_rings_deg) ImGui::TextColored(colour(Verdict::Fail), "ring at %.0f deg: missing", m);
+  for (const CoverageRegion& u : r.unseen_regions)
+    ImGui::TextDisabled("not seen at a good angle: %s (%.0f%% of directions)", u.name.c_str(), 100 * u.fraction);
+  ImGui::TextDisabled("frusta coloured by ring; red: on no ring. Thesis rules: docs/repair.md.");
+}
+
+}  // namespace
+
 bool ImportPanel::undo(PanelContext& ctx) {
   const std::optional<uint64_t> id = ctx.workspace.selected();
   if (job_running(ctx.jobs, job)) return false;
@@ -316,8 +357,25 @@ void ImportPanel::Draw(PanelContext& ctx) {
     ctx.log.info("opening " + path);
   }
 
+  if (ImGui::TreeNode("check a photo set")) {
+    ImGui::TextWrapped("The camera poses of a reconstruction (a COLMAP text model folder or Meshroom's cameras.sfm), "
+                       "judged against the thesis' rules: 15+ photos, 10 deg steps, rings at 45, 90, 135 deg.");
+    ImGui::SetNextItemWidth(-60.0f);
+    ImGui::InputTextWithHint("##photos", "/path/to/sparse/0 or cameras.sfm", &photos_path);
+    ImGui::SameLine();
+    ImGui::BeginDisabled(job_running(ctx.jobs, job));
+    if (ImGui::Button("Check", ImVec2(-1.0f, 0.0f))) start_photo_check(ctx);
+    ImGui::EndDisabled();
+    ImGui::TreePop();
+  }
+
   ImGui::Separator();
   const Asset* a = ctx.workspace.selected() ? ctx.workspace.find(*ctx.workspace.selected()) : nullptr;
+  if (a && a->photo_check) {
+    ImGui::Text("%s", a->name.c_str());
+    draw_photo_check(*a->photo_check);
+    return;
+  }
   if (a == nullptr || a->source_path.empty()) {
     ImGui::TextDisabled("No imported asset selected.");
     return;

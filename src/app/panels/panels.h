@@ -166,11 +166,13 @@ struct ImportPanel {
   int fill_max_edges = 100;
   int smooth_iterations = 5;
   std::string save_path;
+  std::string photos_path;           // a COLMAP text model folder or a Meshroom cameras.sfm
   std::optional<uint64_t> job;       // the running step or save
 
   // What the step buttons (and --press import.NAME) do: the job, or nothing with the reason in the log.
   std::optional<uint64_t> start_step(PanelContext& ctx, PrepareStepKind kind);
   std::optional<uint64_t> start_save(PanelContext& ctx);
+  std::optional<uint64_t> start_photo_check(PanelContext& ctx);
   bool undo(PanelContext& ctx);
   bool redo(PanelContext& ctx);
   void Draw(PanelContext& ctx);
