@@ -641,8 +641,16 @@ bool App::apply_set(const AutomationStep& step) {
         return false;
       }
       import_points_here();
+      import_.crop_box = false;
       import_.crop_centre = Eigen::Vector3d(p[0], p[1], p[2]);
       import_.crop_radius_mm = p[3];
+    } else if (key == "import.crop_box") {
+      if (!points(2, 0, p)) return false;
+      import_points_here();
+      import_.crop_box = true;
+      import_.box_set = true;
+      import_.box_min_mm = Eigen::Vector3d(p[0], p[1], p[2]);
+      import_.box_max_mm = Eigen::Vector3d(p[3], p[4], p[5]);
     } else if (key == "import.keep_largest") {
       return on_off(import_.keep_largest);
     } else if (key == "import.min_part_fraction") {

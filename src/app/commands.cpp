@@ -176,7 +176,13 @@ JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Uni
     if (!mesh) return JobOutput{{}, Error{path + ": nothing to save"}, {}};
     if (!report(progress, 0.0, "writing")) return {};
     Mesh m = *mesh;
-    std::string texture;
+    std::string texture, warning;
+    if (m.material.texture_data.empty() && !m.material.texture_path.empty() &&
+        !std::filesystem::is_regular_file(m.material.texture_path)) {
+      // A texture that went missing since the mesh was opened: save the geometry, say so.
+      warning = "; warning: texture " + m.material.texture_path + " not found, saved without it";
+      m.material.texture_path.clear();
+    }
     if (format_from_path(path) == MeshFormat::Obj) {
       auto placed = place_texture_beside(m, path);
       if (!placed) return JobOutput{{}, placed.error(), {}};
@@ -187,7 +193,7 @@ JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Uni
     if (Status st = write_mesh(path, m, wp); !st) return JobOutput{{}, st.error(), {}};
     JobOutput out;
     out.summary = path + ": " + std::to_string(m.V.rows()) + " vertices, " + std::to_string(m.F.rows()) + " triangles in " +
-                  unit_name(unit) + (texture.empty() ? "" : ", texture " + texture);
+                  unit_name(unit) + (texture.empty() ? "" : ", texture " + texture) + warning;
     report(progress, 1.0, "done");
     return out;
   };

@@ -588,12 +588,22 @@ TEST(StudioGui, ImportTabPreparesTheRealHeadScanWithUndo) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string out = (dir / "base.obj").string();
-  const RunResult r = run_studio("--open '" + head + "' --press import.orient --set import.keep_largest=on"
+  // The box: the upper 80 % of the scan as the workbench reads it (the same unit guess), cutting the neck.
+  auto in = meshreel::read_mesh(head);
+  ASSERT_TRUE(in.ok()) << in.error().message;
+  const meshreel::AlignedBox3 b = meshreel::bounding_box(in->mesh.V);
+  char box[160];
+  std::snprintf(box, sizeof box, "%.3f,%.3f,%.3f:%.3f,%.3f,%.3f", b.min.x() - 1, b.min.y() + 0.2 * b.size().y(),
+                b.min.z() - 1, b.max.x() + 1, b.max.y() + 1, b.max.z() + 1);
+  const RunResult r = run_studio("--open '" + head + "' --set import.crop_box=" + box + " --press import.crop"
+                                 " --press import.orient --set import.keep_largest=on"
                                  " --press import.clean --set import.decimate=3000 --press import.decimate"
                                  " --press import.undo --press import.redo --set import.save_to='" + out +
                                  "' --press import.save --frames 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("orient: turned"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("crop: "), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("crop: 0 of"), std::string::npos) << "the box cuts the neck\n" << r.output;
   EXPECT_NE(r.output.find("undone: decimate"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("redone: decimate"), std::string::npos) << r.output;
   meshreel::ReadMeshParams rp;

@@ -69,9 +69,15 @@ std::optional<uint64_t> ImportPanel::start_step(PanelContext& ctx, PrepareStepKi
       }
       break;
     case PrepareStepKind::Crop:
-      step.crop.shape = CropShape::Sphere;
-      step.crop.center_mm = crop_centre ? *crop_centre : bounding_box(a->mesh()->V).center().cast<double>();
-      step.crop.radius_mm = crop_radius_mm;
+      if (crop_box) {
+        step.crop.shape = CropShape::Box;
+        step.crop.box_min_mm = box_min_mm.cwiseMin(box_max_mm);
+        step.crop.box_max_mm = box_min_mm.cwiseMax(box_max_mm);
+      } else {
+        step.crop.shape = CropShape::Sphere;
+        step.crop.center_mm = crop_centre ? *crop_centre : bounding_box(a->mesh()->V).center().cast<double>();
+        step.crop.radius_mm = crop_radius_mm;
+      }
       break;
     case PrepareStepKind::Clean:
       step.clean.keep_largest_part = keep_largest;
@@ -174,6 +180,7 @@ void ImportPanel::draw_prepare(PanelContext& ctx, const Asset& a) {
   if (points_asset != a.id || points_revision != a.revision) {
     scale_a.reset(), scale_b.reset(), left_eye.reset(), right_eye.reset(), chin.reset(), crop_centre.reset();
     picking = Pick::Off;
+    box_set = false;
     points_asset = a.id;
     points_revision = a.revision;
   }
@@ -236,10 +243,26 @@ void ImportPanel::draw_prepare(PanelContext& ctx, const Asset& a) {
     ImGui::TreePop();
   }
   if (ImGui::TreeNodeEx("3 crop", ImGuiTreeNodeFlags_DefaultOpen)) {
-    pick_button("centre", Pick::CropCentre, crop_centre);
-    tip("keep the triangles within the radius of this point (default: the bounding box's centre)");
-    ImGui::SetNextItemWidth(110.0f);
-    ImGui::InputDouble("radius mm", &crop_radius_mm, 0, 0, "%.1f");
+    ImGui::Checkbox("box", &crop_box);
+    tip("a box (min and max corners, mm) instead of a sphere around a picked point");
+    if (crop_box) {
+      if (!box_set) {
+        const AlignedBox3 b = bounding_box(m.V);
+        box_min_mm = b.min.cast<double>();
+        box_max_mm = b.max.cast<double>();
+        box_set = true;
+      }
+      ImGui::SetNextItemWidth(-90.0f);
+      ImGui::InputScalarN("min mm", ImGuiDataType_Double, box_min_mm.data(), 3, nullptr, nullptr, "%.1f");
+      ImGui::SetNextItemWidth(-90.0f);
+      ImGui::InputScalarN("max mm", ImGuiDataType_Double, box_max_mm.data(), 3, nullptr, nullptr, "%.1f");
+      tip("starts as the mesh's bounding box: move a side in to cut the shoulders or the floor away");
+    } else {
+      pick_button("centre", Pick::CropCentre, crop_centre);
+      tip("keep the triangles within the radius of this point (default: the bounding box's centre)");
+      ImGui::SetNextItemWidth(110.0f);
+      ImGui::InputDouble("radius mm", &crop_radius_mm, 0, 0, "%.1f");
+    }
     if (ImGui::Button("Crop")) start_step(ctx, PrepareStepKind::Crop);
     ImGui::TreePop();
   }

@@ -159,6 +159,9 @@ struct ImportPanel {
   double scale_true_mm = 90.0;       // the outer eye corners' distance, an adult's typical (see the presets)
   int scale_preset = 0;
   double crop_radius_mm = 130.0;
+  bool crop_box = false;             // a box instead of the sphere
+  Eigen::Vector3d box_min_mm = Eigen::Vector3d::Zero(), box_max_mm = Eigen::Vector3d::Zero();
+  bool box_set = false;              // the box fields hold a box for this mesh (else: its bounding box)
   bool keep_largest = true;
   double min_part_fraction = 0.0;
   int decimate_vertices = 20000;
