@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "meshreel/mesh.h"
+#include "meshreel/progress.h"
 
 namespace meshreel {
 
@@ -41,7 +42,8 @@ struct CleanResult {
 
 // Cleans `mesh` in place in the order the fields are listed. Never fails; a mesh can end up empty (when
 // every face is degenerate, or it had none: vertices on no face are dropped), which the caller reports.
-CleanResult clean_mesh(Mesh& mesh, const CleanParams& params = {});
+// Progress names each stage (a 2M-triangle scan takes seconds); it cannot cancel half way.
+CleanResult clean_mesh(Mesh& mesh, const CleanParams& params = {}, const ProgressFn& progress = {});
 
 // Connected parts of the triangles (faces sharing a vertex): part index per face, numbered from 0 in order
 // of each part's first face. `num_parts` receives the count.

@@ -154,7 +154,7 @@ int cmd_prepare(const Argv& argv) {
   ProgressBar bar("prepare");
   ReadMeshParams rp;
   rp.units = unit_option(args, "units");
-  rp.progress = bar.callback();
+  rp.progress = [&](double f, std::string_view s) { return bar.update(0.1 * f, s); };  // reading: the first tenth
   auto imported = read_mesh(in, rp);
   if (!imported) throw UsageError(imported.error().message);
   Mesh mesh = std::move(imported->mesh);
@@ -178,7 +178,7 @@ int cmd_prepare(const Argv& argv) {
   ojson report;
   report["input"] = {{"path", in}, {"format", format_name(imported->format)}, {"unit", unit_name(file_unit)},
                      {"unit_guessed", imported->unit_was_guessed}};
-  report["input"].update(mesh_json(mesh));
+  if (args.get("report")) report["input"].update(mesh_json(mesh));  // its edge counts cost seconds on a big scan
   ojson steps = ojson::array();
   // Maps the input's coordinates (mm) to the current mesh's, so later points can be given in the input's.
   Eigen::Matrix4d T_cur_in = Eigen::Matrix4d::Identity();
@@ -203,7 +203,7 @@ int cmd_prepare(const Argv& argv) {
     st.scale_a_mm = to_current(pts[0]);
     st.scale_b_mm = to_current(pts[1]);
     st.scale_true_mm = scale_mm;
-    const PrepareStepResult r = run(st, 0.0, 0.1);
+    const PrepareStepResult r = run(st, 0.1, 0.12);
     steps.push_back(ojson{{"step", "scale"}, {"measured_distance_mm", r.scale->measured_distance_mm},
                           {"true_distance_mm", scale_mm}, {"factor", r.scale->factor}, {"seconds", r.seconds}});
   }
@@ -217,7 +217,7 @@ int cmd_prepare(const Argv& argv) {
       st.right_eye_mm = to_current(pts[1]);
       st.chin_mm = to_current(pts[2]);
     }
-    const PrepareStepResult r = run(st, 0.1, 0.2);
+    const PrepareStepResult r = run(st, 0.12, 0.2);
     ojson j = {{"step", "orient"}, {"mode", st.orient_auto ? "auto" : "landmarks"}, {"rotation_deg", r.rotation_deg},
                {"pivot_mm", vec_json(r.orient->pivot_mm)}, {"T_out_in", matrix_json(r.T_out_in)}};
     if (st.orient_auto) {

@@ -81,3 +81,22 @@ target_include_directories(web_player_bench PRIVATE ${MESHREEL_SOURCE_DIR}/tests
 target_compile_definitions(web_player_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}" MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>")
 add_dependencies(web_player_bench meshreel)
 add_dependencies(meshreel_bench web_player_bench)
+
+# prepare: `meshreel prepare` on a 2M-triangle OBJ with an 8k texture, built from the scanned head and cached
+# in the build folder (issue 12's "under a minute and under 4 GB, with progress"); its decimate step beside
+# Open3D's quadric decimation when Open3D is found (only open3d_decimate.cpp includes it).
+add_executable(prepare_bench prepare_bench.cpp)
+target_link_libraries(prepare_bench PRIVATE meshreel_core meshreel_opencv nlohmann_json::nlohmann_json)
+target_compile_definitions(prepare_bench PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}"
+  MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}" MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>"
+  MESHREEL_BENCH_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/prepare_input")
+if(Open3D_FOUND)
+  find_package(OpenMP REQUIRED)
+  target_sources(prepare_bench PRIVATE open3d_decimate.cpp)
+  target_link_libraries(prepare_bench PRIVATE Open3D::Open3D OpenMP::OpenMP_CXX)
+  target_compile_definitions(prepare_bench PRIVATE MESHREEL_HAVE_OPEN3D=1)
+else()
+  target_compile_definitions(prepare_bench PRIVATE MESHREEL_HAVE_OPEN3D=0)
+endif()
+add_dependencies(prepare_bench meshreel)
+add_dependencies(meshreel_bench prepare_bench)

@@ -152,11 +152,12 @@ CompactCounts keep_faces(Mesh& mesh, const std::vector<char>& keep_face) {
   return counts;
 }
 
-CleanResult clean_mesh(Mesh& mesh, const CleanParams& params) {
+CleanResult clean_mesh(Mesh& mesh, const CleanParams& params, const ProgressFn& progress) {
   CleanResult r;
   r.vertices_before = mesh.V.rows();
   r.faces_before = mesh.F.rows();
 
+  report(progress, 0.0, "clean: welding vertices");
   if (params.merge_duplicate_vertices) {
     std::unordered_map<Key3, int32_t, Key3Hash> first;
     first.reserve(size_t(mesh.V.rows()));
@@ -169,6 +170,7 @@ CleanResult clean_mesh(Mesh& mesh, const CleanParams& params) {
     for (Eigen::Index i = 0; i < mesh.F.size(); ++i) mesh.F.data()[i] = target[size_t(mesh.F.data()[i])];
   }
 
+  report(progress, 0.2, "clean: welding texture coordinates");
   if (params.merge_duplicate_uvs && mesh.has_uvs()) {
     // OBJ exporters often write one vt per corner; equal UVs on one vertex must be one wedge, or the
     // decimator sees a seam at every vertex and can remove none.
@@ -185,6 +187,7 @@ CleanResult clean_mesh(Mesh& mesh, const CleanParams& params) {
   }
 
   std::vector<char> keep(size_t(mesh.F.rows()), 1);
+  report(progress, 0.35, "clean: degenerate and duplicate triangles");
   if (params.remove_degenerate_faces) {
     for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
       const auto t = mesh.F.row(f);
@@ -213,6 +216,7 @@ CleanResult clean_mesh(Mesh& mesh, const CleanParams& params) {
   r.unreferenced_vertices_removed = c.vertices_removed - r.duplicate_vertices_merged;
 
   const std::vector<int32_t> part = face_parts(mesh.F, mesh.V.rows(), &r.parts_found);
+  report(progress, 0.6, "clean: connected parts");
   if (r.parts_found > 1 && (params.keep_largest_part || params.min_part_vertex_fraction > 0.0)) {
     std::vector<int64_t> part_vertices(size_t(r.parts_found), 0);
     std::vector<char> counted(size_t(mesh.V.rows()), 0);
@@ -243,7 +247,9 @@ CleanResult clean_mesh(Mesh& mesh, const CleanParams& params) {
   }
   r.vertices_after = mesh.V.rows();
   r.faces_after = mesh.F.rows();
+  report(progress, 0.85, "clean: counting non-manifold edges");
   r.nonmanifold_edges = count_nonmanifold_edges(mesh.F);
+  report(progress, 1.0, "clean");
   return r;
 }
 

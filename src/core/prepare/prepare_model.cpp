@@ -79,7 +79,7 @@ Expected<PrepareStepResult> run_prepare_step(Mesh& mesh, const PrepareStep& step
     }
     case PrepareStepKind::Clean: {
       Mesh before = mesh;  // an all-degenerate mesh cleans to nothing: keep it then
-      const CleanResult c = clean_mesh(mesh, step.clean);
+      const CleanResult c = clean_mesh(mesh, step.clean, progress);
       if (mesh.F.rows() == 0) {
         mesh = std::move(before);
         return Error{"clean: no triangles would be left (all degenerate)"};

@@ -89,30 +89,55 @@ std::vector<BoundaryLoop> boundary_loops(const MatrixX3f& V, const MatrixX3i& F)
   return loops;
 }
 
+// Both counts sort the 3F half-edge keys instead of hashing them: a multi-million-triangle scan has ~6 million
+// half-edges, and sorting a flat array is several times faster than filling hash maps of that size (the
+// prepare benchmark's clean step spent 10 s here with two unordered_maps).
+namespace {
+
+std::vector<uint64_t> sorted_half_edges(const MatrixX3i& F) {
+  std::vector<uint64_t> h;
+  h.reserve(size_t(F.rows()) * 3);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) h.push_back(key(F(f, c), F(f, (c + 1) % 3)));
+  std::sort(h.begin(), h.end());
+  return h;
+}
+
+int64_t multiplicity(const std::vector<uint64_t>& sorted, uint64_t k) {
+  const auto r = std::equal_range(sorted.begin(), sorted.end(), k);
+  return int64_t(r.second - r.first);
+}
+
+}  // namespace
+
 int64_t count_boundary_edges(const MatrixX3i& F) {
-  const std::unordered_set<uint64_t> h = half_edges(F);
+  std::vector<uint64_t> h = sorted_half_edges(F);
+  h.erase(std::unique(h.begin(), h.end()), h.end());
   int64_t n = 0;
   for (uint64_t k : h) {
     const int32_t a = int32_t(k >> 32), b = int32_t(k & 0xffffffffu);
-    if (!h.count(key(b, a))) ++n;
+    if (!std::binary_search(h.begin(), h.end(), key(b, a))) ++n;
   }
   return n;
 }
 
 int64_t count_nonmanifold_edges(const MatrixX3i& F) {
-  std::unordered_map<uint64_t, int> directed;
-  std::unordered_map<uint64_t, int> undirected;
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    for (int c = 0; c < 3; ++c) {
-      const int32_t a = F(f, c), b = F(f, (c + 1) % 3);
-      ++directed[key(a, b)];
-      ++undirected[key(std::min(a, b), std::max(a, b))];
-    }
-  }
-  int64_t n = 0;
-  for (const auto& [k, c] : undirected) {
+  const std::vector<uint64_t> directed = sorted_half_edges(F);
+  std::vector<uint64_t> undirected;
+  undirected.reserve(directed.size());
+  for (uint64_t k : directed) {
     const int32_t a = int32_t(k >> 32), b = int32_t(k & 0xffffffffu);
-    if (c > 2 || directed[key(a, b)] > 1 || directed[key(b, a)] > 1) ++n;
+    undirected.push_back(key(std::min(a, b), std::max(a, b)));
+  }
+  std::sort(undirected.begin(), undirected.end());
+  int64_t n = 0;
+  for (size_t i = 0; i < undirected.size();) {
+    size_t j = i + 1;
+    while (j < undirected.size() && undirected[j] == undirected[i]) ++j;
+    const int64_t c = int64_t(j - i);
+    const int32_t a = int32_t(undirected[i] >> 32), b = int32_t(undirected[i] & 0xffffffffu);
+    if (c > 2 || multiplicity(directed, key(a, b)) > 1 || multiplicity(directed, key(b, a)) > 1) ++n;
+    i = j;
   }
   return n;
 }
