@@ -224,6 +224,12 @@ int cmd_prepare(const Argv& argv) {
       j["symmetry_error_mm"] = r.orient->symmetry_error_mm;
       j["forward_confidence"] = r.orient->forward_confidence;
       j["up_confidence"] = r.orient->up_confidence;
+      j["face_profile_found"] = r.orient->face_profile_found;
+      if (r.orient->face_profile_found) {
+        j["nose_tip_mm"] = vec_json(r.orient->nose_tip_mm);
+        j["nasion_mm"] = vec_json(r.orient->nasion_mm);
+        j["chin_mm"] = vec_json(r.orient->chin_mm);
+      }
     }
     j["seconds"] = r.seconds;
     steps.push_back(j);

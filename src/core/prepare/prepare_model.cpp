@@ -62,7 +62,9 @@ Expected<PrepareStepResult> run_prepare_step(Mesh& mesh, const PrepareStep& step
       if (step.orient_auto) {
         out.summary = format("orient: turned %.1f degrees (mirror symmetry error %.3g mm; forward confidence %.2f, up %.2f)",
                              out.rotation_deg, r->symmetry_error_mm, r->forward_confidence, r->up_confidence);
-        if (r->forward_confidence < 0.05) out.warnings.push_back("orient: the surface is closed, so forward is a guess; check the result");
+        if (!r->face_profile_found)
+          out.warnings.push_back("orient: no nose, nasion and chin found on the mirror plane, so up and forward are "
+                                 "guessed from the whole surface; check the result (or orient from three points)");
       } else {
         out.summary = format("orient: turned %.1f degrees about the eyes' midpoint", out.rotation_deg);
       }

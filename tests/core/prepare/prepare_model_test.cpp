@@ -1,9 +1,11 @@
 // The base-model preparation steps (orient_model.h, crop_mesh.h, clean_mesh.h, decimate_mesh.h) on small
-// meshes with known answers, and automatic orientation on the real head scan when ../shared/data has it.
+// meshes with known answers, and automatic orientation on two real heads when ../shared/data has them.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <filesystem>
+#include <vector>
 
 #include "../registration/synthetic.h"
 #include "../repair/test_shapes.h"
@@ -140,29 +142,132 @@ TEST(PrepareOrient, TransformKeepsTrianglesFacingOutwards) {
   }
 }
 
-TEST(PrepareOrient, AutomaticOnTheRealHeadScanUndoesATurn) {
+namespace {
+
+// Angle between row `k` of the found rotation (the out frame's axis in the input's coordinates) and of the
+// expected one: k = 1 for up, 2 for forward.
+double axis_error_deg(const Eigen::Matrix3d& R, const Eigen::Matrix3d& expected, int k) {
+  const double c = R.row(k).normalized().dot(expected.row(k).normalized());
+  return std::acos(std::clamp(c, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// Runs orient_automatically on `mesh` turned by each of `turns` (degrees about x, y, z, then moved), and
+// checks that up and forward land within tol_deg of R_ref (which maps the unturned mesh into the true frame).
+void expect_frame_recovered(const Mesh& mesh, const Eigen::Matrix3d& R_ref, const std::vector<Eigen::Vector3d>& turns,
+                            double tol_deg, const std::string& what) {
+  for (const Eigen::Vector3d& angles : turns) {
+    const Eigen::Matrix4d T = test::make_transform(angles.x(), angles.y(), angles.z(), Eigen::Vector3d(40, -10, 7));
+    Mesh turned = mesh;
+    transform_mesh(turned, T);
+    auto r = orient_automatically(turned);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    const Eigen::Matrix3d R = r->T_out_in.topLeftCorner<3, 3>() * T.topLeftCorner<3, 3>();
+    EXPECT_TRUE(r->face_profile_found) << what << " turned " << angles.transpose();
+    EXPECT_LT(axis_error_deg(R, R_ref, 1), tol_deg) << what << " turned " << angles.transpose() << ": up\n" << R;
+    EXPECT_LT(axis_error_deg(R, R_ref, 2), tol_deg) << what << " turned " << angles.transpose() << ": forward\n" << R;
+    EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
+  }
+}
+
+// Upright, upside down, facing away, on its side, and three arbitrary turns.
+const std::vector<Eigen::Vector3d> kTurns = {{0, 0, 0},   {180, 0, 0},   {0, 180, 0},    {0, 0, 90},
+                                             {90, 0, 30}, {-60, 45, 170}, {35, -70, 120}};
+
+// The ICT FaceKit generic neutral head (head, neck cut open below, eyes and mouth modelled inside) is in the
+// frame wanted: it looks along +z with +y up. Its landmark table (vertex_indices.json, the iBUG 68 points)
+// names the vertices used here: 4857 the nose tip (30), 3721 and 1507 the outer eye corners (45, 36), 966
+// the chin (8).
+const char* kIctHead = "/ict-facekit/generic_neutral_mesh.obj";
+
+}  // namespace
+
+TEST(PrepareOrient, AutomaticRecoversTheIctHeadFrameFromAnyTurn) {
+  const std::string path = std::string(MESHREEL_SHARED_DATA_DIR) + kIctHead;
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent (../shared/data)";
+  auto imported = read_mesh(path, {});
+  ASSERT_TRUE(imported.ok()) << imported.error().message;
+  const Mesh head = std::move(imported->mesh);
+  // Measured: 1.1 degrees from any turn (its chin-to-nasion line leans back by that much).
+  expect_frame_recovered(head, Eigen::Matrix3d::Identity(), kTurns, 3.0, "ICT head");
+
+  auto r = orient_automatically(head);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(r->symmetry_error_mm, 0.1);  // a model, mirror symmetric by construction
+  EXPECT_LT((r->nose_tip_mm - row3(head, 4857)).norm(), 5.0) << r->nose_tip_mm.transpose();
+  EXPECT_GT(r->forward_confidence, 0.5);
+  EXPECT_GT(r->up_confidence, 0.3);
+
+  // The same face as an open mask (the front 90 mm, no skull or neck), which the mean normal used to handle.
+  Mesh mask = head;
+  CropParams box;
+  box.shape = CropShape::Box;
+  box.box_min_mm = Eigen::Vector3d(-200, -110, 40);
+  box.box_max_mm = Eigen::Vector3d(200, 200, 200);
+  ASSERT_TRUE(crop_mesh(mask, box).ok());
+  expect_frame_recovered(mask, Eigen::Matrix3d::Identity(), {{0, 0, 0}, {-60, 45, 170}}, 3.0, "ICT mask");
+}
+
+// The Lee Perry-Smith bust (a photogrammetry head with neck and shoulders, closed at the base). Its file
+// roughly faces +z with +y up; the reference frame was measured on it by hand, in a scratch program that
+// rendered it orthographically with a millimetre grid (as read here, its unit guessed as cm):
+// - the outer eye corners, where the closed lids' slit ends, zoomed 160 pixels per mm on each eye, and the
+//   chin, where the midline profile under the chin turns 50 degrees from facing forward (where ICT's chin
+//   landmark sits); depths from the surface under each point.
+// - orient_from_landmarks on them leans back 12.8 degrees from the file's axes, but that frame's up, chin to
+//   eyes, is not a level head's: on ICT the same three landmarks lean back 9.4 degrees from its frame (the
+//   chin is 18 mm in front of the eye corners). The reference is the landmark frame less ICT's lean,
+//   R_ict_landmarks^T R_lps_landmarks: 3.5 degrees from the file's axes, mostly pitch (3.3).
+// - a cross-check: ICT's face fitted to the bust (scaled, trimmed ICP within 70-130 mm of the nose tip) puts
+//   ICT's frame within 1.5-2.2 degrees of that reference, its pitch within 1.
+// The old estimate (axis of least spread) was 18 degrees off it: the chest behind the chin tilted it.
+TEST(PrepareOrient, AutomaticFindsTheBustFrameDespiteTheShoulders) {
   const std::string path = std::string(MESHREEL_SHARED_DATA_DIR) + "/photogrammetry/LeePerrySmith.glb";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent (../shared/data)";
   auto imported = read_mesh(path, {});
   ASSERT_TRUE(imported.ok()) << imported.error().message;
+  const Mesh raw = imported->mesh;  // glTF splits the seams; orient runs before clean in `meshreel prepare`
   Mesh head = std::move(imported->mesh);
-  clean_mesh(head);  // glTF splits the seams; the weld closes the surface
-  // The scan faces +z with +y up; its axis of least spread tilts 15 degrees from z (a bust: the chest is
-  // further back than the chin), so "upright" is within 20 degrees.
-  auto base = orient_automatically(head);
-  ASSERT_TRUE(base.ok()) << base.error().message;
-  const Eigen::Matrix3d R0 = base->T_out_in.topLeftCorner<3, 3>();
-  EXPECT_LT(test::rotation_error_deg(base->T_out_in, Eigen::Matrix4d::Identity()), 20.0) << R0;
-  EXPECT_LT(base->symmetry_error_mm, 1.0);
-  for (const auto& angles : {Eigen::Vector3d(0, 180, 0), Eigen::Vector3d(90, 0, 30), Eigen::Vector3d(-60, 45, 170)}) {
-    const Eigen::Matrix4d T = test::make_transform(angles.x(), angles.y(), angles.z(), Eigen::Vector3d(40, -10, 7));
-    Mesh turned = head;
-    transform_mesh(turned, T);
-    auto r = orient_automatically(turned);
-    ASSERT_TRUE(r.ok()) << r.error().message;
-    // The same frame as the unturned scan's: the result must not depend on how the scan lay.
-    EXPECT_LT(test::rotation_error_deg(r->T_out_in * T, base->T_out_in), 2.0) << angles.transpose();
-  }
+  clean_mesh(head);
+
+  auto lps = orient_from_landmarks({7.94, 16.44, 16.99}, {-9.69, 16.19, 17.23}, {-0.76, -4.2, 21.75});
+  auto ict = orient_from_landmarks({44.5898, 34.321, 86.0292}, {-44.5898, 34.321, 86.0292}, {0, -75.671, 104.32});
+  ASSERT_TRUE(lps.ok() && ict.ok());
+  const Eigen::Matrix3d R_ref = ict->T_out_in.topLeftCorner<3, 3>().transpose() * lps->T_out_in.topLeftCorner<3, 3>();
+  ASSERT_NEAR(Eigen::AngleAxisd(R_ref).angle() * 180.0 / M_PI, 3.5, 0.1);
+
+  // Measured: 1.0-1.7 degrees from any turn (pitch within 0.1 of the reference; the rest is the hand-placed
+  // eye corners' roll and yaw, about 1 degree each, which the mirror plane does not share).
+  expect_frame_recovered(head, R_ref, kTurns, 3.0, "bust");
+  expect_frame_recovered(raw, R_ref, {{0, 0, 0}, {90, 0, 30}}, 3.0, "bust with split seams");
+  auto r = orient_automatically(head);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_LT(r->symmetry_error_mm, 1.0);
+  EXPECT_GT(r->forward_confidence, 0.3);
+  EXPECT_GT(r->up_confidence, 0.3);
+
+  // Cut below the shoulders (the studio's crop, the lower fifth): about as wide as deep, its principal axes
+  // mix left-right with front-back, so the mirror plane must come from the wider search.
+  Mesh cut = head;
+  CropParams box;
+  box.shape = CropShape::Box;
+  box.box_min_mm = Eigen::Vector3d(-100, -23.8, -100);
+  box.box_max_mm = Eigen::Vector3d(100, 100, 100);
+  ASSERT_TRUE(crop_mesh(cut, box).ok());
+  expect_frame_recovered(cut, R_ref, {{0, 0, 0}, {-60, 45, 170}}, 3.0, "cut bust");
+}
+
+TEST(PrepareOrient, AutomaticWithoutAFaceFallsBackToTheWholeSurface) {
+  // An ellipsoid has mirror planes but no nose, nasion or chin: the whole-surface estimate decides, and the
+  // result is still a rotation.
+  Mesh m = test::icosphere(1.0, 3);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V.row(i) = m.V.row(i).cwiseProduct(Eigen::RowVector3f(60, 90, 40));
+  auto r = orient_automatically(m);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->face_profile_found);
+  const Eigen::Matrix3d R = r->T_out_in.topLeftCorner<3, 3>();
+  EXPECT_LT((R * R.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
+  EXPECT_LT(r->symmetry_error_mm, 1.0);
 }
 
 TEST(PrepareCrop, BoxKeepsOneOfTwoSpheresWithItsUvs) {
