@@ -54,6 +54,8 @@ struct FaceOrientParams {
   int symmetry_iterations = 15;     // mirror ICP refinements of the best candidate plane
   double trim_fraction = 0.2;       // the worst mirrored matches ignored per refinement (unmatched hair, crop)
   double face_radius_fraction = 0.3; // without a face profile: the face around the nose tip that decides up
+  bool largest_part_only = true;     // orient by the connected part with the most surface (the head), not by
+                                     // floaters or a piece of floor (orient runs before crop and clean)
   // "The size" below is the surface's largest extent along its principal axes (about 340 mm for a head with
   // its neck, more with shoulders).
   double nose_radius_fraction = 0.045;  // the nose tip's protrusion is measured beyond 2/3, 1 and 4/3 of this

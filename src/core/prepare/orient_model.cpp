@@ -14,6 +14,8 @@
 //   frames, where the whole surface's axes and mean normal (a bust's chest, a cut neck) were 18 and 63 off.
 #include "meshreel/orient_model.h"
 
+#include "meshreel/clean_mesh.h"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -701,8 +703,38 @@ Expected<OrientResult> orient_from_landmarks(const Eigen::Vector3d& left_eye_mm,
   return r;
 }
 
+namespace {
+Expected<OrientResult> orient_surface(const Mesh& mesh, const FaceOrientParams& params);
+}  // namespace
+
 Expected<OrientResult> orient_automatically(const Mesh& mesh, const FaceOrientParams& params) {
   if (mesh.F.rows() < 3) return Error{"orient: automatic orientation needs a surface (at least 3 triangles)"};
+  if (params.largest_part_only) {
+    // A raw scan still has its floaters and a piece of floor when it is oriented (orient runs before crop and
+    // clean): they break the mirror symmetry and hide the profile (a 2M-triangle head with a floor patch was
+    // turned 90 degrees). The head is the connected part with the most surface.
+    int64_t parts = 0;
+    const std::vector<int32_t> part = face_parts(mesh.F, mesh.V.rows(), &parts);
+    if (parts > 1) {
+      std::vector<double> part_area(size_t(parts), 0.0);
+      for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+        const Eigen::Vector3f a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+        part_area[size_t(part[size_t(f)])] += 0.5 * double((b - a).cross(c - a).norm());
+      }
+      const int32_t head = int32_t(std::max_element(part_area.begin(), part_area.end()) - part_area.begin());
+      std::vector<char> keep(size_t(mesh.F.rows()));
+      for (size_t f = 0; f < keep.size(); ++f) keep[f] = part[f] == head;
+      Mesh largest = mesh;  // the kept part keeps its coordinates, so its orientation is the whole mesh's
+      keep_faces(largest, keep);
+      if (largest.F.rows() >= 3) return orient_surface(largest, params);
+    }
+  }
+  return orient_surface(mesh, params);
+}
+
+namespace {
+
+Expected<OrientResult> orient_surface(const Mesh& mesh, const FaceOrientParams& params) {
   const Eigen::Index nv = mesh.V.rows();
   std::vector<double> w(size_t(nv), 0.0);
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
@@ -803,6 +835,8 @@ Expected<OrientResult> orient_automatically(const Mesh& mesh, const FaceOrientPa
   r.T_out_in = rotation_about(R, r.pivot_mm);
   return r;
 }
+
+}  // namespace
 
 void transform_mesh(Mesh& mesh, const Eigen::Matrix4d& T) {
   mesh.V = transform_points(mesh.V, T);
