@@ -28,6 +28,9 @@ endif()
 if(MESHREEL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Tests that replay long takes run shorter under the sanitizers (a frame costs 6-8x more there); the
+  # Release run keeps the full length and the quality targets.
+  add_compile_definitions(MESHREEL_SANITIZED=1)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -48,6 +51,7 @@ target_include_directories(meshreel_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR
 target_link_libraries(meshreel_opencv INTERFACE ${OPENCV_core_LIB} ${OPENCV_imgproc_LIB} ${OPENCV_imgcodecs_LIB})
 
 set(MESHREEL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/MeshreelPaths.cmake)
 
 # Optional: the screened Poisson backend (meshreel_reconstruct) and the CGAL comparison (bench only).
 find_package(Open3D CONFIG QUIET)

@@ -34,6 +34,6 @@ add_executable(meshreel-studio
   panels/viewport_panel.cpp)
 target_link_libraries(meshreel-studio PRIVATE meshreel_app_model meshreel_render meshreel_imgui meshreel_capture)
 # The Capture tab's defaults point at the bundled sensor spec and recording in the source tree.
-target_compile_definitions(meshreel-studio PRIVATE MESHREEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+meshreel_path_definitions(meshreel-studio MESHREEL_SOURCE_DIR "${PROJECT_SOURCE_DIR}")
 
 install(TARGETS meshreel-studio RUNTIME DESTINATION bin)

@@ -22,6 +22,6 @@ target_link_options(MeshReelVirtual PRIVATE -Wl,--exclude-libs,ALL -Wl,--no-unde
 add_library(meshreel_capture STATIC open_source.cpp openni_source.cpp openni_env.cpp depth_scan.cpp take.cpp live_capture.cpp)
 target_include_directories(meshreel_capture SYSTEM PRIVATE ${OPENNI2_INCLUDE_DIR})
 target_link_libraries(meshreel_capture PUBLIC meshreel_capture_base PRIVATE meshreel_reconstruct ${OPENNI2_LIB} ${USB1_LIB} ${CMAKE_DL_LIBS})
-target_compile_definitions(meshreel_capture PRIVATE
-  MESHREEL_VIRTUAL_DRIVER_PATH="$<TARGET_FILE_DIR:MeshReelVirtual>/libMeshReelVirtual.so.0")
+meshreel_path_definitions(meshreel_capture
+  MESHREEL_VIRTUAL_DRIVER_PATH "$<TARGET_FILE_DIR:MeshReelVirtual>/libMeshReelVirtual.so.0")
 add_dependencies(meshreel_capture MeshReelVirtual)

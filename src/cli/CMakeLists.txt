@@ -16,5 +16,5 @@ add_custom_command(
 add_executable(meshreel ${MESHREEL_CLI_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
 target_include_directories(meshreel PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshreel PRIVATE meshreel_core meshreel_capture meshreel_reconstruct)
-target_compile_definitions(meshreel PRIVATE MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
+meshreel_path_definitions(meshreel MESHREEL_SOURCE_DIR "${MESHREEL_SOURCE_DIR}")
 target_link_libraries(meshreel PRIVATE nlohmann_json::nlohmann_json)

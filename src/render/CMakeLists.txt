@@ -16,6 +16,6 @@ add_library(meshreel_render STATIC
 target_include_directories(meshreel_render PUBLIC ${MESHREEL_SOURCE_DIR}/include)
 target_include_directories(meshreel_render SYSTEM PRIVATE ${STB_INCLUDE_DIR})
 target_link_libraries(meshreel_render PUBLIC meshreel_core glm::glm PRIVATE OpenGL::GL ${STB_LIBRARY})
-target_compile_definitions(meshreel_render PRIVATE MESHREEL_SHADER_DIR="${MESHREEL_SOURCE_DIR}/shaders")
+meshreel_path_definitions(meshreel_render MESHREEL_SHADER_DIR "${MESHREEL_SOURCE_DIR}/shaders")
 
 install(DIRECTORY ${MESHREEL_SOURCE_DIR}/shaders/ DESTINATION share/meshreel/shaders)

@@ -9,9 +9,9 @@ add_executable(meshreel_app_tests camera_test.cpp commands_test.cpp gpu_animatio
 target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_render GTest::gtest_main)
 # synthetic.h: the registration tests' shapes (the bent strip the Track job tests follow).
 target_include_directories(meshreel_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/registration)
-target_compile_definitions(meshreel_app_tests PRIVATE
-  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  MESHREEL_CLI_EXE="$<TARGET_FILE:meshreel>")
+meshreel_path_definitions(meshreel_app_tests
+  MESHREEL_APP_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MESHREEL_CLI_EXE "$<TARGET_FILE:meshreel>")
 add_dependencies(meshreel_app_tests meshreel)  # the Register tab = CLI test runs the CLI
 gtest_discover_tests(meshreel_app_tests PROPERTIES LABELS "app" DISCOVERY_TIMEOUT 300)
 
@@ -20,11 +20,11 @@ target_include_directories(meshreel_gui_tests SYSTEM PRIVATE ${STB_INCLUDE_DIR})
 # meshreel_capture: the record test plays the .oni it made back through OpenNI2 (the stock file driver).
 target_link_libraries(meshreel_gui_tests PRIVATE meshreel_core meshreel_capture GTest::gtest_main ${STB_LIBRARY})
 target_include_directories(meshreel_gui_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/registration)
-target_compile_definitions(meshreel_gui_tests PRIVATE
-  MESHREEL_STUDIO_EXE="$<TARGET_FILE:meshreel-studio>"
-  MESHREEL_REPO_DIR="${PROJECT_SOURCE_DIR}"
-  MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
-  MESHREEL_APP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  MESHREEL_GUI_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/gui_out")
+meshreel_path_definitions(meshreel_gui_tests
+  MESHREEL_STUDIO_EXE "$<TARGET_FILE:meshreel-studio>"
+  MESHREEL_REPO_DIR "${PROJECT_SOURCE_DIR}"
+  MESHREEL_SHARED_DATA_DIR "${MESHREEL_SHARED_DATA_DIR}"
+  MESHREEL_APP_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data"
+  MESHREEL_GUI_TEST_OUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/gui_out")
 add_dependencies(meshreel_gui_tests meshreel-studio)
 gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" TIMEOUT 600 DISCOVERY_TIMEOUT 300)

@@ -33,7 +33,7 @@ struct RunResult {
 };
 
 RunResult run_studio(const std::string& args, const std::string& env_prefix = "") {
-  const std::string cmd = env_prefix + "'" MESHREEL_STUDIO_EXE "' " + args + " 2>&1";
+  const std::string cmd = env_prefix + "'" + MESHREEL_STUDIO_EXE + "' " + args + " 2>&1";
   RunResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return r;
@@ -224,7 +224,7 @@ TEST(StudioGui, FailedOpenIsLoggedAndStillExitsZero) {
 TEST(StudioGui, TexturedMeshShowsItsTexture) {
   REQUIRE_DISPLAY();
   const Image img =
-      load_png(shot("textured.png", "--open '" MESHREEL_APP_TEST_DATA_DIR "/checker_quad.obj'"));
+      load_png(shot("textured.png", "--open '" + std::string(MESHREEL_APP_TEST_DATA_DIR) + "/checker_quad.obj'"));
   ASSERT_EQ(img.w, kWidth);
   size_t red = 0, blue = 0;
   const Region view;
@@ -242,7 +242,7 @@ TEST(StudioGui, TexturedMeshShowsItsTexture) {
 TEST(StudioGui, ScalarMeshShowsTheColormapAndLegend) {
   REQUIRE_DISPLAY();
   const Image img =
-      load_png(shot("scalar.png", "--open '" MESHREEL_APP_TEST_DATA_DIR "/scalar_grid.ply'"));
+      load_png(shot("scalar.png", "--open '" + std::string(MESHREEL_APP_TEST_DATA_DIR) + "/scalar_grid.ply'"));
   ASSERT_EQ(img.w, kWidth);
   // Viridis runs from purple to yellow: both ends must show.
   size_t yellow = 0, purple = 0;

@@ -3,9 +3,9 @@
 file(GLOB MESHREEL_CAPTURE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(meshreel_capture_tests ${MESHREEL_CAPTURE_TEST_SOURCES})
 target_link_libraries(meshreel_capture_tests PRIVATE meshreel_capture meshreel_opencv GTest::gtest)
-target_compile_definitions(meshreel_capture_tests PRIVATE
-  MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
-  MESHREEL_SOURCE_DIR="${MESHREEL_SOURCE_DIR}")
+meshreel_path_definitions(meshreel_capture_tests
+  MESHREEL_SHARED_DATA_DIR "${MESHREEL_SHARED_DATA_DIR}"
+  MESHREEL_SOURCE_DIR "${MESHREEL_SOURCE_DIR}")
 set(_labels capture)
 if(MESHREEL_SANITIZE)
   set(_labels sanitize)

@@ -15,7 +15,7 @@ namespace meshreel::capture {
 namespace {
 
 namespace fs = std::filesystem;
-const std::string kData = MESHREEL_SHARED_DATA_DIR "/depth-frames";
+const std::string kData = std::string(MESHREEL_SHARED_DATA_DIR) + "/depth-frames";
 
 TEST(ImageSequence, NaturalOrder) {
   std::vector<std::string> v = {"f10.png", "f2.png", "f1.png", "f02b.png", "a.png"};

@@ -27,7 +27,7 @@ struct CliRun {
 // (exit 124, which no test expects): that is the hang check; how fast a run ends is never asserted, since it
 // depends on how busy the machine is.
 CliRun run(const std::string& args, const std::string& env = "env -u MESHREEL_VIRTUAL_SENSOR") {
-  const std::string cmd = env + " timeout -k 5 240 " MESHREEL_CLI_EXE " " + args + " 2>&1";
+  const std::string cmd = env + " timeout -k 5 240 " + MESHREEL_CLI_EXE + " " + args + " 2>&1";
   CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf{};
@@ -116,7 +116,7 @@ TEST(CaptureCli, VirtualSensorThatStopsSendingTimesOut) {
 }
 
 TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
-  const std::string mesh = MESHREEL_SOURCE_DIR "/data/ict-face/ict_neutral.obj";
+  const std::string mesh = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
   const fs::path oni = temp_dir() / "v.oni";
   CliRun r = run("capture --source virtual:" + mesh + " --mode dynamic --frames 6 --out " + oni.string(), "");
   ASSERT_EQ(r.rc, 0) << r.out;

@@ -139,8 +139,11 @@ TEST(Cli, ConvertNeverDestroysAnExistingFileOnFailure) {
 TEST(Cli, DemoRunsOnTheBundledSample) {
   const fs::path d = temp_dir("demo");
 #ifdef MESHREEL_SANITIZED
-  const RunResult r = run("demo --frames 12 --out " + d.string());
+  // A tracked frame costs ~8 s under the sanitizers: four frames take every stage through the same code.
+  constexpr int64_t kMinFrames = 4;
+  const RunResult r = run("demo --frames 4 --out " + d.string());
 #else
+  constexpr int64_t kMinFrames = 11;
   const RunResult r = run("demo --out " + d.string());
 #endif
   ASSERT_EQ(r.exit_code, 0) << r.out;
@@ -154,7 +157,7 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
   const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
   ASSERT_FALSE(report.is_discarded()) << "report.json does not parse";
   const int64_t recorded = report["tracking"]["frames"].get<int64_t>();  // all of them, or --frames
-  EXPECT_GT(recorded, 10);
+  EXPECT_GE(recorded, kMinFrames);
   EXPECT_GE(report["recording"]["frames"].get<int64_t>(), recorded);
   const nlohmann::json& frames = report["frames"];
   ASSERT_TRUE(frames.is_array());

@@ -3,9 +3,9 @@ file(GLOB_RECURSE MESHREEL_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 add_executable(meshreel_core_tests ${MESHREEL_CORE_TEST_SOURCES})
 target_link_libraries(meshreel_core_tests PRIVATE meshreel_core meshreel_opencv GTest::gtest_main)
 target_include_directories(meshreel_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(meshreel_core_tests PRIVATE
-  MESHREEL_SHARED_DATA_DIR="${MESHREEL_SHARED_DATA_DIR}"
-  MESHREEL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../data")
+meshreel_path_definitions(meshreel_core_tests
+  MESHREEL_SHARED_DATA_DIR "${MESHREEL_SHARED_DATA_DIR}"
+  MESHREEL_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../data")
 # The sanitizer build labels its tests "sanitize" (a single label: gtest_discover_tests splits lists).
 set(_labels core)
 if(MESHREEL_SANITIZE)

@@ -185,7 +185,13 @@ TEST_F(HostileV1, OversizedCountsWithValidChecksums) {
 TEST(CodecV1, IctSequenceMeetsTheTargets) {
   const std::string dir = test::shared_data("ict-facekit");
   if (!std::filesystem::exists(dir + "/ict_expressions_f32.bin")) GTEST_SKIP() << "no ICT FaceKit data in " << dir;
-  auto a = make_ict_sequence(dir);
+  IctSequenceParams sp;
+#ifdef MESHREEL_SANITIZED
+  // 240 frames take 70 s under the sanitizers: there the encoder runs on a quarter of the take and only the
+  // error bound is checked (the size target needs the whole take; the Release run checks it).
+  sp.frames = 60;
+#endif
+  auto a = make_ict_sequence(dir, sp);
   ASSERT_TRUE(a.ok()) << a.error().message;
   CodecV1Params p;
   p.max_error_mm = 0.5;
@@ -193,13 +199,15 @@ TEST(CodecV1, IctSequenceMeetsTheTargets) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   const double bpfv = 8.0 * double(r->bytes.size()) / double(a->num_frames() * a->num_vertices());
   const uint64_t legacy = legacy_3ba_size(a->num_frames(), a->num_vertices(), r->components, a->topology.F.rows(), a->topology.UV.rows());
-  std::printf("ICT 240 frames, max 0.5 mm: %d components, step %.4f mm, %zu bytes, %.3f bpfv, max %.4f mm, KG %.4f%%, "
+  std::printf("ICT %d frames, max 0.5 mm: %d components, step %.4f mm, %zu bytes, %.3f bpfv, max %.4f mm, KG %.4f%%, "
               "%.2f s, %d trials, legacy at same n %.2fx, sizes: basis %llu coef %llu topo %llu uvs %llu\n",
-              r->components, r->coefficient_step_mm, r->bytes.size(), bpfv, r->error.max_mm, r->error.kg_percent,
+              int(a->num_frames()), r->components, r->coefficient_step_mm, r->bytes.size(), bpfv, r->error.max_mm, r->error.kg_percent,
               r->seconds, r->trials, double(legacy) / double(r->bytes.size()), (unsigned long long)r->sizes.basis,
               (unsigned long long)r->sizes.coefficients, (unsigned long long)r->sizes.topology, (unsigned long long)r->sizes.uvs);
   EXPECT_LE(r->error.max_mm, 0.5);
+#ifndef MESHREEL_SANITIZED
   EXPECT_LE(bpfv, 1.5);
+#endif
 }
 
 }  // namespace

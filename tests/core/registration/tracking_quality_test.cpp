@@ -119,7 +119,11 @@ TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
   const Eigen::Matrix4d T = camera_pose(*f, 5, 0, {0, 0, 0});
+#ifdef MESHREEL_SANITIZED
+  const int frames = 4;  // two accelerations: enough to compare, at a third of the sanitizer's time
+#else
   const int frames = 6;
+#endif
   std::vector<Scan> take;
   for (int k = 0; k < frames; ++k) take.push_back(scan_of(*f, f->source.V, T, 100 + uint64_t(k)));
   // Jitter: RMS over vertices of the frame-to-frame acceleration; the truth's is 0 (nothing moves).
