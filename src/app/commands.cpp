@@ -14,6 +14,7 @@
 #include "meshreel/codec_v1.h"
 #include "meshreel/gltf_export.h"
 #include "meshreel/head_stabilization.h"
+#include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
 #include "meshreel/legacy_3ba.h"
@@ -474,9 +475,12 @@ JobFn make_save_3ba_job(std::shared_ptr<const CompressedAnimation> compressed,
   return [compressed, v1_bytes, path = std::move(path)](const ProgressFn& progress) -> JobOutput {
     if (!report(progress, 0.0, "writing")) return {};
     if (v1_bytes) {
-      std::ofstream f(path, std::ios::binary);
-      f.write(v1_bytes->data(), static_cast<std::streamsize>(v1_bytes->size()));
-      if (!f) return JobOutput{{}, Error{path + ": cannot write"}, {}};
+      // Temporary file, then rename: a failed save never leaves a torn .3ba in place of the user's file.
+      Status s = write_file_atomically(path, [&](std::ostream& os) -> Status {
+        os.write(v1_bytes->data(), static_cast<std::streamsize>(v1_bytes->size()));
+        return Status::Ok();
+      });
+      if (!s) return JobOutput{{}, s.error(), {}};
     } else {
       Status s = write_legacy_3ba(path, *compressed);
       if (!s) return JobOutput{{}, s.error(), {}};

@@ -124,27 +124,24 @@ bool Workspace::apply_edit(uint64_t id, AssetData data, std::string label) {
   return true;
 }
 
-std::optional<std::string> Workspace::undo(uint64_t id) {
+std::optional<std::string> Workspace::step_edit(uint64_t id, bool forward) {
+  // Undo and redo are one move: the newest edit of one list swaps its data with the asset's and goes onto
+  // the other list.
   Asset* a = find_mutable(id);
-  if (!a || a->undo.empty()) return std::nullopt;
-  Asset::Edit e = std::move(a->undo.back());
-  a->undo.pop_back();
-  a->redo.push_back({e.label, std::move(a->data)});
+  if (!a) return std::nullopt;
+  std::vector<Asset::Edit>& from = forward ? a->redo : a->undo;
+  std::vector<Asset::Edit>& to = forward ? a->undo : a->redo;
+  if (from.empty()) return std::nullopt;
+  Asset::Edit e = std::move(from.back());
+  from.pop_back();
+  to.push_back({e.label, std::move(a->data)});
   a->data = std::move(e.data);
   a->revision = next_revision_++;
   return e.label;
 }
 
-std::optional<std::string> Workspace::redo(uint64_t id) {
-  Asset* a = find_mutable(id);
-  if (!a || a->redo.empty()) return std::nullopt;
-  Asset::Edit e = std::move(a->redo.back());
-  a->redo.pop_back();
-  a->undo.push_back({e.label, std::move(a->data)});
-  a->data = std::move(e.data);
-  a->revision = next_revision_++;
-  return e.label;
-}
+std::optional<std::string> Workspace::undo(uint64_t id) { return step_edit(id, false); }
+std::optional<std::string> Workspace::redo(uint64_t id) { return step_edit(id, true); }
 
 bool Workspace::set_visible(uint64_t id, bool visible) {
   Asset* a = find_mutable(id);

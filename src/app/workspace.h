@@ -183,6 +183,7 @@ class Workspace {
 
  private:
   Asset* find_mutable(uint64_t id);
+  std::optional<std::string> step_edit(uint64_t id, bool forward);  // redo when forward, else undo
   std::string unique_name(const std::string& wanted) const;
 
   std::vector<Asset> assets_;

@@ -38,6 +38,7 @@ Expected<std::unique_ptr<DepthSource>> open_depth_source(const SourceSpec& spec,
 #include <filesystem>
 #include <fstream>
 
+#include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "virtual_driver/virtual_sensor.h"
 
@@ -91,9 +92,12 @@ Expected<std::string> prepare_virtual_sensor(const std::string& what, const std:
   if (write) {
     const char* tmpdir = std::getenv("TMPDIR");
     path = (fs::path(tmpdir && *tmpdir ? tmpdir : "/tmp") / ("meshreel-virtual-" + std::to_string(::getpid()) + ".vsensor")).string();
-    std::ofstream f(path);
-    f << format_virtual_sensor_spec(spec);
-    if (!f) return Error{path + ": cannot write the virtual sensor spec"};
+    const std::string text = format_virtual_sensor_spec(spec);
+    Status st = write_file_atomically(path, [&](std::ostream& os) -> Status {
+      os << text;
+      return Status::Ok();
+    }, false);
+    if (!st) return Error{st.error().message + " (the virtual sensor spec)"};
   }
   ::setenv(kVirtualSensorEnv, path.c_str(), 1);
   return path;

@@ -295,8 +295,14 @@ Expected<RecordResult> record_oni(const std::string& uri, const std::string& out
     rec.destroy();
     dev.close();
     if (!failure.ok()) {
-      fs::remove(tmp, ec);
-      return failure.error();
+      // Nothing recorded: no file. Otherwise the take so far is the artist's work: keep it, closed by the
+      // recorder's stop() above, and say what happened.
+      if (r.frames_seen == 0) {
+        fs::remove(tmp, ec);
+        return failure.error();
+      }
+      r.interruption = "the device stopped during the take (" + failure.error().message + "); the " +
+                       std::to_string(r.frames_seen) + " frames it sent before are kept in " + out_path;
     }
     fs::rename(tmp, out_path, ec);
     if (ec) return Error{out_path + ": cannot rename the finished recording: " + ec.message()};

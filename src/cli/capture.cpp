@@ -122,6 +122,7 @@ int cmd_capture(const Argv& argv) {
                 "  rate     %.1f fps over %.2f s\n",
                 out->c_str(), r->description.c_str(), static_cast<long long>(r->frames_seen),
                 static_cast<long long>(r->frames_in_file), static_cast<long long>(r->index_gaps), r->fps, r->seconds);
+    if (!r->interruption.empty()) throw UsageError(*out + ": " + r->interruption);
     return 0;
   }
   if (mode != "static") throw UsageError("--mode must be static or dynamic, got '" + mode + "'");

@@ -8,8 +8,8 @@ add_library(meshreel_core STATIC ${MESHREEL_CORE_SOURCES})
 target_include_directories(meshreel_core PUBLIC ${MESHREEL_SOURCE_DIR}/include)
 target_include_directories(meshreel_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshreel_core
-  PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json PkgConfig::ZSTD meshreel_opencv
+  PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json  # io/project.h holds JSON values
+  PRIVATE TinyGLTF::TinyGLTF PkgConfig::ZSTD meshreel_opencv
           meshoptimizer::meshoptimizer draco::draco)
 set_property(TARGET meshreel_core PROPERTY POSITION_INDEPENDENT_CODE ON)  # linked into the virtual OpenNI2 driver
 # Back-projection's row loop vectorises only when sqrt need not set errno; nothing there reads errno.

@@ -27,4 +27,4 @@ meshreel_path_definitions(meshreel_gui_tests
   MESHREEL_APP_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHREEL_GUI_TEST_OUT_DIR "${CMAKE_CURRENT_BINARY_DIR}/gui_out")
 add_dependencies(meshreel_gui_tests meshreel-studio)
-gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" TIMEOUT 600 DISCOVERY_TIMEOUT 300)
+gtest_discover_tests(meshreel_gui_tests PROPERTIES LABELS "gui" COST 20 TIMEOUT 600 DISCOVERY_TIMEOUT 300)  # first: see tests/cli

@@ -10,4 +10,4 @@ set(_labels capture)
 if(MESHREEL_SANITIZE)
   set(_labels sanitize)
 endif()
-gtest_discover_tests(meshreel_capture_tests PROPERTIES LABELS "${_labels}" TIMEOUT 600 DISCOVERY_TIMEOUT 300)
+gtest_discover_tests(meshreel_capture_tests PROPERTIES LABELS "${_labels}" COST 10 TIMEOUT 600 DISCOVERY_TIMEOUT 300)  # first: see tests/cli

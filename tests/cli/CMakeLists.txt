@@ -10,6 +10,9 @@ if(MESHREEL_CLI_TEST_SOURCES)
   set(_labels cli)
   if(MESHREEL_SANITIZE)
     set(_labels sanitize)
+    target_compile_definitions(meshreel_cli_tests PRIVATE MESHREEL_SANITIZED=1)
   endif()
-  gtest_discover_tests(meshreel_cli_tests PROPERTIES LABELS "${_labels}" DISCOVERY_TIMEOUT 300)
+  # COST: ctest starts costly tests first; a fresh clone has no timing history, and without it the CLI suite (the
+  # longest tests: the demo runs the whole pipeline) would start last and stretch the run.
+  gtest_discover_tests(meshreel_cli_tests PROPERTIES LABELS "${_labels}" COST 20 DISCOVERY_TIMEOUT 300)
 endif()

@@ -115,6 +115,33 @@ TEST(CaptureCli, VirtualSensorThatStopsSendingTimesOut) {
   EXPECT_NE(r.out.find("no depth frame within 1000 ms"), std::string::npos) << r.out;
 }
 
+// A device that stops in the middle of a recording (here: the virtual sensor's fourth image is unreadable, so it
+// stops sending, as an unplugged camera does): the frames so far stay in a closed .oni that plays back, and
+// the error says what happened and where they are.
+TEST(CaptureCli, RecordingInterruptedKeepsTheFramesSoFar) {
+  const fs::path dir = temp_dir() / "unplugged";
+  fs::create_directories(dir);
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir / ("depth_" + std::to_string(i) + ".png")).string(), cv::Mat(48, 64, CV_16UC1, cv::Scalar(700 + i)));
+  std::ofstream(dir / "depth_3.png") << "not a png";
+  const fs::path oni = temp_dir() / "unplugged.oni";
+  fs::remove(oni);
+  CliRun r = run("capture --source virtual:" + dir.string() + " --intrinsics 60,60,31.5,23.5 --mode dynamic --frames 30 "
+                 "--timeout-ms 1000 --out " + oni.string(), "");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("stopped during the take"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("kept in " + oni.string()), std::string::npos) << r.out;
+  ASSERT_TRUE(fs::exists(oni)) << r.out;
+  for (const auto& e : fs::directory_iterator(oni.parent_path()))
+    EXPECT_EQ(e.path().string().find("unplugged.oni.tmp"), std::string::npos) << "temporary file left: " << e.path();
+  r = run("frames " + oni.string() + " --out-dir " + (temp_dir() / "unplugged_frames").string() + " --format obj --mesh grid");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  int frames = 0;
+  for (const auto& e : fs::directory_iterator(temp_dir() / "unplugged_frames")) frames += e.path().extension() == ".obj";
+  EXPECT_GE(frames, 2);
+  EXPECT_LE(frames, 3);
+}
+
 TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
   const std::string mesh = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
   const fs::path oni = temp_dir() / "v.oni";

@@ -10,5 +10,9 @@ meshreel_path_definitions(meshreel_core_tests
 set(_labels core)
 if(MESHREEL_SANITIZE)
   set(_labels sanitize)
+  # Tests that replay long takes run shorter under the sanitizers (a frame costs 6-8x more there); the
+  # Release run keeps the full length and the quality targets. On the test target only, so the libraries'
+  # objects stay the same and ccache keeps them.
+  target_compile_definitions(meshreel_core_tests PRIVATE MESHREEL_SANITIZED=1)
 endif()
 gtest_discover_tests(meshreel_core_tests PROPERTIES LABELS "${_labels}" DISCOVERY_TIMEOUT 300)

@@ -117,6 +117,9 @@ struct RecordResult {
   double cpu_seconds = 0;        // CPU time of the whole process over `seconds` (all threads: the driver's,
                                  // the recorder's, this loop); cpu_seconds / seconds is the load on one core
   std::string description;
+  // Non-empty when the device stopped mid-take (unplugged, or it stopped sending): what happened. The frames
+  // it sent before are kept, in a closed .oni that plays back; callers report this as the take's error.
+  std::string interruption;
 };
 // Records the depth stream of an OpenNI device (live or virtual) to an .oni file through openni::Recorder.
 Expected<RecordResult> record_oni(const std::string& uri, const std::string& out_path, const RecordParams& params = {});

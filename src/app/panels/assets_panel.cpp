@@ -68,7 +68,7 @@ void draw_asset_summary(const Asset& a) {
       row("head track", "%zu poses (stabilised: the face in the model's frame, the head's motion apart)",
           anim->head_poses.size());
     }
-    if (!s.box.empty) {
+    if (!s.box.empty && !a.photo_check) {
       const Eigen::Vector3f size = s.box.size();
       const double per = mm_per_unit(a.file_unit);
       row("size (mm)", "%.1f x %.1f x %.1f", size.x(), size.y(), size.z());
@@ -77,7 +77,11 @@ void draw_asset_summary(const Asset& a) {
       row("box min (mm)", "%.1f, %.1f, %.1f", s.box.min.x(), s.box.min.y(), s.box.min.z());
       row("box max (mm)", "%.1f, %.1f, %.1f", s.box.max.x(), s.box.max.y(), s.box.max.z());
     }
-    if (!a.source_path.empty()) {
+    if (!a.source_path.empty() && a.photo_check) {
+      // A reconstruction's camera poses: structure from motion has no scale, so no unit to show or choose.
+      row("file", "%s", a.source_path.c_str());
+      row("units", "%s", "the reconstruction's own (no scale)");
+    } else if (!a.source_path.empty()) {
       row("file", "%s", a.source_path.c_str());
       row("format", "%s", format_name(a.format));
       row("file unit", "%s (%s)", unit_name(a.file_unit), a.unit_was_guessed ? "guessed" : "chosen");

@@ -300,6 +300,7 @@ void CapturePanel::start_record(PanelContext& ctx) {
       rp.stop = stop.get();
       auto r = capture::record_oni(uri, out, rp);
       if (!r) return {nullptr, r.error(), ""};
+      if (!r->interruption.empty()) return {nullptr, Error{r->interruption}, ""};
       return {[](Workspace&) {}, std::nullopt,
               std::to_string(r->frames_in_file) + " frames to " + out + " at " + std::to_string(int(r->fps)) + " fps"};
     });

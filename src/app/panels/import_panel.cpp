@@ -151,27 +151,16 @@ void draw_photo_check(const PhotoCheckResult& r) {
 
 }  // namespace
 
-bool ImportPanel::undo(PanelContext& ctx) {
+bool ImportPanel::step_edit(PanelContext& ctx, bool forward) {
+  const char* what = forward ? "redo" : "undo";
   const std::optional<uint64_t> id = ctx.workspace.selected();
   if (job_running(ctx.jobs, job)) return false;
-  auto label = id ? ctx.workspace.undo(*id) : std::nullopt;
+  auto label = !id ? std::nullopt : forward ? ctx.workspace.redo(*id) : ctx.workspace.undo(*id);
   if (!label) {
-    ctx.log.error("undo: nothing to undo");
+    ctx.log.error(std::string(what) + ": nothing to " + what);
     return false;
   }
-  ctx.log.info("undone: " + *label);
-  return true;
-}
-
-bool ImportPanel::redo(PanelContext& ctx) {
-  const std::optional<uint64_t> id = ctx.workspace.selected();
-  if (job_running(ctx.jobs, job)) return false;
-  auto label = id ? ctx.workspace.redo(*id) : std::nullopt;
-  if (!label) {
-    ctx.log.error("redo: nothing to redo");
-    return false;
-  }
-  ctx.log.info("redone: " + *label);
+  ctx.log.info((forward ? "redone: " : "undone: ") + *label);
   return true;
 }
 

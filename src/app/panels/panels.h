@@ -176,11 +176,12 @@ struct ImportPanel {
   std::optional<uint64_t> start_step(PanelContext& ctx, PrepareStepKind kind);
   std::optional<uint64_t> start_save(PanelContext& ctx);
   std::optional<uint64_t> start_photo_check(PanelContext& ctx);
-  bool undo(PanelContext& ctx);
-  bool redo(PanelContext& ctx);
+  bool undo(PanelContext& ctx) { return step_edit(ctx, false); }
+  bool redo(PanelContext& ctx) { return step_edit(ctx, true); }
   void Draw(PanelContext& ctx);
 
  private:
+  bool step_edit(PanelContext& ctx, bool forward);  // redo when forward, else undo; false: nothing to do
   void draw_prepare(PanelContext& ctx, const Asset& a);
 };
 

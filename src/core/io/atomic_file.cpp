@@ -1,5 +1,6 @@
 #include "meshreel/io/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -24,6 +25,25 @@ std::string temp_name_for(const std::string& path) {
   return s.str();
 }
 
+// Flushes a file's data (or a folder's entries) to the disk. Without it a crash soon after the rename can
+// leave the new name pointing at an empty or partial file on ext4/xfs (the rename reaches the journal
+// before the data does). Filesystems that cannot sync (EINVAL: some FUSE and special files) count as done.
+Status sync_to_disk(const std::string& path, bool folder) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | (folder ? O_DIRECTORY : 0));
+  if (fd < 0) {
+    // A folder we may not open for reading still gets its rename; only the durability is weaker.
+    if (folder) return Status::Ok();
+    return Error{path + ": cannot open to flush it (" + std::strerror(errno) + ")"};
+  }
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && err != EINVAL && err != ENOTSUP) {
+    return Error{path + ": flushing to disk failed (" + std::strerror(err) + ")"};
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status write_file_atomically(const std::string& path, const std::function<Status(std::ostream&)>& write,
@@ -44,11 +64,19 @@ Status write_file_atomically(const std::string& path, const std::function<Status
       return Error{path + ": writing failed (disk full or I/O error)"};
     }
   }
+  if (Status synced = sync_to_disk(tmp, false); !synced.ok()) {
+    fs::remove(tmp, ec);
+    return Error{path + ": writing failed (" + synced.error().message + ")"};
+  }
   fs::rename(tmp, path, ec);
   if (ec) {
     fs::remove(tmp, ec);
     return Error{path + ": cannot replace the file (" + ec.message() + ")"};
   }
+  // The rename itself is durable only once the folder's entry is on disk. Best effort: the file is
+  // already in place, and a failure here must not read as "the old file is still there".
+  const fs::path parent = fs::path(path).parent_path();
+  (void)sync_to_disk(parent.empty() ? std::string(".") : parent.string(), true);
   return Status::Ok();
 }
 
