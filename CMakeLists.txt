@@ -22,7 +22,10 @@ endif()
 
 # -Wno-restrict: GCC 12 at -O3 reports impossible memcpy overlaps inside std::string concatenation
 # (GCC bug 105329); it is noise, not a finding.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-restrict)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict)  # GCC 12's false positives in std::string inlines (clang has no such flag)
+endif()
 if(MESHREEL_WERROR)
   add_compile_options(-Werror)
 endif()

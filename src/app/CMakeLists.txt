@@ -8,6 +8,7 @@ add_library(meshreel_app_model STATIC
   jobs.cpp
   log.cpp
   options.cpp
+  project_session.cpp
   workspace.cpp)
 target_include_directories(meshreel_app_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # meshreel_capture: the Track job reads a take (.oni, depth images, scans) frame by frame (capture/take.h).

@@ -4,6 +4,7 @@
 #include <imgui.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
+#include <imgui_stdlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -24,6 +25,10 @@ constexpr double kAutomationTimeoutS = 300.0;  // a hung load must not hang a te
 
 void on_glfw_error(int code, const char* description) {
   std::fprintf(stderr, "meshreel-studio: GLFW error %d: %s\n", code, description);
+}
+
+void on_glfw_close(GLFWwindow* window) {
+  if (auto* app = static_cast<App*>(glfwGetWindowUserPointer(window))) app->on_close_request();
 }
 
 void on_glfw_drop(GLFWwindow* window, int count, const char** paths) {
@@ -97,6 +102,7 @@ bool App::init_window() {
   glfwSwapInterval(options_.frames > 0 ? 0 : 1);
   glfwSetWindowUserPointer(window_, this);
   glfwSetDropCallback(window_, on_glfw_drop);
+  glfwSetWindowCloseCallback(window_, on_glfw_close);
   return true;
 }
 
@@ -141,6 +147,22 @@ int App::run() {
   }
   log_.info("MeshReel Studio on " + renderer_->gl_description());
 
+  // The project first, so the files opened beside it are added to it; then a newer recovery copy is offered.
+  if (!options_.open_project.empty()) {
+    start_open_project(options_.open_project, false);
+    project_path_ = options_.open_project;  // already now: its recovery copy is the one to look for
+  }
+  if (recovery_is_newer(recovery_dir(), project_path_)) {
+    if (options_.recover == "yes") {
+      start_open_project(recovery_dir(), true);
+    } else if (options_.recover == "no") {
+      remove_recovery(recovery_dir());
+    } else if (options_.frames > 0) {
+      log_.warning("an autosaved copy of unsaved work is at " + recovery_dir() + " (restore it with --recover yes)");
+    } else {
+      recovery_offer_ = recovery_dir();
+    }
+  }
   for (const std::string& path : options_.open) open_file(jobs_, path);
   if (options_.capture_frames > 0) {
     capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = options_.capture_frames;
@@ -155,17 +177,336 @@ int App::run() {
   if (options_.frames > 0) view_.playback.playing = false;
   automation_start_s_ = glfwGetTime();
 
-  while (!glfwWindowShouldClose(window_)) {
+  while (!glfwWindowShouldClose(window_) && !closing_) {
     frame();
     if (automation_done()) break;
   }
   jobs_.cancel_all();
+  saver_.wait();  // a save in flight finishes: its manifest is renamed in place or not at all
+  // A clean exit is not a crash: the recovery copy goes (unsaved work was saved or declined). An automated
+  // run leaves it for the next one, which is how the recovery tests look at it.
+  if (options_.frames <= 0) remove_recovery(recovery_dir());
   {
     PanelContext ctx{workspace_, jobs_, log_, view_, *renderer_};
     capture_.close(ctx);  // stops the reader thread and frees its texture while GL is still there
   }
   if (options_.list_assets) print_assets();
   return exit_code_;
+}
+
+// ---- Projects ------------------------------------------------------------------------------------------
+
+std::string App::recovery_dir() const {
+  return project_path_.empty() ? untitled_recovery_path() : recovery_path(project_path_);
+}
+
+void App::on_close_request() {
+  // Automation never waits for an answer; nothing unsaved, nothing to ask.
+  if (options_.frames > 0 || !unsaved()) return;
+  glfwSetWindowShouldClose(window_, GLFW_FALSE);
+  close_asked_ = true;
+}
+
+nlohmann::json App::settings_json() const {
+  // The panels' parameters as --set fields (so they go back through apply_set, which validates them) and the
+  // landmarks. Asset fields (register.source, ...) are not kept: names may change, and a project reopened
+  // starts with nothing picked.
+  auto num = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.9g", x);
+    return std::string(b);
+  };
+  nlohmann::json set = {
+      {"register.method", method_name(register_.settings.plan.method)},
+      {"register.start", start_kind_name(register_.settings.plan.start.kind)},
+      {"register.node_spacing_mm", num(register_.settings.plan.graph.node_spacing_mm)},
+      {"register.max_rms_mm", num(register_.settings.track.max_rms_mm)},
+      {"register.denoise_mm", num(register_.settings.target.denoise_radius_mm)},
+      {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
+      {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
+      {"capture.min_depth_mm", num(capture_.min_depth_mm)},
+      {"play.take", view_.playback.show_take ? "on" : "off"},
+      {"play.head_motion", view_.playback.head_motion ? "on" : "off"}};
+  if (capture_.max_depth_mm > 0) set["capture.max_depth_mm"] = num(capture_.max_depth_mm);
+  if (compress_.bound == CompressPanel::Bound::Components) set["compress.components"] = std::to_string(compress_.components);
+  else set["compress.max_error_mm"] = num(compress_.max_error_mm);
+  auto points = [](const std::vector<Eigen::Vector3f>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const Eigen::Vector3f& p : v) a.push_back({p.x(), p.y(), p.z()});
+    return a;
+  };
+  return {{"set", set},
+          {"landmarks", {{"source", points(register_.source_landmarks)}, {"target", points(register_.target_landmarks)}}},
+          {"tab", tab_name(tab_)}};
+}
+
+void App::apply_settings(const nlohmann::json& s) {
+  if (!s.is_object()) return;
+  if (s.contains("set") && s["set"].is_object()) {
+    for (const auto& [key, value] : s["set"].items()) {
+      const size_t dot = key.find('.');
+      if (dot == std::string::npos || !value.is_string()) continue;
+      if (std::find(known_set_fields().begin(), known_set_fields().end(), key) == known_set_fields().end()) continue;
+      apply_set({AutomationStep::Kind::Set, key.substr(0, dot), key.substr(dot + 1), value.get<std::string>()});
+    }
+  }
+  auto points = [](const nlohmann::json& a, std::vector<Eigen::Vector3f>& out) {
+    out.clear();
+    if (!a.is_array()) return;
+    for (const auto& p : a) {
+      if (p.is_array() && p.size() == 3 && p[0].is_number() && p[1].is_number() && p[2].is_number())
+        out.emplace_back(p[0].get<float>(), p[1].get<float>(), p[2].get<float>());
+    }
+  };
+  if (s.contains("landmarks") && s["landmarks"].is_object()) {
+    points(s["landmarks"].value("source", nlohmann::json()), register_.source_landmarks);
+    points(s["landmarks"].value("target", nlohmann::json()), register_.target_landmarks);
+  }
+  if (s.contains("tab") && s["tab"].is_string() && options_.tab.empty()) {
+    if (auto t = parse_tab(s["tab"].get<std::string>())) {
+      tab_ = *t;
+      select_tab_ = true;
+    }
+  }
+}
+
+bool App::start_project_save(const std::string& path_in) {
+  std::string path = path_in;
+  if (std::filesystem::path(path).extension() != kProjectExtension) path += kProjectExtension;
+  if (saver_.busy()) {
+    if (!saver_.busy_autosaving()) {
+      log_.error("project: a save is already running");
+      return false;
+    }
+    saver_.wait();  // an autosave is short next to what the user asked for; let it land first
+    update_project();
+  }
+  log_.info("project: saving " + path);
+  return saver_.start(snapshot_project(workspace_, settings_json()), path, false, workspace_.change_count());
+}
+
+void App::start_open_project(const std::string& path, bool from_recovery) {
+  std::string dir = path;
+  if (std::filesystem::path(dir).filename() == kProjectManifestName) dir = std::filesystem::path(dir).parent_path().string();
+  const std::string project = from_recovery ? project_path_ : dir;
+  open_project_job_ = jobs_.submit(
+      from_recovery ? "Restore autosaved work" : "Open project",
+      [this, dir, project, from_recovery](const ProgressFn& progress) -> JobOutput {
+        ProjectReadParams rp;
+        rp.progress = progress;
+        auto read = read_project(dir, rp);
+        if (!read) return {nullptr, read.error(), ""};
+        auto restored = std::make_shared<RestoredProject>(restore_project(*read));
+        JobOutput out;
+        out.summary = dir + ": " + std::to_string(restored->assets.size()) + " assets";
+        // Runs on the UI thread, where the App may be changed.
+        out.apply = [this, restored, dir, project, from_recovery](Workspace& ws) {
+          ws.clear();
+          std::vector<uint64_t> ids;
+          for (Asset& a : restored->assets) ids.push_back(ws.add(std::move(a)));
+          if (restored->selected) ws.select(ids[*restored->selected]);
+          for (const std::string& w : restored->warnings) log_.warning("project: " + w);
+          apply_settings(restored->settings);
+          project_path_ = project;
+          // A recovered session differs from the saved project: it stays marked unsaved.
+          saved_change_ = from_recovery ? ~uint64_t(0) : ws.change_count();
+          autosaved_change_ = ws.change_count();
+          if (!from_recovery && !project.empty()) note_recent_project(project);
+          for (const RestoredProject::Regenerate& r : restored->regenerate) {
+            const uint64_t id = ids[r.asset_index];
+            JobFn inner = make_generate_take_job(r.generation, ws.find(id)->name, id);
+            // Frames made again from the recording are what the project holds: no unsaved mark for them.
+            jobs_.submit("Read take " + ws.find(id)->name, [this, inner](const ProgressFn& p) -> JobOutput {
+              JobOutput o = inner(p);
+              if (o.apply) {
+                o.apply = [this, apply = o.apply](Workspace& w) {
+                  const bool clean = !unsaved();
+                  apply(w);
+                  if (clean) saved_change_ = autosaved_change_ = w.change_count();
+                };
+              }
+              return o;
+            });
+          }
+        };
+        return out;
+      });
+}
+
+void App::update_project() {
+  const double now = glfwGetTime();
+  while (auto done = saver_.poll()) {
+    if (!done->result) {
+      log_.error(std::string(done->autosave ? "autosave" : "project") + ": " + done->result.error().message);
+      if (!done->autosave && save_project_state_ == 1) fail_automation("--save-project: " + done->result.error().message);
+      close_after_save_ = false;
+      continue;
+    }
+    const ProjectSaveResult& r = *done->result;
+    char figures[160];
+    std::snprintf(figures, sizeof figures, "%d blobs written, %d reused, %d removed, %.1f MB, %.2f s", r.blobs_written,
+                  r.blobs_reused, r.blobs_removed, static_cast<double>(r.bytes_written) / 1e6, r.seconds);
+    if (done->autosave) {
+      autosaved_change_ = done->change_count;
+      continue;
+    }
+    log_.info("project: saved " + done->dir + " (" + figures + ")");
+    project_path_ = done->dir;
+    saved_change_ = autosaved_change_ = done->change_count;
+    remove_recovery(recovery_path(done->dir));
+    remove_recovery(untitled_recovery_path());
+    note_recent_project(done->dir);
+    if (save_project_state_ == 1) save_project_state_ = 2;
+    if (close_after_save_ && !unsaved()) closing_ = true;
+  }
+  // --save-project: once the loads and steps are done.
+  if (!options_.save_project.empty() && save_project_state_ == 0 && steps_.empty() && jobs_.idle() && opening_.empty() &&
+      !capture_.opening()) {
+    save_project_state_ = start_project_save(options_.save_project) ? 1 : 2;
+    if (save_project_state_ == 2) fail_automation("--save-project: the save could not start");
+  }
+  // Autosave: after a finished job, or every autosave_seconds, when something changed since the last save.
+  const double every = options_.autosave_seconds > 0 ? options_.autosave_seconds : (options_.frames > 0 ? 0.0 : 180.0);
+  if (every > 0 && !saver_.busy() && unsaved() && workspace_.change_count() != autosaved_change_ &&
+      (autosave_soon_ || now - last_autosave_s_ >= every)) {
+    if (saver_.start(snapshot_project(workspace_, settings_json()), recovery_dir(), true, workspace_.change_count())) {
+      last_autosave_s_ = now;
+      autosave_soon_ = false;
+    }
+  }
+  // The title names the project and marks unsaved work.
+  std::string title = "MeshReel Studio - " +
+                      (project_path_.empty() ? std::string("untitled") : std::filesystem::path(project_path_).filename().string()) +
+                      (unsaved() ? " *" : "");
+  if (title != title_) {
+    title_ = title;
+    glfwSetWindowTitle(window_, title_.c_str());
+  }
+}
+
+void App::draw_menu_bar() {
+  if (!ImGui::BeginMainMenuBar()) return;
+  menu_h_ = ImGui::GetWindowSize().y;
+  if (ImGui::BeginMenu("File")) {
+    if (ImGui::MenuItem("Open project...")) {
+      dialog_ = "open";
+      dialog_path_ = project_path_;
+    }
+    if (ImGui::BeginMenu("Recent projects")) {
+      const std::vector<std::string> recent = recent_projects();
+      if (recent.empty()) ImGui::TextDisabled("none yet");
+      for (const std::string& p : recent) {
+        if (ImGui::MenuItem(p.c_str())) start_open_project(p, false);
+      }
+      ImGui::EndMenu();
+    }
+    ImGui::Separator();
+    if (ImGui::MenuItem("Save", "Ctrl+S", false, !saver_.busy() || saver_.busy_autosaving())) {
+      if (project_path_.empty()) {
+        dialog_ = "save as";
+        dialog_path_ = "session.mrproj";
+      } else {
+        start_project_save(project_path_);
+      }
+    }
+    if (ImGui::MenuItem("Save as...")) {
+      dialog_ = "save as";
+      dialog_path_ = project_path_.empty() ? "session.mrproj" : project_path_;
+    }
+    ImGui::Separator();
+    if (ImGui::MenuItem("Quit")) {
+      if (unsaved() && options_.frames <= 0) close_asked_ = true;
+      else closing_ = true;
+    }
+    ImGui::EndMenu();
+  }
+  // Where the session stands, at the right of the bar.
+  std::string status = project_path_.empty() ? "untitled" : project_path_;
+  if (saver_.busy()) {
+    char b[64];
+    std::snprintf(b, sizeof b, "  %s %.0f%%", saver_.busy_autosaving() ? "autosaving" : "saving", 100.0 * saver_.fraction());
+    status += b;
+  } else if (unsaved()) {
+    status += "  (unsaved changes)";
+  }
+  ImGui::SameLine(std::max(ImGui::GetCursorPosX() + 20.0f, ImGui::GetWindowWidth() - ImGui::CalcTextSize(status.c_str()).x - 16.0f));
+  ImGui::TextDisabled("%s", status.c_str());
+  ImGui::EndMainMenuBar();
+  const ImGuiIO& io = ImGui::GetIO();
+  if (io.KeyCtrl && ImGui::IsKeyPressed(GLFW_KEY_S, false)  /* imgui 1.86: GLFW key codes */ && !io.WantTextInput) {
+    if (project_path_.empty()) {
+      dialog_ = "save as";
+      dialog_path_ = "session.mrproj";
+    } else {
+      start_project_save(project_path_);
+    }
+  }
+}
+
+void App::draw_project_popups() {
+  if (!dialog_.empty()) ImGui::OpenPopup("Project");
+  if (ImGui::BeginPopupModal("Project", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::Text("%s", dialog_ == "open" ? "Open the project folder (NAME.mrproj):" : "Save the session as the project folder:");
+    ImGui::SetNextItemWidth(460.0f);
+    const bool enter = ImGui::InputText("##project_path", &dialog_path_, ImGuiInputTextFlags_EnterReturnsTrue);
+    if (ImGui::Button(dialog_ == "open" ? "Open" : "Save") || enter) {
+      if (dialog_ == "open") start_open_project(dialog_path_, false);
+      else start_project_save(dialog_path_);
+      dialog_.clear();
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel")) {
+      dialog_.clear();
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::EndPopup();
+  }
+
+  if (!recovery_offer_.empty()) ImGui::OpenPopup("Restore unsaved work?");
+  if (ImGui::BeginPopupModal("Restore unsaved work?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::Text("MeshReel did not close cleanly last time. An autosaved copy of the unsaved work is at");
+    ImGui::TextDisabled("%s", recovery_offer_.c_str());
+    if (ImGui::Button("Restore")) {
+      start_open_project(recovery_offer_, true);
+      recovery_offer_.clear();
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Discard it")) {
+      remove_recovery(recovery_offer_);
+      recovery_offer_.clear();
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::EndPopup();
+  }
+
+  if (close_asked_) ImGui::OpenPopup("Unsaved changes");
+  if (ImGui::BeginPopupModal("Unsaved changes", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+    ImGui::Text("Save the changes to %s before closing?", project_path_.empty() ? "this session" : project_path_.c_str());
+    if (ImGui::Button("Save")) {
+      close_asked_ = false;
+      if (project_path_.empty()) {
+        dialog_ = "save as";
+        dialog_path_ = "session.mrproj";
+      } else if (start_project_save(project_path_)) {
+        close_after_save_ = true;
+      }
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Don't save")) {
+      close_asked_ = false;
+      closing_ = true;
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel")) {
+      close_asked_ = false;
+      ImGui::CloseCurrentPopup();
+    }
+    ImGui::EndPopup();
+  }
 }
 
 void App::print_assets() const {
@@ -182,6 +523,7 @@ void App::print_assets() const {
 
 void App::apply_job_reports() {
   for (const JobReport& r : jobs_.poll(workspace_)) {
+    autosave_soon_ = true;
     char timing[32];
     std::snprintf(timing, sizeof timing, " (%.2f s)", r.seconds);
     switch (r.state) {
@@ -291,14 +633,16 @@ void App::update_playback(double dt_s) {
 
 void App::layout(int window_w, int window_h) {
   // Left column: tabs above the asset list; bottom strip: log; the rest is the 3D view.
-  const float w = static_cast<float>(window_w), h = static_cast<float>(window_h);
+  // The main menu bar's row on top (its height is known after the first frame; the font's before).
+  const float top = menu_h_ > 0.0f ? menu_h_ : (imgui_ready_ ? ImGui::GetFrameHeight() : 0.0f);
+  const float w = static_cast<float>(window_w), h = static_cast<float>(window_h) - top;
   const float left_w = std::clamp(w * 0.3f, 300.0f, 430.0f);
   const float log_h = std::clamp(h * 0.2f, 90.0f, 190.0f);
   const float tabs_h = std::floor(h * 0.46f);
-  tabs_rect_ = {0, 0, left_w, tabs_h};
-  assets_rect_ = {0, tabs_h, left_w, h - tabs_h};
-  log_rect_ = {left_w, h - log_h, w - left_w, log_h};
-  view_.rect = {left_w, 0, w - left_w, h - log_h};
+  tabs_rect_ = {0, top, left_w, tabs_h};
+  assets_rect_ = {0, top + tabs_h, left_w, h - tabs_h};
+  log_rect_ = {left_w, top + h - log_h, w - left_w, log_h};
+  view_.rect = {left_w, top, w - left_w, h - log_h};
 }
 
 void App::draw_ui() {
@@ -315,6 +659,8 @@ void App::draw_ui() {
     ImGui::SetNextWindowSize(ImVec2(r.w, r.h));
   };
 
+  draw_menu_bar();
+  draw_project_popups();
   place(tabs_rect_);
   if (ImGui::Begin("MeshReel", nullptr, fixed | ImGuiWindowFlags_NoTitleBar)) {
     if (ImGui::BeginTabBar("##tabs")) {
@@ -432,6 +778,7 @@ void App::frame() {
     select_tab_ = true;
   }
   apply_job_reports();
+  update_project();
   const double now = glfwGetTime();
   update_playback(last_frame_s_ > 0.0 ? std::min(now - last_frame_s_, 0.25) : 0.0);
   last_frame_s_ = now;
@@ -480,6 +827,8 @@ bool App::automation_done() {
     jobs_.cancel_all();
     frames_since_idle_ = 0;  // a read cannot be interrupted, so do not wait for it to notice
   }
+  // --save-project: the run ends once the save has landed (its result is the run's).
+  if (!options_.save_project.empty() && save_project_state_ != 2) return false;
   return frames_since_idle_ >= options_.frames;
 }
 

@@ -12,6 +12,7 @@
 #include "meshreel/render/renderer.h"
 #include "options.h"
 #include "panels/panels.h"
+#include "project_session.h"
 #include "workspace.h"
 
 struct GLFWwindow;
@@ -36,6 +37,8 @@ class App {
 
   // From GLFW's drop callback: files dropped onto the window, opened at the start of the next frame.
   void on_drop(std::vector<std::string> paths);
+  // From GLFW's close callback: with unsaved changes the window stays and asks (automation never asks).
+  void on_close_request();
 
  private:
   bool init_window();
@@ -55,6 +58,18 @@ class App {
   std::optional<uint64_t> resolve_asset(const std::string& field, const std::string& what);
   void fail_automation(const std::string& message);
   void print_assets() const;  // --list-assets: one line per asset on stdout
+
+  // Projects (project_session.h). The session is on project_path_ (empty: untitled); it is unsaved while
+  // the workspace's change count differs from saved_change_.
+  bool unsaved() const { return workspace_.change_count() != saved_change_; }
+  std::string recovery_dir() const;
+  void update_project();        // each frame: finished saves, the autosave, the window title
+  void draw_menu_bar();
+  void draw_project_popups();
+  bool start_project_save(const std::string& path);  // Save / Save as / --save-project; false: not started
+  void start_open_project(const std::string& path, bool from_recovery);
+  nlohmann::json settings_json() const;
+  void apply_settings(const nlohmann::json& settings);
 
   Options options_;
   GLFWwindow* window_ = nullptr;
@@ -92,6 +107,22 @@ class App {
   int exit_code_ = 0;
   double automation_start_s_ = 0.0;
   double last_frame_s_ = 0.0;
+
+  ProjectSaver saver_;
+  std::string project_path_;
+  uint64_t saved_change_ = 0, autosaved_change_ = 0;
+  double last_autosave_s_ = 0.0;
+  bool autosave_soon_ = false;        // a job finished: autosave at the next chance
+  std::string title_;
+  float menu_h_ = 0.0f;
+  bool close_asked_ = false;          // the close question is showing
+  bool close_after_save_ = false;     // its Save: close once the save has landed
+  bool closing_ = false;              // leave the frame loop
+  std::string recovery_offer_;        // a recovery copy newer than the project, found at start: ask
+  std::string dialog_;                // "open" or "save as": the path popup
+  std::string dialog_path_;
+  std::optional<uint64_t> open_project_job_;
+  int save_project_state_ = 0;        // --save-project: 0 not yet, 1 saving, 2 done
 };
 
 }  // namespace meshreel::app

@@ -12,6 +12,7 @@
 
 #include "meshreel/animation_io.h"
 #include "meshreel/codec_v1.h"
+#include "meshreel/depth_frame.h"
 #include "meshreel/gltf_export.h"
 #include "meshreel/head_stabilization.h"
 #include "meshreel/io/atomic_file.h"
@@ -168,6 +169,57 @@ JobFn make_photo_set_job(std::string path, PhotoCheckParams params) {
       ws.select(ws.add(std::move(a)));
     };
     report(progress, 1.0, "done");
+    return out;
+  };
+}
+
+JobFn make_generate_take_job(TakeGeneration gen, std::string name, std::optional<uint64_t> replace_id) {
+  return [gen = std::move(gen), name = std::move(name), replace_id](const ProgressFn& progress) -> JobOutput {
+    auto src = capture::open_depth_source(gen.source);
+    if (!src) return {nullptr, src.error(), ""};
+    const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
+    // One take asset holding every frame (view frame, points with normals): the Register tab tracks it, the
+    // viewport shows the frame Play is on. A grid mesh's faces only gave its normals, which stay.
+    auto take = std::make_shared<TakeFrames>();
+    take->fps = (*src)->info().fps > 0 ? (*src)->info().fps : 30.0;
+    take->source = gen.source.location;
+    take->generation = gen;
+    OrganizedPointCloud scratch;  // one back-projection buffer for every frame
+    while (gen.max_frames == 0 || static_cast<int>(take->frames.size()) < gen.max_frames) {
+      auto f = (*src)->next_frame(10000);
+      if (!f) return {nullptr, f.error(), ""};
+      if (!f.value()) break;
+      auto m = capture::mesh_depth_frame(*f.value(), gen.mesh, gen.min_depth_mm, gen.max_depth_mm, {}, 8, scratch);
+      if (!m) return {nullptr, m.error(), ""};
+      camera_to_view(m.value());
+      auto cloud = std::make_shared<PointCloud>();
+      cloud->P = std::move(m->V);
+      if (m->N.rows() == cloud->P.rows()) cloud->N = std::move(m->N);
+      else if (m->F.rows() > 0) cloud->N = vertex_normals(cloud->P, m->F);
+      if (m->C.rows() == cloud->P.rows()) cloud->C = std::move(m->C);
+      take->frames.push_back(std::move(cloud));
+      const double denom = gen.max_frames > 0 ? (total > 0 ? std::min<double>(total, gen.max_frames) : gen.max_frames) : total;
+      if (!report(progress, denom > 0 ? static_cast<double>(take->frames.size()) / denom : 0.5,
+                  "frame " + std::to_string(take->frames.size()))) {
+        return {nullptr, Error{"cancelled"}, ""};
+      }
+    }
+    (*src)->close();
+    const size_t n = take->frames.size();
+    if (n == 0) return {nullptr, Error{gen.source.location + ": no depth frames to generate from"}, ""};
+    JobOutput out;
+    out.summary = std::to_string(n) + " frames in a take";
+    out.apply = [take, name, replace_id](Workspace& ws) {
+      if (replace_id && ws.find(*replace_id)) {
+        ws.set_data(*replace_id, std::shared_ptr<const TakeFrames>(take));
+        return;
+      }
+      Asset a;
+      a.name = name;
+      a.frame = AssetFrame::DepthCamera;
+      a.data = std::shared_ptr<const TakeFrames>(take);
+      ws.select(ws.add(std::move(a)));
+    };
     return out;
   };
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
+#include <cstdlib>
 #include <string_view>
 
 namespace meshreel::app {
@@ -83,6 +84,14 @@ std::string usage_text() {
          "  --capture-record-to FILE\n"
          "                     the .oni that record writes and generate reads (default: the tab's field)\n"
          "  --list-assets      print the asset store (name, kind, points, faces) on stdout at exit\n"
+         "  --open-project P   open the project folder P (NAME.mrproj) at start\n"
+         "  --save-project P   save the session as project P once loads and steps have finished (before\n"
+         "                     --frames counts); the run waits for the save and exits 1 if it fails\n"
+         "  --recover yes|no   answer the start-up question \"restore the autosaved work?\" (automation never\n"
+         "                     waits for it: without this flag a --frames run leaves the recovery copy alone)\n"
+         "  --autosave-seconds S\n"
+         "                     autosave changes this often, and after every finished job (default: 180 s;\n"
+         "                     --frames runs autosave only with this flag)\n"
          "  --size WxH         window size in pixels (default 1280x800)\n"
          "  --help             show this text\n"
          "\n"
@@ -148,6 +157,17 @@ std::variant<Options, std::string> parse_options(int argc, char** argv) {
       if (!value(o.capture_record_to)) return std::string("--capture-record-to needs a FILE");
     } else if (arg == "--list-assets") {
       o.list_assets = true;
+    } else if (arg == "--open-project") {
+      if (!value(o.open_project)) return std::string("--open-project needs a project folder (NAME.mrproj)");
+    } else if (arg == "--save-project") {
+      if (!value(o.save_project)) return std::string("--save-project needs a project folder (NAME.mrproj)");
+    } else if (arg == "--recover") {
+      if (!value(o.recover) || (o.recover != "yes" && o.recover != "no")) return std::string("--recover needs yes or no");
+    } else if (arg == "--autosave-seconds") {
+      char* end = nullptr;
+      const double s = value(v) ? std::strtod(v.c_str(), &end) : -1.0;
+      if (v.empty() || !end || *end != '\0' || !(s > 0.0)) return std::string("--autosave-seconds needs a number of seconds > 0");
+      o.autosave_seconds = s;
     } else if (arg == "--size") {
       const size_t x = value(v) ? v.find('x') : std::string::npos;
       if (x == std::string::npos || !parse_int(std::string_view(v).substr(0, x), o.width) ||

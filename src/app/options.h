@@ -39,6 +39,12 @@ struct Options {
   int capture_frames = 0;          // --capture-frames N: frames to combine, record or convert (0: the tab's)
   std::string capture_record_to;   // --capture-record-to FILE.oni: where Record writes (empty: the tab's)
   bool list_assets = false;        // --list-assets: print the asset store on stdout at exit
+  std::string open_project;        // --open-project P.mrproj: open this project at start
+  std::string save_project;        // --save-project P.mrproj: save the project there once the steps are done
+  std::string recover;             // --recover yes|no: the answer to "restore the autosaved work?" (empty: ask)
+  // --autosave-seconds S: autosave this often when there are changes, and after each finished job. 0: every
+  // 180 s in an interactive session, never in a --frames run (tests opt in with the flag).
+  double autosave_seconds = 0;
   bool help = false;
 };
 

@@ -147,6 +147,7 @@ bool Workspace::set_visible(uint64_t id, bool visible) {
   Asset* a = find_mutable(id);
   if (!a) return false;
   a->visible = visible;
+  ++changes_;
   return true;
 }
 
@@ -154,6 +155,7 @@ bool Workspace::set_coloring(uint64_t id, Coloring coloring) {
   Asset* a = find_mutable(id);
   if (!a) return false;
   a->coloring = coloring;
+  ++changes_;
   return true;
 }
 
@@ -161,6 +163,7 @@ bool Workspace::set_registration(uint64_t id, std::shared_ptr<const Registration
   Asset* a = find_mutable(id);
   if (!a) return false;
   a->registration = std::move(info);
+  ++changes_;
   return true;
 }
 
@@ -170,6 +173,7 @@ bool Workspace::set_file_unit(uint64_t id, Unit unit) {
   const float ratio = static_cast<float>(mm_per_unit(unit) / mm_per_unit(a->file_unit));
   a->file_unit = unit;
   a->unit_was_guessed = false;
+  ++changes_;
   if (ratio == 1.0f) return true;
   // Copy, scale, swap: a job may still hold the old data.
   if (auto* m = std::get_if<std::shared_ptr<const Mesh>>(&a->data); m && *m) {

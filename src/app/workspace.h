@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "meshreel/animation.h"
+#include "meshreel/capture/depth_scan.h"
+#include "meshreel/capture/depth_source.h"
 #include "meshreel/compressed_animation.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/mesh.h"
@@ -24,10 +26,20 @@ namespace meshreel::app {
 // A captured take in the store: one point cloud per frame, in the view frame (what Capture's Generate meshes
 // makes; the Register tab tracks it). A tracked animation also holds the frames it was tracked from, shared
 // or subsampled, so Play can show them beside it.
+// How a take's frames were made from its recording (Capture's Generate meshes): what a project that keeps
+// the take by reference needs to make them again when it is opened.
+struct TakeGeneration {
+  capture::SourceSpec source;  // oni:FILE or images:DIR, with an image folder's intrinsics
+  capture::ScanMesh mesh = capture::ScanMesh::Grid;
+  double min_depth_mm = 0.0, max_depth_mm = 0.0;
+  int max_frames = 0;  // 0: all
+};
+
 struct TakeFrames {
   std::vector<std::shared_ptr<const PointCloud>> frames;
   double fps = 30.0;
   std::string source;  // the recording, folder or glob the frames came from
+  std::optional<TakeGeneration> generation;  // empty: not made from a recording the app can read again
 };
 
 enum class AssetKind { Mesh, PointCloud, Take, Animation };
@@ -178,6 +190,9 @@ class Workspace {
 
   // Moves on every add and remove, so views can notice new assets (the app frames the view on a load).
   uint64_t structure_revision() const { return structure_revision_; }
+  // Moves on every change a project save would record (data, assets, visibility, colouring, unit,
+  // registration); the window's unsaved mark and the autosave compare it with the value at the last save.
+  uint64_t change_count() const { return structure_revision_ + next_revision_ + changes_; }
   // Union of the visible assets' boxes (empty when nothing visible has geometry).
   AlignedBox3 visible_bounds() const;
 
@@ -191,6 +206,7 @@ class Workspace {
   uint64_t next_id_ = 1;
   uint64_t next_revision_ = 1;  // one counter for all assets: a re-added asset never repeats a revision
   uint64_t structure_revision_ = 0;
+  uint64_t changes_ = 0;  // settings changes that move no revision (visibility, colouring, ...)
 };
 
 }  // namespace meshreel::app

@@ -7,6 +7,7 @@
 #include "meshreel/codec_v1.h"
 #include "meshreel/gltf_export.h"
 #include "meshreel/io/atomic_file.h"
+#include "meshreel/io/project.h"
 #include "meshreel/io/three_ba.h"
 #include "meshreel/legacy_3ba.h"
 
@@ -16,6 +17,10 @@ namespace {
 
 constexpr const char* kHelp =
     R"(usage: meshreel export ANIM.3ba --out OUT [--format glb|html|web] [--texture IMG] [--no-texture]
+       meshreel export P.mrproj:ASSET --out OUT ...
+
+  ANIM.3ba        a .3ba file, or a compressed animation of a workbench project: the project folder, a colon
+                  and the asset's name as `meshreel info P.mrproj` lists it (it must be a v1 compression)
 
   --format glb    (default, or when OUT ends in .glb) a glTF 2.0 binary: the base mesh (frame 0), its texture,
                   and the animation as morph targets (one per principal component and axis) with a weights
@@ -46,16 +51,39 @@ bool is_png_or_jpeg(const std::string& b) {
          (b.size() > 3 && b.compare(0, 3, "\xff\xd8\xff") == 0);
 }
 
+// The .3ba bytes of `in`: a file, or PROJECT.mrproj:ASSET (the asset's v1 bytes as the workbench saved them).
+Expected<std::string> read_3ba_input(const std::string& in) {
+  const size_t colon = in.find(std::string(kProjectExtension) + ":");
+  if (colon == std::string::npos) return read_file_bytes(in);
+  const std::string dir = in.substr(0, colon + std::string(kProjectExtension).size());
+  const std::string name = in.substr(colon + std::string(kProjectExtension).size() + 1);
+  auto project = read_project(dir);
+  if (!project) return project.error();
+  std::string names;
+  for (const ProjectAsset& a : project->assets) {
+    if (a.name != name) {
+      names += (names.empty() ? "" : ", ") + a.name;
+      continue;
+    }
+    if (a.kind != ProjectAssetKind::Animation || !a.compressed_v1) {
+      return Error{dir + ": asset '" + name + "' is a " + project_asset_kind_name(a.kind) +
+                   (a.kind == ProjectAssetKind::Animation ? " without a v1 compression (compress it in the workbench first)" : ", not a compressed animation")};
+    }
+    return *a.compressed_v1;
+  }
+  return Error{dir + ": no asset named '" + name + "' (it has: " + (names.empty() ? "none" : names) + ")"};
+}
+
 int export_web(const Args& args, const std::string& in, const std::string& out, const std::string& format) {
   if (args.flag("no-texture"))
     throw UsageError("--no-texture is for --format glb; the web player has a texture toggle");
-  auto bytes = read_file_bytes(in);
+  auto bytes = read_3ba_input(in);
   if (!bytes) throw UsageError(bytes.error().message);
   // Decoded here only to refuse a file the player would refuse, with the same message, before writing.
   auto c = is_v1(*bytes) ? decode_v1(*bytes, in) : parse_legacy_3ba(*bytes, in);
   if (!c) throw UsageError(c.error().message);
   WebTake take;
-  take.name = std::filesystem::path(in).filename().string();
+  take.name = std::filesystem::path(in.substr(in.find_last_of(":/") + 1)).filename().string();
   take.bytes = std::move(*bytes);
   if (auto tex = args.get("texture")) {
     auto t = read_file_bytes(*tex, size_t(256) << 20);
@@ -104,7 +132,9 @@ int cmd_export(const Argv& argv) {
   const std::string format = format_for(args, *out);
   if (format != "glb") return export_web(args, in, *out, format);
   if (args.get("texture")) throw UsageError("--texture is for --format html and web");
-  auto c = read_3ba(in);
+  auto file = read_3ba_input(in);
+  if (!file) throw UsageError(file.error().message);
+  auto c = is_v1(*file) ? decode_v1(*file, in) : parse_legacy_3ba(*file, in);
   if (!c) throw UsageError(c.error().message);
   GltfExportParams p;
   p.embed_texture = !args.flag("no-texture");

@@ -4,6 +4,7 @@
 #include "commands.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/mesh_report.h"
+#include "meshreel/io/project.h"
 #include "meshreel/io/three_ba.h"
 
 namespace meshreel::cli {
@@ -11,6 +12,9 @@ namespace meshreel::cli {
 namespace {
 
 constexpr const char* kHelp = R"(usage: meshreel info FILE... [--units mm|cm|m] [--json]
+
+A workbench project (NAME.mrproj) lists its assets: kind, counts, frames, how its data is stored (blob
+bytes, a take kept by reference to its recording) and which blobs are missing; nothing else is read.
 
 Prints for each file its kind (for .3ba animations: the header: layout, frames, vertices, components,
 quantisation, sections), vertex, face and UV counts, whether it has normals and colours, its bounding
@@ -36,6 +40,17 @@ int cmd_info(const Argv& argv) {
   }
   int rc = 0;
   for (const std::string& path : args.positional()) {
+    const std::string trimmed = path.back() == '/' ? path.substr(0, path.size() - 1) : path;
+    if (trimmed.size() > 7 && trimmed.compare(trimmed.size() - 7, 7, kProjectExtension) == 0) {
+      auto info = inspect_project(trimmed);
+      if (!info) {
+        std::fprintf(stderr, "meshreel info: %s\n", info.error().message.c_str());
+        rc = 1;
+        continue;
+      }
+      std::printf("%s\n%s", trimmed.c_str(), describe_project(*info).c_str());
+      continue;
+    }
     if (path.size() > 4 && path.compare(path.size() - 4, 4, ".3ba") == 0) {
       auto info = inspect_3ba(path);
       if (!info) {

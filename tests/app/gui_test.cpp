@@ -1,20 +1,26 @@
 // Runs the real meshreel-studio and inspects its screenshots. Needs a display: scripts/test runs ctest under
 // xvfb-run (Mesa llvmpipe gives OpenGL 4.5 core); without DISPLAY the screenshot tests skip.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <stb_image.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <string>
+#include <thread>
 
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/compressed_animation.h"
 #include "meshreel/io/mesh_io.h"
+#include "meshreel/io/project.h"
 #include "meshreel/io/three_ba.h"
 #include "synthetic.h"
 #include "../core/prepare/photo_set_synthetic.h"
@@ -43,6 +49,12 @@ RunResult run_studio(const std::string& args, const std::string& env_prefix = ""
   const int status = pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// A test's own state and config folders: the recovery copy of an untitled session and the recent-projects
+// list go there, not into the user's home.
+std::string project_env(const fs::path& dir) {
+  return "XDG_STATE_HOME='" + (dir / "state").string() + "' XDG_CONFIG_HOME='" + (dir / "config").string() + "' ";
 }
 
 bool have_display() {
@@ -547,9 +559,37 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
       "' --press capture.record --press capture.generate --set register.source='" + base +
       "' --set register.take='take take' --set register.method=graph --set register.node_spacing_mm=30"
       " --press register.track --set compress.max_error_mm=0.5 --set compress.save_to='" + saved +
-      "' --press compress.run --press compress.save --list-assets --frames 2");
+      "' --press compress.run --press compress.save --list-assets --save-project '" + (dir / "session.mrproj").string() +
+      "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("frames tracked (0 failed)"), std::string::npos) << r.output;
+  // The whole session as a project: opened again, the same assets come back (the take made again from the
+  // recording it refers to, the compressed animation from its .3ba bytes).
+  {
+    const RunResult again = run_studio("--open-project '" + (dir / "session.mrproj").string() + "' --list-assets --frames 2",
+                                       project_env(dir));
+    ASSERT_EQ(again.exit_code, 0) << again.output;
+    const auto before = listed_assets(r.output), after = listed_assets(again.output);
+    ASSERT_EQ(before.size(), after.size()) << again.output;
+    for (size_t i = 0; i < before.size(); ++i) {
+      EXPECT_EQ(before[i].name, after[i].name);
+      EXPECT_EQ(before[i].kind, after[i].kind) << before[i].name;
+      EXPECT_EQ(before[i].points, after[i].points) << before[i].name;
+      EXPECT_EQ(before[i].faces, after[i].faces) << before[i].name;
+      EXPECT_EQ(before[i].frames, after[i].frames) << before[i].name;
+      // A take comes back read again from its recording: its frames, counts and near its box (the .oni
+      // playback gave a box 1-14 mm different in one run under load: a frame other than the first may lead).
+      const double tolerance = before[i].kind == "take" ? 25.0 : 0.01;
+      for (int k = 0; k < 6; ++k) EXPECT_NEAR(before[i].box[k], after[i].box[k], tolerance) << before[i].name;
+    }
+    auto info = meshreel::inspect_project((dir / "session.mrproj").string());
+    ASSERT_TRUE(info.ok()) << info.error().message;
+    for (const auto& a : info->assets) {
+      if (a.kind == meshreel::ProjectAssetKind::Take) {
+        EXPECT_FALSE(a.take_reference.empty()) << "a take of a recording is kept by reference";
+      }
+    }
+  }
   ASSERT_TRUE(fs::exists(saved)) << r.output;
   // The saved file: the base model's vertices, one frame per recorded frame.
   int take_frames = -1;
@@ -695,4 +735,115 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   EXPECT_EQ(run_studio("--set register.colour=red --frames 1").exit_code, 2);
   const RunResult nothing = run_studio("--press compress.run --frames 1");
   EXPECT_EQ(nothing.exit_code, 1) << nothing.output;
+}
+
+namespace {
+
+// Starts meshreel-studio in the background (its own pid: sh execs it) with output to `log`.
+pid_t start_studio(const std::string& args, const std::string& env, const std::string& log) {
+  const std::string cmd = "exec env " + env + "'" + MESHREEL_STUDIO_EXE + "' " + args + " >'" + log + "' 2>&1";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+void kill_studio(pid_t pid) {
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+}
+
+}  // namespace
+
+// Nothing lost, nothing torn: a project saved and reopened; the workbench killed (SIGKILL) at many moments
+// while it autosaves a bigger mesh, and once in the middle of a long job. After every kill the project reads
+// back as it was saved and the recovery copy is either absent or whole; the next start with --recover yes
+// brings back the last autosaved state.
+TEST(StudioGui, KilledWhileAutosavingOrWorkingLosesNothingAndTearsNothing) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "killed";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string env = project_env(dir);
+  const std::string quad = std::string(MESHREEL_APP_TEST_DATA_DIR) + "/checker_quad.obj";
+  const std::string face = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_neutral.obj";
+  const fs::path project = dir / "session.mrproj";
+  const std::string recovery = meshreel::recovery_path(project.string());
+
+  RunResult r = run_studio("--open '" + quad + "' --save-project '" + project.string() + "' --frames 2", env);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(meshreel::read_project(project.string()).ok());
+  EXPECT_FALSE(fs::exists(recovery)) << "a saved session needs no recovery copy";
+  r = run_studio("--open-project '" + project.string() + "' --list-assets --frames 2", env);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(listed_assets(r.output).size(), 1u) << r.output;
+  EXPECT_EQ(listed_assets(r.output)[0].name, "checker_quad.obj") << r.output;
+
+  // The face (26,719 vertices) opened into the project: each start autosaves it; kills land before, during
+  // and after that autosave.
+  auto check_after_kill = [&](const std::string& when) {
+    auto p = meshreel::read_project(project.string());
+    ASSERT_TRUE(p.ok()) << when << ": the project does not read: " << p.error().message;
+    EXPECT_EQ(p->assets.size(), 1u) << when << ": the saved project changed";
+    // A kill before the first autosave's manifest leaves blobs and no manifest: no copy yet (the next save
+    // clears them). Once there is a manifest, it must read whole.
+    if (fs::exists(fs::path(recovery) / "project.json")) {
+      auto rec = meshreel::read_project(recovery);
+      EXPECT_TRUE(rec.ok()) << when << ": the recovery copy is torn: " << rec.error().message;
+    }
+  };
+  bool whole_copy_seen = false;
+  auto whole_copy = [&] {
+    if (!fs::exists(fs::path(recovery) / "project.json")) return false;
+    auto rec = meshreel::read_project(recovery);
+    return rec.ok() && rec->assets.size() == 2;
+  };
+  for (int k = 0; k < 8; ++k) {
+    // Fixed delays spread over the start, the open and the autosave; the last run waits for a whole copy
+    // (however busy the machine), so at least one kill comes after a finished autosave.
+    const int delay_ms = 300 + 400 * k;
+    const pid_t pid = start_studio("--open-project '" + project.string() + "' --open '" + face +
+                                   "' --recover no --autosave-seconds 0.05 --frames 100000",
+                                   env, (dir / ("kill" + std::to_string(k) + ".log")).string());
+    ASSERT_GT(pid, 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    for (int i = 0; k == 7 && i < 600 && !whole_copy(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    kill_studio(pid);
+    const std::string when = "killed after " + std::to_string(delay_ms) + " ms";
+    check_after_kill(when);
+    whole_copy_seen = whole_copy_seen || whole_copy();
+  }
+  EXPECT_TRUE(whole_copy_seen) << "no kill came after a finished autosave of the face";
+
+  // Killed in the middle of a long job (tracking the bundled recording): the state autosaved before it comes
+  // back.
+  const std::string oni = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  const pid_t pid = start_studio("--open-project '" + project.string() + "' --open '" + face + "' --recover no " +
+                                 "--autosave-seconds 0.05 --set register.source='" + face + "' --set register.take='" +
+                                 oni + "' --press register.track --frames 100000",
+                                 env, (dir / "kill_job.log").string());
+  ASSERT_GT(pid, 0);
+  // The face's autosave lands when its open job has finished, which is when tracking starts (the press waits
+  // for the open); 1.5 s later the track (29 frames of the graph) is well under way.
+  for (int i = 0; i < 600 && !fs::exists(fs::path(recovery) / "project.json"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill_studio(pid);
+  check_after_kill("killed while tracking");
+  ASSERT_TRUE(fs::exists(recovery));
+
+  r = run_studio("--open-project '" + project.string() + "' --recover yes --list-assets --frames 2", env);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto assets = listed_assets(r.output);
+  ASSERT_EQ(assets.size(), 2u) << r.output;
+  EXPECT_EQ(assets[1].name, "ict_neutral.obj");
+  EXPECT_EQ(assets[1].points, 26719);
+  // Answered no, the copy goes and the project opens as saved.
+  r = run_studio("--open-project '" + project.string() + "' --recover no --list-assets --frames 2", env);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(listed_assets(r.output).size(), 1u) << r.output;
+  EXPECT_FALSE(fs::exists(recovery));
 }

@@ -317,52 +317,14 @@ void CapturePanel::start_generate(PanelContext& ctx) {
     ctx.log.error("capture: " + spec.error().message);
   } else {
     set_image_intrinsics(intrinsics, units_per_metre, *spec);
-    const capture::ScanMesh mesh = scan_mesh;
-    const double lo = min_depth_mm, hi = max_depth_mm;
-    const int max_frames = generate_max_frames;
+    TakeGeneration gen;
+    gen.source = *spec;
+    gen.mesh = scan_mesh;
+    gen.min_depth_mm = min_depth_mm;
+    gen.max_depth_mm = max_depth_mm;
+    gen.max_frames = generate_max_frames;
     const std::string stem = fs::path(spec->location).stem().string();
-    generate_job = ctx.jobs.submit("Generate meshes", [spec = *spec, mesh, lo, hi, max_frames, stem](
-                                                           const ProgressFn& progress) -> JobOutput {
-      auto src = capture::open_depth_source(spec);
-      if (!src) return {nullptr, src.error(), ""};
-      const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
-      // One take asset holding every frame (view frame, points with normals): the Register tab tracks it, the
-      // viewport shows the frame Play is on. A grid mesh's faces only gave its normals, which stay.
-      auto take = std::make_shared<TakeFrames>();
-      take->fps = (*src)->info().fps > 0 ? (*src)->info().fps : 30.0;
-      take->source = spec.location;
-      OrganizedPointCloud scratch;  // one back-projection buffer for every frame
-      while (max_frames == 0 || static_cast<int>(take->frames.size()) < max_frames) {
-        auto f = (*src)->next_frame(10000);
-        if (!f) return {nullptr, f.error(), ""};
-        if (!f.value()) break;
-        auto m = capture::mesh_depth_frame(*f.value(), mesh, lo, hi, {}, 8, scratch);
-        if (!m) return {nullptr, m.error(), ""};
-        to_view_frame(m.value());
-        auto cloud = std::make_shared<PointCloud>();
-        cloud->P = std::move(m->V);
-        if (m->N.rows() == cloud->P.rows()) cloud->N = std::move(m->N);
-        else if (m->F.rows() > 0) cloud->N = vertex_normals(cloud->P, m->F);
-        if (m->C.rows() == cloud->P.rows()) cloud->C = std::move(m->C);
-        take->frames.push_back(std::move(cloud));
-        const double denom = max_frames > 0 ? (total > 0 ? std::min<double>(total, max_frames) : max_frames) : total;
-        if (!report(progress, denom > 0 ? static_cast<double>(take->frames.size()) / denom : 0.5,
-                    "frame " + std::to_string(take->frames.size()))) {
-          return {nullptr, Error{"cancelled"}, ""};
-        }
-      }
-      (*src)->close();
-      const size_t n = take->frames.size();
-      if (n == 0) return {nullptr, Error{spec.location + ": no depth frames to generate from"}, ""};
-      return {[take, stem](Workspace& ws) {
-                Asset a;
-                a.name = stem + " take";
-                a.frame = AssetFrame::DepthCamera;
-                a.data = std::shared_ptr<const TakeFrames>(take);
-                ws.select(ws.add(std::move(a)));
-              },
-              std::nullopt, std::to_string(n) + " frames in a take"};
-    });
+    generate_job = ctx.jobs.submit("Generate meshes", make_generate_take_job(std::move(gen), stem + " take"));
   }
 }
 

@@ -229,6 +229,9 @@ Expected<std::vector<MatrixX3f>> read_pc2_frames(const std::string& path, double
   std::memcpy(&samples, b.data() + 28, 4);
   if (version != 1) return Error{path + ": byte 12: PC2 version " + std::to_string(version) + " (only 1 is known)"};
   if (points < 0 || samples < 0) return Error{path + ": byte 16: negative point or sample count"};
+  // Zero points make any sample count fit the size check below: 2^31 empty frames were a 48 GB allocation
+  // from a 32-byte file (found by fuzzing).
+  if (points == 0 && samples > 0) return Error{path + ": byte 16: " + std::to_string(samples) + " samples of no points"};
   const uint64_t need = 32 + uint64_t(points) * uint64_t(samples) * 12;
   if (need != b.size()) {
     return Error{path + ": header says " + std::to_string(samples) + " samples of " + std::to_string(points) +

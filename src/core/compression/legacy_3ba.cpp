@@ -29,7 +29,8 @@ class Reader {
     return true;
   }
   void floats(float* dst, size_t n) {
-    std::memcpy(dst, b_.data() + pos_, n * 4);
+    // n == 0 comes with an empty matrix's null data(): memcpy from or to null is undefined even for 0 bytes.
+    if (n > 0) std::memcpy(dst, b_.data() + pos_, n * 4);
     pos_ += n * 4;
   }
   const char* data() const { return b_.data() + pos_; }
@@ -111,7 +112,7 @@ Expected<CompressedAnimation> parse_legacy_3ba(const std::string& bytes, const s
   if (T < 0 || uint64_t(T) * 24 > r.left()) return r.fail(std::to_string(T) + " triangles do not fit the " + std::to_string(r.left()) + " bytes left");
   const size_t corner_pos = r.pos();
   std::vector<int32_t> corners(size_t(T) * 6);
-  std::memcpy(corners.data(), r.data(), corners.size() * 4);
+  if (!corners.empty()) std::memcpy(corners.data(), r.data(), corners.size() * 4);
   r.skip(corners.size() * 4);
   int32_t U = 0;
   if (!r.i32(U)) return r.fail("truncated before the texture-coordinate count");

@@ -372,7 +372,9 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
         for (Eigen::Index c = 0; c < nc; ++c) mesh.FUV(c / 3, c % 3) = int32_t(c);
       }
     } else {
-      // Unknown elements (edges, materials, ...) are skipped value by value.
+      // Unknown elements (edges, materials, ...) are skipped value by value. One without properties holds
+      // no bytes whatever its count (fuzzing found 10^9 empty iterations from a 250-byte header).
+      if (e.props.empty()) continue;
       for (uint64_t i = 0; i < e.count; ++i) {
         for (const Property& p : e.props) {
           double cnt = 1, x;
