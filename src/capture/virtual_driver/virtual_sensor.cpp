@@ -106,7 +106,13 @@ Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, c
     else if (key == "cx") { st = num(s.intrinsics.cx); has_cx = true; }
     else if (key == "cy") { st = num(s.intrinsics.cy); has_cy = true; }
     else if (key == "fps") st = num(s.fps);
-    else if (key == "seed") { st = num(d); s.seed = static_cast<uint64_t>(d); }
+    else if (key == "seed") {
+      // A whole number a double holds exactly: casting -50 or 3e39 to uint64_t is undefined (fuzzing found it).
+      st = num(d);
+      if (st && (d < 0 || d != std::floor(d) || d > 9007199254740992.0))
+        return Error{where + "seed: '" + val + "' is not a whole number from 0 to 2^53"};
+      s.seed = static_cast<uint64_t>(d);
+    }
     else if (key == "noise") {
       if (val == "true" || val == "1" || val == "on") s.noise = true;
       else if (val == "false" || val == "0" || val == "off") s.noise = false;

@@ -909,6 +909,9 @@ Expected<Manifest> parse_manifest(const std::string& path, const fs::path& dir) 
     doc = json::parse(*text);
   } catch (const json::parse_error& e) {
     return Error{path + ": not JSON (byte " + std::to_string(e.byte) + ")"};
+  } catch (const json::exception& e) {
+    // 1E9000 is out_of_range, not a parse_error (the photo-set reader's fuzzing found it).
+    return Error{path + ": not readable JSON (" + e.what() + ")"};
   }
   ManifestParser p(path, dir);
   Fields& f = p.fields();

@@ -535,6 +535,9 @@ Expected<PhotoSet> read_meshroom_sfm(const std::string& path) {
   } catch (const json::parse_error& e) {
     // e.what() carries nlohmann's own position text; the byte is what a user can find in an editor.
     return Error{path + ": byte " + std::to_string(e.byte) + ": not valid JSON (" + e.what() + ")"};
+  } catch (const json::exception& e) {
+    // A number too large for a double (1E9000) is out_of_range, not a parse_error (found by fuzzing).
+    return Error{path + ": not readable JSON (" + e.what() + ")"};
   }
   if (!root.is_object()) return Error{path + ": not an SfMData JSON object"};
   if (!root.contains("views")) return Error{path + ": no \"views\": not a Meshroom/AliceVision SfMData file"};
