@@ -238,8 +238,12 @@ Expected<std::vector<MatrixX3f>> read_pc2_frames(const std::string& path, double
                  " points (" + std::to_string(need) + " bytes) but the file has " + std::to_string(b.size()) + " bytes"};
   }
   if (sample_rate) *sample_rate = std::isfinite(rate) ? double(rate) : 1.0;
-  std::vector<MatrixX3f> frames(size_t(samples), MatrixX3f(points, 3));
+  // One frame at a time: a prototype frame for the vector's constructor would be allocated even for zero
+  // samples, and zero samples let any point count through the size check (2 GB from a 32-byte file).
+  std::vector<MatrixX3f> frames;
+  frames.reserve(size_t(samples));
   for (int32_t s = 0; s < samples; ++s) {
+    frames.emplace_back(points, 3);
     std::memcpy(frames[size_t(s)].data(), b.data() + 32 + uint64_t(s) * uint64_t(points) * 12, size_t(points) * 12);
     if (!frames[size_t(s)].allFinite()) return Error{path + ": sample " + std::to_string(s) + " has NaN or infinite positions"};
   }

@@ -2,6 +2,8 @@
 // thesis viewer, which stored the trajectory PCA of Vasa & Skala 2007 ("CODDYAC") uncompressed.
 #include "meshreel/legacy_3ba.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <ostream>
 
@@ -103,13 +105,22 @@ Expected<CompressedAnimation> parse_legacy_3ba(const std::string& bytes, const s
   if (uint64_t(rows) * uint64_t(cols) * 4 > r.left()) return r.fail("coefficients of " + std::to_string(rows) + " x " + std::to_string(cols) + " floats do not fit the " + std::to_string(r.left()) + " bytes left");
   c.pca.coeffs.resize(rows, cols);
   r.floats(c.pca.coeffs.data(), size_t(rows) * size_t(cols));
-  if (!c.pca.mean.allFinite() || !c.pca.basis.allFinite() || !c.pca.coeffs.allFinite()) {
+  // Over the stored floats, not Eigen's allFinite(): that walks every column of a 0 x V matrix, and with no
+  // components (a still animation) V is bounded only by the triangles below (fuzzing found 2^28 columns in
+  // a 271-byte file: 38 s).
+  auto finite = [](const float* p, size_t n) { return std::all_of(p, p + n, [](float x) { return std::isfinite(x); }); };
+  if (!finite(c.pca.mean.data(), size_t(c.pca.mean.size())) || !finite(c.pca.basis.data(), size_t(c.pca.basis.size())) ||
+      !finite(c.pca.coeffs.data(), size_t(c.pca.coeffs.size()))) {
     return Error{path + ": the matrices contain NaN or infinity"};
   }
   const int32_t V = cols;
   int32_t T = 0;
   if (!r.i32(T)) return r.fail("truncated before the triangle count");
   if (T < 0 || uint64_t(T) * 24 > r.left()) return r.fail(std::to_string(T) + " triangles do not fit the " + std::to_string(r.left()) + " bytes left");
+  if (n == 0 && uint64_t(V) > 3 * uint64_t(T)) {
+    return r.fail("no components and " + std::to_string(V) + " vertices, more than the " + std::to_string(T) +
+                  " triangles can use (nothing else in the file says how many there are)");
+  }
   const size_t corner_pos = r.pos();
   std::vector<int32_t> corners(size_t(T) * 6);
   if (!corners.empty()) std::memcpy(corners.data(), r.data(), corners.size() * 4);

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 #include <vector>
@@ -140,6 +141,15 @@ class BodyReader {
   std::string error_;
 };
 
+// A value read from the file, for a message: as a whole number when it is one that fits, else as is.
+// Casting 1e99 to an integer to print it is undefined behaviour (fuzzing found it in three messages).
+std::string value_text(double v) {
+  char b[40];
+  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9e15) std::snprintf(b, sizeof b, "%.0f", v);
+  else std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 // Fewest bytes one element can occupy in the body: used to reject counts the file cannot hold.
 size_t min_element_bytes(const Element& e, PlyFormat format) {
   size_t n = 0;
@@ -239,7 +249,7 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
     long double needed = 0;
     for (const Element& e : elements) needed += (long double)e.count * (long double)min_element_bytes(e, *format);
     if (needed > (long double)body.size()) {
-      return fail("header declares elements needing at least " + std::to_string((unsigned long long)needed) +
+      return fail("header declares elements needing at least " + value_text(double(needed)) +
                   " bytes but only " + std::to_string(body.size()) + " follow the header (truncated file or bad count)");
     }
   }
@@ -324,11 +334,11 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
           if (cnt < 0) return fail("face " + std::to_string(i) + ": negative list length at " + reader.position());
           // A list longer than the rest of the file is a corrupt count, caught before reading it.
           if (format != PlyFormat::Ascii && cnt * double(type_size(p.type)) > double(reader.remaining())) {
-            return fail("face " + std::to_string(i) + ": list of " + std::to_string(int64_t(cnt)) +
+            return fail("face " + std::to_string(i) + ": list of " + value_text(cnt) +
                         " values runs past the end of the file (truncated)");
           }
           if (format == PlyFormat::Ascii && cnt * 2 > double(reader.remaining()) + 1) {
-            return fail("face " + std::to_string(i) + ": list of " + std::to_string(int64_t(cnt)) +
+            return fail("face " + std::to_string(i) + ": list of " + value_text(cnt) +
                         " values runs past the end of the file (truncated)");
           }
           const bool keep = int(k) == list_k || int(k) == uv_k;
@@ -345,7 +355,7 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
             }
             for (double x : poly) {
               if (!(x >= 0) || x >= double(mesh.V.rows()) || !have_vertices) {
-                return fail("face " + std::to_string(i) + " refers to vertex " + std::to_string(int64_t(x)) +
+                return fail("face " + std::to_string(i) + " refers to vertex " + value_text(x) +
                             " but there are " + std::to_string(mesh.V.rows()) + " vertices");
               }
             }
