@@ -805,6 +805,7 @@ TEST(StudioGui, KilledWhileAutosavingOrWorkingLosesNothingAndTearsNothing) {
     // Fixed delays spread over the start, the open and the autosave; the last run waits for a whole copy
     // (however busy the machine), so at least one kill comes after a finished autosave.
     const int delay_ms = 300 + 400 * k;
+    fs::remove_all(recovery);  // each run's copy is its own (the last run's must not count for this one)
     const pid_t pid = start_studio("--open-project '" + project.string() + "' --open '" + face +
                                    "' --recover no --autosave-seconds 0.05 --frames 100000",
                                    env, (dir / ("kill" + std::to_string(k) + ".log")).string());
@@ -821,6 +822,7 @@ TEST(StudioGui, KilledWhileAutosavingOrWorkingLosesNothingAndTearsNothing) {
   // Killed in the middle of a long job (tracking the bundled recording): the state autosaved before it comes
   // back.
   const std::string oni = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  fs::remove_all(recovery);  // the copy waited for below must be this run's
   const pid_t pid = start_studio("--open-project '" + project.string() + "' --open '" + face + "' --recover no " +
                                  "--autosave-seconds 0.05 --set register.source='" + face + "' --set register.take='" +
                                  oni + "' --press register.track --frames 100000",
