@@ -290,6 +290,10 @@ Expected<Mesh> read_ply(const std::string& path, const ProgressFn& progress) {
             double cnt = 0;
             if (!reader.read(p.count_type, cnt)) return fail("vertex " + std::to_string(i) + ": " + reader.error());
             if (cnt < 0) return fail("vertex " + std::to_string(i) + ": negative list length at " + reader.position());
+            // An ASCII count like 1e84 is no loop bound (third fuzzing run): at most one value per byte left.
+            if (cnt > double(reader.remaining())) {
+              return fail("vertex " + std::to_string(i) + ": list of " + value_text(cnt) + " values runs past the end of the file");
+            }
             for (int64_t j = 0; j < int64_t(cnt); ++j) {
               double dummy;
               if (!reader.read(p.type, dummy)) return fail("vertex " + std::to_string(i) + ": " + reader.error());
