@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <utility>
 
 #include <Eigen/LU>
 
@@ -278,8 +279,11 @@ bool App::start_project_save(const std::string& path_in) {
       log_.error("project: a save is already running");
       return false;
     }
-    saver_.wait();  // an autosave is short next to what the user asked for; let it land first
-    update_project();
+    // Not waited for here (the UI thread would freeze for the autosave's length): update_project starts it
+    // once the autosave has landed, from a snapshot taken then.
+    pending_save_ = path;
+    log_.info("project: saving " + path + " once the autosave has finished");
+    return true;
   }
   log_.info("project: saving " + path);
   return saver_.start(snapshot_project(workspace_, settings_json()), path, false, workspace_.change_count());
@@ -289,7 +293,7 @@ void App::start_open_project(const std::string& path, bool from_recovery) {
   std::string dir = path;
   if (std::filesystem::path(dir).filename() == kProjectManifestName) dir = std::filesystem::path(dir).parent_path().string();
   const std::string project = from_recovery ? project_path_ : dir;
-  open_project_job_ = jobs_.submit(
+  jobs_.submit(
       from_recovery ? "Restore autosaved work" : "Open project",
       [this, dir, project, from_recovery](const ProgressFn& progress) -> JobOutput {
         ProjectReadParams rp;
@@ -359,6 +363,7 @@ void App::update_project() {
     if (save_project_state_ == 1) save_project_state_ = 2;
     if (close_after_save_ && !unsaved()) closing_ = true;
   }
+  if (!pending_save_.empty() && !saver_.busy()) start_project_save(std::exchange(pending_save_, std::string()));
   // --save-project: once the loads and steps are done.
   if (!options_.save_project.empty() && save_project_state_ == 0 && steps_.empty() && jobs_.idle() && opening_.empty() &&
       !capture_.opening()) {

@@ -121,7 +121,7 @@ class App {
   std::string recovery_offer_;        // a recovery copy newer than the project, found at start: ask
   std::string dialog_;                // "open" or "save as": the path popup
   std::string dialog_path_;
-  std::optional<uint64_t> open_project_job_;
+  std::string pending_save_;          // a Save asked for while an autosave ran: started when it lands
   int save_project_state_ = 0;        // --save-project: 0 not yet, 1 saving, 2 done
 };
 
