@@ -67,6 +67,18 @@ struct DeformationGraphParams {
   double w_temporal = 0.0;             // used only when a temporal reference is given
   double temporal_scale_mm = 0.25;
   int prior_iterations = 4;            // the last pass's Gauss-Newton steps (when E_temporal is on)
+  // The evidence test: how much deformation the scan supports. Before the fit, the rigid answer (the source
+  // as given, identity maps) is compared with the measured points around each node and its one ring: the
+  // squared misfit along the normals (each point's clamped at 3 sigma) against the noise variance the
+  // target's denoising measured there (RegistrationTarget::noise_var_mm2), as z = (misfit / noise - 1) /
+  // sqrt(2 / n) over the n pairs. A node keeps none of the fit's change to its map where z <= evidence_z_start
+  // (the rigid answer already explains the scan up to its noise), all of it where z >= evidence_z_full, and a
+  // linear share between; nodes with no pairs take their ring's largest share. On a still face under Kinect
+  // noise the free fit moves the surface 0.34 mm (visible RMS) from the truth, the rigid answer 0.07 mm
+  // (tracking_bench --take still). Off (every node keeps the fit) when evidence_z_full <= evidence_z_start or
+  // the target carries no noise model (not denoised).
+  double evidence_z_start = 2.0;
+  double evidence_z_full = 4.0;
   int max_fit_vertices = 0;            // E_fit uses at most this many paired vertices (evenly strided); 0: all
   int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)
   double energy_change_tolerance = 1e-3;  // relative; ends a stage early (or the last one: converged)
@@ -82,14 +94,24 @@ struct DeformationGraphResult {
   double inlier_fraction = 0.0;
   int num_nodes = 0;
   Eigen::VectorXd node_params;          // 12 per node: A_j column-major, then t_j (warm start for the next frame)
+  // The evidence test (DeformationGraphParams::evidence_z_start): per node the share of the fit it kept
+  // (empty when the test was off), and how many nodes kept none, part, all of it.
+  std::vector<double> node_share;
+  int nodes_held = 0, nodes_partial = 0, nodes_free = 0;
+  // The rigid motion (target frame, mm) that refined the rigid answer before the held nodes went back to it:
+  // the best rigid map of the rigid answer onto the free fit over the held parts (identity when off).
+  Eigen::Matrix4d T_reference_correction = Eigen::Matrix4d::Identity();
   double seconds = 0.0;                 // wall clock in step()
   double cpu_seconds = 0.0;             // process CPU time in step() (std::clock)
   std::string message;
 };
 
-// E_temporal's reference node maps (12 per node, or empty: no temporal term).
+// E_temporal's reference node maps (12 per node, or empty: no temporal term), and the rigid answer the
+// evidence test measures the scan against and holds unsupported nodes at (12 per node, all nodes moved by one
+// rigid motion, e.g. compose_rigid(T, positions, {}); empty: identity, the source as given).
 struct DeformationGraphPriors {
   Eigen::VectorXd temporal;
+  Eigen::VectorXd rigid_reference;
 };
 
 class DeformationGraphSolver {
@@ -127,7 +149,8 @@ DeformationGraphResult run_deformation_graph(DeformationGraphSolver& solver, con
                                              const ProgressFn& progress = {});
 
 // Node parameters that apply the rigid motion T (4 x 4, mm) after the deformation `node_params` describes:
-// exact, because vertex weights sum to one; E_rigid and E_smooth are unchanged by it.
+// exact, because vertex weights sum to one; E_rigid and E_smooth are unchanged by it. Empty node_params:
+// the identity maps (the rigid motion alone).
 Eigen::VectorXd compose_rigid(const Eigen::Matrix4d& T, const MatrixX3d& node_positions,
                               const Eigen::VectorXd& node_params);
 

@@ -82,6 +82,12 @@ struct RegisterResult {
   std::string message;            // why the last stage stopped
   Eigen::VectorXd node_params;    // graph: the node transforms (warm start for the next frame)
   int num_nodes = 0;              // graph: nodes; RBF: control points
+  // graph: how many nodes the evidence test held at the rigid answer, moved part way, left free (all 0 when
+  // the test was off; DeformationGraphParams::evidence_z_start)
+  int nodes_held = 0, nodes_partial = 0, nodes_free = 0;
+  // The source's rigid pose (mm): the rigid stage's, refined for the graph by the evidence test over the parts
+  // it held (DeformationGraphResult::T_reference_correction). Tracking carries it as TrackState::T_pose.
+  Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
 };
 
 class RegisterSession {
@@ -136,6 +142,10 @@ struct TrackParams {
 struct TrackState {
   Eigen::Matrix4d T_rest = Eigen::Matrix4d::Identity();  // rigid (affine for Affine) part, source to target, mm
   Eigen::VectorXd node_params;     // graph: node transforms about T_rest-moved rest positions (else empty)
+  // The rigid answer for this frame: the source's pose carried by every frame's rigid step (equal to T_rest
+  // but for the graph, whose T_rest stays the first frame's while its node maps carry the motion). The
+  // graph's evidence test measures the scan against it and holds unsupported nodes there.
+  Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
 };
 
 struct TrackFrameResult {
@@ -148,6 +158,7 @@ struct TrackFrameResult {
   double seconds = 0.0;
   std::string start;               // "first frame: ..." or "from frame k"
   std::string message;             // why it stopped, or why it failed
+  int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (RegisterResult)
 };
 
 class Tracker {

@@ -30,8 +30,17 @@ struct RegistrationTarget {
   std::vector<int32_t> point_at_pixel;  // width * height, -1 where no point
   std::shared_ptr<const detail::NnIndex> index;
   double largest_extent_mm = 0.0;
+  // What the denoising learnt about the measurement (empty when the target was not denoised): each point as
+  // measured, and an estimate of the measurement noise's variance there (mm^2, along the normal; NaN where
+  // no fit was made): one point's own, rough; sums over a region are what it is for. The deformation graph's
+  // evidence test compares a fit's misfit to the measured points with this noise (deformation_graph.h).
+  MatrixX3f raw_P;
+  std::vector<float> noise_var_mm2;
 
   int64_t size() const { return cloud.size(); }
+  bool has_noise_model() const {
+    return raw_P.rows() == cloud.P.rows() && noise_var_mm2.size() == static_cast<size_t>(cloud.P.rows());
+  }
 };
 
 struct TargetParams {
@@ -61,8 +70,11 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& organized, c
 // Moving-least-squares projection of every point with >= 10 neighbours within radius_mm onto a weighted quadric
 // height field (Gaussian weights, sigma = radius / 2; after Alexa et al., "Computing and rendering point set
 // surfaces", 2003, with the polynomial fit of Levin 2003). N (#P x 3, or empty) gives the orientation and
-// receives the fitted normals. Returns how many points moved.
-int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm);
+// receives the fitted normals. noise_var_mm2 (optional) receives per point an unbiased one-point estimate of
+// the noise variance along the normal (its own residual squared over that residual's variance factor under
+// the fit), NaN where no quadric was fitted. Returns how many points moved.
+int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm,
+                               std::vector<float>* noise_var_mm2 = nullptr);
 // 1 for vertices on an edge used by exactly one triangle.
 std::vector<uint8_t> mesh_boundary_vertices(const MatrixX3i& F, int64_t num_vertices);
 

@@ -221,6 +221,8 @@ nlohmann::json App::settings_json() const {
       {"register.method", method_name(register_.settings.plan.method)},
       {"register.start", start_kind_name(register_.settings.plan.start.kind)},
       {"register.node_spacing_mm", num(register_.settings.plan.graph.node_spacing_mm)},
+      {"register.evidence_z", num(register_.settings.plan.graph.evidence_z_start) + ":" +
+                                  num(register_.settings.plan.graph.evidence_z_full)},
       {"register.max_rms_mm", num(register_.settings.track.max_rms_mm)},
       {"register.denoise_mm", num(register_.settings.target.denoise_radius_mm)},
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
@@ -1090,6 +1092,15 @@ bool App::apply_set(const AutomationStep& step) {
   } else if (key == "register.node_spacing_mm") {
     if (!number(x, 0.1)) return false;
     register_.settings.plan.graph.node_spacing_mm = x;
+  } else if (key == "register.evidence_z") {
+    double a = 0, b = 0;
+    char tail = 0;
+    if (std::sscanf(v.c_str(), "%lf:%lf%c", &a, &b, &tail) != 2 || !(a >= 0) || !(b >= 0) || (b > 0 && !(b > a))) {
+      log_.error(key + ": '" + v + "' is not A:B with 0 <= A < B (0:0: off)");
+      return false;
+    }
+    register_.settings.plan.graph.evidence_z_start = a;
+    register_.settings.plan.graph.evidence_z_full = b;
   } else if (key == "register.max_rms_mm") {
     if (!number(x, 0.0)) return false;
     register_.settings.track.max_rms_mm = x;

@@ -20,7 +20,7 @@ const std::vector<std::string>& known_set_fields() {
       "capture.source",      "capture.frames",        "capture.record_to",   "capture.min_depth_mm",
       "capture.max_depth_mm",   "register.source",
       "register.target",     "register.take",         "register.method",     "register.units",
-      "register.start",      "register.node_spacing_mm", "register.max_rms_mm", "register.denoise_mm",
+      "register.start",      "register.node_spacing_mm", "register.evidence_z", "register.max_rms_mm", "register.denoise_mm",
       "register.max_depth_mm", "register.intrinsics", "register.depth_scale", "compress.codec",
       "compress.max_error_mm", "compress.components", "compress.save_to",    "compress.export_to",
       "register.stabilize",  "play.take",             "play.head_motion",

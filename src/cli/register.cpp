@@ -32,6 +32,9 @@ Registers the source mesh (the base model) onto the target (a scan): a rigid sta
   --correspondence C    kdtree (default), brute, projective (depth-image targets)
   --max-dist-mm D       reject pairs farther than D mm (default: adaptive only)
   --node-spacing-mm D   deformation graph node spacing (default 18)
+  --evidence-z A:B      graph: a node keeps none of its change where the rigid answer's misfit to the
+                        measured points stands under A sigma above their noise, all of it over B (default 2:4;
+                        0:0 off: every node free)
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (a 5-pixel disc at the median depth), off for meshes
   --out OUT.obj         the registered source, in the target frame, written in the source's unit
@@ -45,7 +48,7 @@ Exit code 0 when registered (also when not converged: see the report), 1 on erro
 int cmd_register(const Argv& argv) {
   Args args(argv,
             {"source", "target", "method", "units", "source-units", "target-units", "intrinsics", "depth-scale", "init",
-             "landmarks", "max-iterations", "metric", "correspondence", "max-dist-mm", "node-spacing-mm", "denoise-mm", "out",
+             "landmarks", "max-iterations", "metric", "correspondence", "max-dist-mm", "node-spacing-mm", "evidence-z", "denoise-mm", "out",
              "transform-out", "report"},
             {"help"});
   if (args.flag("help")) {

@@ -122,6 +122,14 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
     c->max_correspondence_dist_mm = max_dist;
   plan.graph.node_spacing_mm = args.get_double("node-spacing-mm", plan.graph.node_spacing_mm);
   if (!(plan.graph.node_spacing_mm > 0)) throw UsageError("--node-spacing-mm must be > 0");
+  if (auto e = args.get("evidence-z")) {
+    double a = 0, b = 0;
+    char tail = 0;
+    if (std::sscanf(e->c_str(), "%lf:%lf%c", &a, &b, &tail) != 2 || !(a >= 0) || !(b >= 0) || (b > 0 && !(b > a)))
+      throw UsageError("--evidence-z must be A:B with 0 <= A < B (or 0:0: off), got '" + *e + "'");
+    plan.graph.evidence_z_start = a;
+    plan.graph.evidence_z_full = b;
+  }
   return plan;
 }
 
@@ -185,6 +193,8 @@ nlohmann::ordered_json result_json(const RegisterResult& r) {
           {"rms_mm", r.rms_mm},
           {"inlier_fraction", r.inlier_fraction},
           {"seconds", r.seconds},
+          {"nodes", r.num_nodes},
+          {"evidence", {{"nodes_held", r.nodes_held}, {"nodes_partial", r.nodes_partial}, {"nodes_free", r.nodes_free}}},
           {"message", r.message}};
 }
 

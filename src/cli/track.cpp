@@ -47,6 +47,9 @@ and DIR/<frame>.status for every frame.
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
   --node-spacing-mm D   deformation graph node spacing (default 18)
+  --evidence-z A:B      graph: a node keeps none of its change where the rigid answer's misfit to the
+                        measured points stands under A sigma above their noise, all of it over B (default 2:4;
+                        0:0 off: every node free)
   --no-stabilize        keep every frame in the take's frame (a depth take's: the camera's, said in each
                         OBJ's header), head motion and expression together. Default (--stabilize): every
                         frame in the base model's own frame; the head's rigid pose is estimated from the
@@ -69,6 +72,7 @@ struct FrameStatus {
   bool skipped = false;  // resumed from an earlier run
   double rms_mm = 0, inlier_fraction = 0, seconds = 0;
   int iterations = 0;
+  int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (not kept for resumed frames)
   std::string message;
   std::optional<Eigen::Matrix4d> head_pose_mm;  // --stabilize: model to take
 };
@@ -79,6 +83,8 @@ Status write_status(const std::string& path, const FrameStatus& f, const TrackSt
     os << "meshreel-track-status 1\nstatus " << (f.ok ? "ok" : "failed") << "\nrms_mm " << f.rms_mm << "\ninliers "
        << f.inlier_fraction << "\niterations " << f.iterations << "\nseconds " << f.seconds << "\nT_rest";
     for (int i = 0; i < 16; ++i) os << ' ' << s.T_rest(i / 4, i % 4);
+    os << "\nT_pose";
+    for (int i = 0; i < 16; ++i) os << ' ' << s.T_pose(i / 4, i % 4);
     os << "\nnode_params " << s.node_params.size();
     for (Eigen::Index i = 0; i < s.node_params.size(); ++i) os << ' ' << s.node_params(i);
     os << "\nmessage " << f.message << "\nend\n";
@@ -92,7 +98,7 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
   std::string key, magic;
   int version = 0;
   if (!(in >> magic >> version) || magic != "meshreel-track-status" || version != 1) return false;
-  bool complete = false;
+  bool complete = false, has_pose = false;
   while (in >> key) {
     if (key == "status") {
       std::string v;
@@ -104,6 +110,10 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
     else if (key == "seconds") in >> f.seconds;
     else if (key == "T_rest") {
       for (int i = 0; i < 16; ++i) in >> s.T_rest(i / 4, i % 4);
+      if (!has_pose) s.T_pose = s.T_rest;  // a status written before T_pose was kept
+    } else if (key == "T_pose") {
+      for (int i = 0; i < 16; ++i) in >> s.T_pose(i / 4, i % 4);
+      has_pose = true;
     } else if (key == "node_params") {
       Eigen::Index n = 0;
       in >> n;
@@ -129,7 +139,7 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
 int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
-             "depth-scale", "init", "node-spacing-mm", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
+             "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
             {"help", "resume", "stabilize", "no-stabilize"});
   if (args.flag("help")) {
@@ -220,6 +230,9 @@ int cmd_track(const Argv& argv) {
     fst.rms_mm = r.rms_mm;
     fst.inlier_fraction = r.inlier_fraction;
     fst.iterations = r.iterations;
+    fst.nodes_held = r.nodes_held;
+    fst.nodes_partial = r.nodes_partial;
+    fst.nodes_free = r.nodes_free;
     fst.seconds = r.seconds;
     fst.message = r.message;
     MatrixX3f V = r.V;
@@ -257,6 +270,8 @@ int cmd_track(const Argv& argv) {
                       {"rms_mm", f.rms_mm},
                       {"inlier_fraction", f.inlier_fraction},
                       {"iterations", f.iterations},
+                      {"evidence", {{"nodes_held", f.nodes_held}, {"nodes_partial", f.nodes_partial},
+                                    {"nodes_free", f.nodes_free}}},
                       {"seconds", f.seconds},
                       {"head_pose_mm", f.head_pose_mm ? matrix_json(*f.head_pose_mm) : nlohmann::ordered_json()},
                       {"message", f.message}});

@@ -313,6 +313,8 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.temporal_scale_mm", [&] { g.temporal_scale_mm = v; }},
       {"graph.iterations_per_stage", [&] { g.iterations_per_stage = int(v); }},
       {"graph.nodes_per_vertex", [&] { g.nodes_per_vertex = int(v); }},
+      {"graph.evidence_z_start", [&] { g.evidence_z_start = v; }},
+      {"graph.evidence_z_full", [&] { g.evidence_z_full = v; }},
       {"graph.adaptive_sigma", [&] { g.correspondence.adaptive_rejection_sigma = v; }},
       {"graph.max_dist_mm", [&] { g.correspondence.max_correspondence_dist_mm = v; }},
       {"graph.max_angle_deg", [&] { g.correspondence.max_normal_angle_deg = v; }},
@@ -432,6 +434,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   std::vector<Eigen::Matrix4d> truth_poses;
   std::vector<std::vector<uint8_t>> visible_frames;
   const int frames = int(take.weights.size());
+  double target_cpu = 0;  // back-projection, denoising and its noise estimate, every frame (shared by the methods)
   for (int f = 0; f < frames; ++f) {
     // Model frame: the expression, the head's motion about its centre; camera: the face seen from 800 mm.
     const MatrixX3f X = model.pose(take.weights[size_t(f)]);
@@ -445,7 +448,9 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     VirtualDepthCameraParams cp = knobs.camera;
     cp.seed = 1000 + uint64_t(f);
     const VirtualDepthResult scan = render_depth(X, F_subject, Eigen::Isometry3d(T_cam_model), cp);
+    const std::clock_t ct0 = std::clock();
     auto target = make_target(back_project(scan.frame), knobs.target);
+    target_cpu += double(std::clock() - ct0) / CLOCKS_PER_SEC;
     if (!target) {
       std::fprintf(stderr, "%s frame %d: %s\n", take.name.c_str(), f, target.error().message.c_str());
       return 1;
@@ -654,6 +659,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     for (int f = 0; f < frames; ++f) d += rigid->err[size_t(f)].vis_rms - best.err[size_t(f)].vis_rms;
     std::printf("Rigid tracking: %.3f mm visible RMS above the best rigid alignment on average.\n", d / frames);
   }
+  std::printf("Target per frame (back-projection, denoising, noise estimate; before any method): %.2f s CPU.\n",
+              target_cpu / std::max(1, frames));
   std::printf("\n");
   return 0;
 }

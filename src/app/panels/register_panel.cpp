@@ -279,6 +279,14 @@ void RegisterPanel::Draw(PanelContext& ctx) {
         tip("stiffness starts high and is divided by 10 after each stage, down to its floor");
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("w smooth start", &settings.plan.graph.w_smooth_start, 0, 0, "%.3g");
+        ImGui::SetNextItemWidth(140.0f);
+        ImGui::InputDouble("evidence z start", &settings.plan.graph.evidence_z_start, 0, 0, "%.2f");
+        tip("a node keeps the rigid answer where that fits the measured points to within their noise: its\n"
+            "misfit stands less than this many standard deviations above the noise (depth-image targets)");
+        ImGui::SetNextItemWidth(140.0f);
+        ImGui::InputDouble("evidence z full", &settings.plan.graph.evidence_z_full, 0, 0, "%.2f");
+        tip("... and keeps all of the fit's change above this many; in between, a share (0: no test, every\n"
+            "node free: a still face then follows the sensor's noise)");
         break;
     }
     ImGui::SetNextItemWidth(140.0f);

@@ -22,6 +22,7 @@
 #include <unordered_map>
 
 #include "meshreel/deformation_graph.h"
+#include "meshreel/kabsch.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
 
@@ -57,6 +58,12 @@ struct DeformationGraphSolver::Impl {
     std::vector<double> node_w;
   };
   Prior temporal;
+  // The evidence test: the rigid answer's maps and each node's share of the fit (empty: off).
+  Eigen::VectorXd rigid_ref;
+  std::vector<double> share;
+  std::vector<uint8_t> seen;  // nodes with measured points of their own
+  bool tested = false;  // the evidence test has run for this restart
+  bool shared = false;  // the shares have been applied to the result
   double w_rigid = 0, w_smooth = 0;
   double w_point = 0;  // this step's point-to-point share: w_point above the final stiffness, w_point_end there
   int stage_iterations = 0;
@@ -96,6 +103,10 @@ struct DeformationGraphSolver::Impl {
   double prior_offset(const Prior& pr, const Eigen::VectorXd& xs, Eigen::Index j) const;
   void reweight(Prior& pr, const Eigen::VectorXd& xs) const;
   double prior_energy(const Prior& pr, const Eigen::VectorXd& xs, Eigen::VectorXd* g);
+  // Per node, how much of the fit the scan supports (DeformationGraphParams::evidence_z_start).
+  void test_evidence();
+  // Moves every node's map back towards the rigid answer by its share (once, when the fit ends).
+  void apply_shares();
   // Appends target-to-source pairs after the source-to-target ones.
   void add_reverse_pairs(const MatrixX3d& Vd, const MatrixX3d& Nd, std::vector<detail::Pair>& pairs) const;
 };
@@ -127,6 +138,147 @@ void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const 
     if (have_normals && Nd.row(i).dot(TN.row(k).cast<double>()) < cos_max) continue;
     pairs.push_back({i, static_cast<int32_t>(k), d2});
   }
+}
+
+// The evidence test. Around a node where the rigid answer already fits the measured points to within their
+// noise, a free fit can only fit the noise (or the denoising's own residual, spatially correlated over its
+// radius, which a graph at node spacing follows): there the node keeps the rigid answer. The statistic is
+// the misfit of the measured (not denoised) points along the fitted normals, pooled over the node's one ring
+// for power: with n pairs of independent noise its ratio to the expected variance has a standard deviation
+// of sqrt(2 / n), so z counts how many of those the misfit stands above the noise. Pairs here are searched
+// without the adaptive cap: a far pair is strong evidence of motion (a jaw that opened), not an outlier to drop;
+// each point's share is clamped at 3 sigma instead, against flying pixels.
+void DeformationGraphSolver::Impl::test_evidence() {
+  share.clear();
+  shared = false;
+  if (!(p.evidence_z_full > p.evidence_z_start) || !target->has_noise_model()) return;
+  const size_t m = static_cast<size_t>(nn());
+  const MatrixX3d Vr = deform(rigid_ref);
+  MatrixX3d Nr;
+  if (F.rows() > 0) Nr = vertex_normals(Vr.cast<float>(), F).cast<double>();
+  // Every measured point once: its closest vertex of the rigid answer (as the reverse pairs are found), its
+  // misfit along its normal, and its own noise estimate.
+  const MatrixX3f Vf = Vr.cast<float>();
+  const detail::NnIndex vindex(Vf);
+  const MatrixX3f& TN = target->cloud.N;
+  const bool use_boundary = target->boundary.size() == static_cast<size_t>(target->size());
+  const bool have_normals = Nr.rows() == Vr.rows() && p.correspondence.max_normal_angle_deg < 180.0;
+  const double cos_max = std::cos(p.correspondence.max_normal_angle_deg * M_PI / 180.0);
+  struct Sample {
+    int32_t node;
+    double r2, var;
+  };
+  std::vector<Sample> samples;
+  std::vector<float> vars;
+  for (Eigen::Index k = 0; k < target->size(); ++k) {
+    const double var = target->noise_var_mm2[static_cast<size_t>(k)];
+    if (!(var >= 0) || (use_boundary && target->boundary[static_cast<size_t>(k)])) continue;
+    float d2 = 0;
+    const int32_t i = vindex.nearest(target->raw_P.row(k).data(), &d2);
+    if (i < 0 || source_boundary[static_cast<size_t>(i)] || influence[static_cast<size_t>(i)].empty()) continue;
+    const Eigen::Vector3d n = TN.row(k).cast<double>().transpose();
+    if (have_normals && Nr.row(i).dot(n) < cos_max) continue;
+    const double r = n.dot(target->raw_P.row(k).cast<double>().transpose() - Vr.row(i).transpose());
+    samples.push_back({influence[static_cast<size_t>(i)].front().node, r * r, var});
+    vars.push_back(static_cast<float>(var));
+  }
+  if (samples.size() < 10) return;
+  // Both the misfit and the noise estimate of a point are (about) sigma^2 chi^2_1 where nothing moved; one
+  // clamp at 9 sigma^2 (sigma^2 from the median, 0.455 sigma^2 for chi^2_1) bounds flying pixels in both alike.
+  auto mid = vars.begin() + static_cast<std::ptrdiff_t>(vars.size() / 2);
+  std::nth_element(vars.begin(), mid, vars.end());
+  const double clamp = 9.0 * double(*mid) / 0.455;
+  std::vector<double> misfit(m, 0.0), noise(m, 0.0);
+  std::vector<int64_t> count(m, 0);
+  for (const Sample& q : samples) {
+    const auto j = static_cast<size_t>(q.node);
+    misfit[j] += std::min(q.r2, clamp);
+    noise[j] += std::min(q.var, clamp);
+    ++count[j];
+  }
+  seen.assign(m, 0);
+  for (size_t j = 0; j < m; ++j) seen[j] = count[j] > 0;
+  share.assign(m, -1.0);  // -1: no pairs around the node
+  const double span = p.evidence_z_full - p.evidence_z_start;
+  for (size_t j = 0; j < m; ++j) {
+    double e = misfit[j], v = noise[j];
+    int64_t c = count[j];
+    for (int32_t k : edges[j]) {
+      e += misfit[static_cast<size_t>(k)];
+      v += noise[static_cast<size_t>(k)];
+      c += count[static_cast<size_t>(k)];
+    }
+    if (c < 10 || !(v > 0)) continue;
+    // The ratio of two sums of c chi^2_1 terms, strongly correlated (both hold the same points' noise): its
+    // spread where nothing moved is at most sqrt(4 / c); sqrt(2 / c) is what tracking_bench --take still
+    // measured (docs/registration.md).
+    const double z = (e / v - 1.0) / std::sqrt(2.0 / double(c));
+    share[j] = std::clamp((z - p.evidence_z_start) / span, 0.0, 1.0);
+  }
+  // Unseen nodes follow their seen neighbours' largest share (a jaw's underside follows the open jaw); what
+  // nothing around supports stays rigid.
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<double> next = share;
+    for (size_t j = 0; j < m; ++j) {
+      if (share[j] >= 0) continue;
+      for (int32_t k : edges[j]) next[j] = std::max(next[j], share[static_cast<size_t>(k)]);
+    }
+    share = std::move(next);
+  }
+  for (double& a : share) a = std::max(a, 0.0);
+}
+
+void DeformationGraphSolver::Impl::apply_shares() {
+  if (shared || share.size() != static_cast<size_t>(nn())) return;
+  shared = true;
+  // The rigid answer itself is refined first: the rigid motion that best maps it onto the free fit over the
+  // held, seen parts (weights 1 - share). There the free fit is the scan's noise about the true pose, which
+  // averages out over thousands of vertices, while the rigid stage's pose was pulled by the expression
+  // elsewhere (the strong take: 0.3 deg mean head-pose error without this step). Only where something moved
+  // (a tenth of the seen nodes not held): on a still face the rigid stage's pose, fitted to the scan itself, is
+  // better than one fitted to a free fit of its noise (that added up to 0.1 mm on neutral frames).
+  int64_t seen_nodes = 0, moving_nodes = 0;
+  for (size_t j = 0; j < share.size(); ++j)
+    if (seen[j]) ++seen_nodes, moving_nodes += share[j] > 0;
+  if (moving_nodes >= 0.1 * double(seen_nodes)) {
+    const MatrixX3d Vref = deform(rigid_ref), Vfree = deform(x);
+    std::vector<int32_t> idx;
+    std::vector<double> wv;
+    for (Eigen::Index i = 0; i < V0.rows(); ++i) {
+      const auto& inf = influence[static_cast<size_t>(i)];
+      if (inf.empty()) continue;
+      const auto j = static_cast<size_t>(inf.front().node);
+      if (!seen[j] || share[j] >= 1) continue;
+      idx.push_back(static_cast<int32_t>(i));
+      wv.push_back(1.0 - share[j]);
+    }
+    if (idx.size() >= 100) {
+      MatrixX3d S(static_cast<Eigen::Index>(idx.size()), 3), T(static_cast<Eigen::Index>(idx.size()), 3);
+      Eigen::VectorXd W(static_cast<Eigen::Index>(idx.size()));
+      for (size_t k = 0; k < idx.size(); ++k) {
+        S.row(static_cast<Eigen::Index>(k)) = Vref.row(idx[k]);
+        T.row(static_cast<Eigen::Index>(k)) = Vfree.row(idx[k]);
+        W(static_cast<Eigen::Index>(k)) = wv[k];
+      }
+      const RigidFit fit = fit_rigid(S, T, W);
+      if (fit.T_target_source.allFinite()) {
+        result.T_reference_correction = fit.T_target_source;
+        rigid_ref = compose_rigid(fit.T_target_source, G, rigid_ref);
+      }
+    }
+  }
+  result.nodes_held = result.nodes_partial = result.nodes_free = 0;
+  for (Eigen::Index j = 0; j < nn(); ++j) {
+    const double a = share[static_cast<size_t>(j)];
+    x.segment<12>(12 * j) = rigid_ref.segment<12>(12 * j) + a * (x.segment<12>(12 * j) - rigid_ref.segment<12>(12 * j));
+    if (a <= 0) ++result.nodes_held;
+    else if (a >= 1) ++result.nodes_free;
+    else ++result.nodes_partial;
+  }
+  result.node_share = share;
+  result.message += "; evidence test: " + std::to_string(result.nodes_held) + " of " + std::to_string(nn()) +
+                    " nodes held at the rigid answer, " + std::to_string(result.nodes_partial) + " part way, " +
+                    std::to_string(result.nodes_free) + " free";
 }
 
 void DeformationGraphSolver::Impl::build_graph(uint64_t seed) {
@@ -527,7 +679,7 @@ Status DeformationGraphSolver::restart(const DeformationGraphParams& params, con
   Impl& s = *impl_;
   if (!s.target) return Error{"deformation graph: restart before init"};
   if (!(params.stiffness_decay > 0 && params.stiffness_decay <= 1)) return Error{"stiffness_decay must be in (0, 1]"};
-  for (const Eigen::VectorXd* v : {&initial_node_params, &priors.temporal})
+  for (const Eigen::VectorXd* v : {&initial_node_params, &priors.temporal, &priors.rigid_reference})
     if (v->size() > 0 && (v->size() != 12 * s.nn() || !v->allFinite()))
       return Error{"node parameters: expected " + std::to_string(12 * s.nn()) + " finite values, got " +
                    std::to_string(v->size())};
@@ -542,6 +694,10 @@ Status DeformationGraphSolver::restart(const DeformationGraphParams& params, con
   s.x = initial_node_params.size() > 0 ? initial_node_params : identity;
   s.temporal = Impl::Prior{priors.temporal, priors.temporal.size() > 0 ? params.w_temporal : 0.0,
                            params.temporal_scale_mm, {}};
+  s.rigid_ref = priors.rigid_reference.size() > 0 ? priors.rigid_reference : identity;
+  s.share.clear();
+  s.shared = false;
+  s.tested = false;  // at the first step: a solver set up only to replay node maps never pays for it
   s.w_rigid = std::max(params.w_rigid_start, params.w_rigid_end);
   s.w_smooth = std::max(params.w_smooth_start, params.w_smooth_end);
   s.stage_iterations = 0;
@@ -561,6 +717,10 @@ bool DeformationGraphSolver::step() {
   if (s.done) return false;
   const auto t0 = Clock::now();
   const std::clock_t c0 = std::clock();
+  if (!s.tested) {
+    s.tested = true;
+    s.test_evidence();
+  }
   const MatrixX3d Vd = s.deform(s.x);
   MatrixX3d Nd;
   if (s.F.rows() > 0) Nd = vertex_normals(Vd.cast<float>(), s.F).cast<double>();
@@ -671,6 +831,20 @@ bool DeformationGraphSolver::step() {
     s.result.converged = false;
     s.result.message = "reached max_iterations (" + std::to_string(s.p.max_iterations) + ") before the stiffness schedule ended";
   }
+  if (s.done && !s.shared && !s.share.empty()) {
+    s.apply_shares();
+    // The figures of the result as held, not of the free fit.
+    const MatrixX3d Vh = s.deform(s.x);
+    MatrixX3d Nh;
+    if (s.F.rows() > 0) Nh = vertex_normals(Vh.cast<float>(), s.F).cast<double>();
+    const auto held = detail::find_pairs(*s.target, Vh, Nh, {}, s.p.correspondence);
+    if (!held.empty()) {
+      double e = 0;
+      for (const auto& pr : held) e += pr.dist2;
+      s.result.rms_mm = std::sqrt(e / double(held.size()));
+      s.result.inlier_fraction = double(held.size()) / std::max<double>(1.0, double(Vh.rows()));
+    }
+  }
   s.result.V = s.deform(s.x).cast<float>();
   s.result.node_params = s.x;
   finish_timing();
@@ -704,15 +878,21 @@ DeformationGraphResult deformation_graph_register(const RegistrationTarget& targ
 }
 
 Eigen::VectorXd compose_rigid(const Eigen::Matrix4d& T, const MatrixX3d& node_positions, const Eigen::VectorXd& node_params) {
-  assert(node_params.size() == 12 * node_positions.rows());
+  Eigen::VectorXd id;
+  if (node_params.size() == 0) {
+    id = Eigen::VectorXd::Zero(12 * node_positions.rows());
+    for (Eigen::Index j = 0; j < node_positions.rows(); ++j) id(12 * j) = id(12 * j + 4) = id(12 * j + 8) = 1;
+  }
+  const Eigen::VectorXd& x = node_params.size() == 0 ? id : node_params;
+  assert(x.size() == 12 * node_positions.rows());
   const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
   const Eigen::Vector3d tau = T.topRightCorner<3, 1>();
-  Eigen::VectorXd out = node_params;
+  Eigen::VectorXd out = x;
   for (Eigen::Index j = 0; j < node_positions.rows(); ++j) {
-    const Eigen::Map<const Eigen::Matrix3d> A(node_params.data() + 12 * j);
+    const Eigen::Map<const Eigen::Matrix3d> A(x.data() + 12 * j);
     Eigen::Map<Eigen::Matrix3d>(out.data() + 12 * j) = R * A;
     const Eigen::Vector3d g = node_positions.row(j).transpose();
-    out.segment<3>(12 * j + 9) = R * (g + node_params.segment<3>(12 * j + 9)) + tau - g;
+    out.segment<3>(12 * j + 9) = R * (g + x.segment<3>(12 * j + 9)) + tau - g;
   }
   return out;
 }

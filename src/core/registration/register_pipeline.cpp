@@ -3,6 +3,7 @@
 // Scans", SGP 2008 (each frame warm-started from the previous one's node transforms).
 #include "meshreel/register_pipeline.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -118,6 +119,7 @@ struct RegisterSession::Impl {
       result.rms_history_mm.insert(result.rms_history_mm.end(), r.rms_history_mm.begin(), r.rms_history_mm.end());
       stage_seconds = r.seconds;
     };
+    result.T_pose = result.rigid.T_target_source;
     switch (plan.method) {
       case RegisterMethod::Rigid: break;
       case RegisterMethod::Affine:
@@ -132,6 +134,10 @@ struct RegisterSession::Impl {
         take_common(graph.result());
         result.node_params = graph.result().node_params;
         result.num_nodes = graph.result().num_nodes;
+        result.nodes_held = graph.result().nodes_held;
+        result.nodes_partial = graph.result().nodes_partial;
+        result.nodes_free = graph.result().nodes_free;
+        result.T_pose = graph.result().T_reference_correction * result.T_target_source;
         break;
     }
     result.seconds = start_seconds + result.rigid.seconds + stage_seconds;
@@ -319,7 +325,11 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.start += ": " + r->start;
     out.V = std::move(r->V);
     out.state.T_rest = r->T_target_source;
+    out.state.T_pose = r->method == RegisterMethod::Rigid ? r->T_target_source : r->T_pose;
     out.state.node_params = r->node_params;
+    out.nodes_held = r->nodes_held;
+    out.nodes_partial = r->nodes_partial;
+    out.nodes_free = r->nodes_free;
     out.rms_mm = r->rms_mm;
     out.inlier_fraction = r->inlier_fraction;
     out.iterations = r->iterations;
@@ -342,6 +352,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     const RigidIcpResult rr =
         align_rigid(target, registration_source(prev_shape), Eigen::Matrix4d::Identity(), ip, sub(0.0, 0.2));
     out.state = prev;
+    out.state.T_pose = rr.T_target_source * prev.T_pose;
     if (warm_graph) {
       out.state.node_params = compose_rigid(rr.T_target_source, replay.node_positions(), prev.node_params);
     } else {
@@ -386,6 +397,10 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           // the warm start, tied to it by the temporal term, without building the graph again.
           DeformationGraphPriors priors;
           if (warm_graph) priors.temporal = out.state.node_params;
+          // The rigid answer as node maps about the graph's rest shape (the source at T_rest).
+          if (warm_graph)
+            priors.rigid_reference =
+                compose_rigid(out.state.T_pose * out.state.T_rest.inverse(), replay.node_positions(), {});
           DeformationGraphResult r;
           if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
             r = run_deformation_graph(replay, gp, sub(0.2, 1.0));
@@ -394,6 +409,10 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           }
           if (r.V.rows() == source_.V.rows()) out.V = r.V;
           out.state.node_params = r.node_params;
+          out.nodes_held = r.nodes_held;
+          out.nodes_partial = r.nodes_partial;
+          out.nodes_free = r.nodes_free;
+          out.state.T_pose = r.T_reference_correction * out.state.T_pose;
           out.rms_mm = r.rms_mm;
           out.inlier_fraction = r.inlier_fraction;
           out.iterations += r.iterations;

@@ -66,9 +66,66 @@ std::vector<uint8_t> cloud_boundary(const MatrixX3f& P, const MatrixX3f& N, cons
   return b;
 }
 
+// Per point, an unbiased estimate of the noise variance along its normal N (the denoised one): a quadric
+// height field h(u, v) over the tangent plane through the measured point, fitted to the measured neighbours
+// with Gaussian weights of their tangent-plane distance. The point's own residual r0 = h_0 - sum_k a_k h_k is
+// linear in the heights, so with independent noise of variance s^2 it has variance s^2 (1 - 2 a_0 + sum a_k^2),
+// and r0^2 over that factor estimates s^2. Neighbours are chosen and weighted by tangent-plane distance, not
+// 3D distance as in the fit above: a 3D ball drops the neighbours whose noise lies opposite the point's,
+// which made the spread look ~10% smaller at Kinect noise and 40% smaller at twice that (tracking_bench).
+void estimate_point_noise(const MatrixX3f& P0, const detail::NnIndex& index, const MatrixX3f& N, double radius_mm,
+                          std::vector<float>& var) {
+  const double sigma2 = 0.25 * radius_mm * radius_mm;
+  std::vector<int32_t> nb;
+  std::vector<Eigen::Matrix<double, 6, 1>> ms;
+  std::vector<double> ws, hs;
+  for (Eigen::Index i = 0; i < P0.rows(); ++i) {
+    const Eigen::Vector3d n = N.row(i).cast<double>().transpose();
+    if (!(n.squaredNorm() > 0.5)) continue;
+    const Eigen::Vector3d p = P0.row(i).cast<double>().transpose();
+    const Eigen::Vector3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+    index.radius(P0.row(i).data(), static_cast<float>(1.5 * radius_mm), nb);
+    ms.clear();
+    ws.clear();
+    hs.clear();
+    Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+    size_t self = SIZE_MAX;
+    for (int32_t k : nb) {
+      const Eigen::Vector3d d = P0.row(k).cast<double>().transpose() - p;
+      const double u = d.dot(t1), v = d.dot(t2), s2 = u * u + v * v;
+      if (s2 > radius_mm * radius_mm) continue;
+      Eigen::Matrix<double, 6, 1> m;
+      m << 1, u, v, u * u, u * v, v * v;
+      const double w = std::exp(-s2 / (2 * sigma2));
+      if (k == static_cast<int32_t>(i)) self = ms.size();
+      ms.push_back(m);
+      ws.push_back(w);
+      hs.push_back(d.dot(n));
+      A += w * m * m.transpose();
+    }
+    if (ms.size() < 12 || self == SIZE_MAX) continue;
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(A);
+    if (ldlt.info() != Eigen::Success || ldlt.rcond() < 1e-9) continue;
+    Eigen::Matrix<double, 6, 1> m0 = Eigen::Matrix<double, 6, 1>::Zero();
+    m0(0) = 1;
+    const Eigen::Matrix<double, 6, 1> sv = ldlt.solve(m0);
+    double fit = 0, a_self = 0, a2 = 0;
+    for (size_t k = 0; k < ms.size(); ++k) {
+      const double ak = ws[k] * ms[k].dot(sv);
+      fit += ak * hs[k];
+      a2 += ak * ak;
+      if (k == self) a_self = ak;
+    }
+    const double factor = 1.0 - 2.0 * a_self + a2;
+    const double r0 = hs[self] - fit;
+    if (factor > 0.05 && std::isfinite(r0)) var[static_cast<size_t>(i)] = static_cast<float>(r0 * r0 / factor);
+  }
+}
+
 }  // namespace
 
-int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm) {
+int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm, std::vector<float>* noise_var_mm2) {
+  if (noise_var_mm2) noise_var_mm2->assign(static_cast<size_t>(P.rows()), std::numeric_limits<float>::quiet_NaN());
   if (!(radius_mm > 0) || P.rows() < 10) return 0;
   const detail::NnIndex index(P);
   const MatrixX3f P0 = P;
@@ -125,6 +182,7 @@ int64_t denoise_surface_points(MatrixX3f& P, MatrixX3f& N, double radius_mm) {
     if (have_normals) N.row(i) = nq.normalized().cast<float>().transpose();
     ++moved;
   }
+  if (noise_var_mm2 && have_normals) estimate_point_noise(P0, index, N, radius_mm, *noise_var_mm2);
   return moved;
 }
 
@@ -180,7 +238,10 @@ Expected<RegistrationTarget> make_target(const PointCloud& cloud, const TargetPa
   }
   else t.cloud.N.rowwise().normalize();
   // The given (or estimated) normals orient the fit, whose normals then replace them.
-  if (params.denoise_radius_mm > 0) denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm);
+  if (params.denoise_radius_mm > 0) {
+    t.raw_P = t.cloud.P;
+    denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm, &t.noise_var_mm2);
+  }
   finish(t);
   if (params.detect_boundary)
     t.boundary = cloud_boundary(t.cloud.P, t.cloud.N, *t.index, params.boundary_neighbours, params.boundary_gap_deg);
@@ -199,7 +260,8 @@ Expected<RegistrationTarget> make_target(const Mesh& mesh, const TargetParams& p
   t.cloud.N = vertex_normals(mesh.V, mesh.F);
   if (params.denoise_radius_mm > 0) {
     // A raw per-frame grid mesh is as noisy as its depth image; the faces' normals orient the fit.
-    denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm);
+    t.raw_P = t.cloud.P;
+    denoise_surface_points(t.cloud.P, t.cloud.N, params.denoise_radius_mm, &t.noise_var_mm2);
   }
   if (mesh.has_scalar()) t.cloud.confidence = mesh.Q;
   t.boundary = mesh_boundary_vertices(mesh.F, mesh.V.rows());
@@ -223,7 +285,10 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& org, const T
     std::nth_element(z.begin(), mid, z.end());
     radius = params.denoise_radius_px * std::abs(*mid) / org.intrinsics.fx;
   }
-  if (radius > 0) denoise_surface_points(t.cloud.P, t.cloud.N, radius);
+  if (radius > 0) {
+    t.raw_P = t.cloud.P;
+    denoise_surface_points(t.cloud.P, t.cloud.N, radius, &t.noise_var_mm2);
+  }
   t.boundary = org.boundary;
   t.organized = true;
   t.intrinsics = org.intrinsics;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "meshreel/depth_frame.h"
 #include "meshreel/ict_sequence.h"
@@ -23,6 +24,7 @@ const std::string kIct = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
 struct Face {
   Mesh source;                      // the face part, model frame (mm)
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  IctFaceModel model;
 };
 
 const Face* face() {
@@ -34,6 +36,7 @@ const Face* face() {
     out = new Face;
     out->source = ict_face_part(model->neutral);
     out->centre = out->source.V.cast<double>().colwise().mean().transpose();
+    out->model = std::move(*model);
     return out;
   }();
   return f;
@@ -81,6 +84,20 @@ double visible_rms(const MatrixX3f& V, const Scan& s) {
   return n ? std::sqrt(acc / n) : 1e9;
 }
 
+// The rigid stage from the automatic start, then the graph from its answer; `plan` is left set for the graph.
+void rigid_then_graph(const Face& f, const Scan& s, RegisterPlan& plan, std::optional<RegisterResult>& rigid,
+                      std::optional<RegisterResult>& graph) {
+  auto r = register_mesh(s.target, f.source, plan);
+  ASSERT_TRUE(r) << r.error().message;
+  rigid = std::move(*r);
+  plan.method = RegisterMethod::Graph;
+  plan.start.kind = StartKind::Given;
+  plan.start.T_target_source_mm = rigid->T_target_source;
+  auto g = register_mesh(s.target, f.source, plan);
+  ASSERT_TRUE(g) << g.error().message;
+  graph = std::move(*g);
+}
+
 TEST(TrackingQuality, RigidStageRecoversTheHeadPoseOnANoisyScan) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
@@ -99,20 +116,46 @@ TEST(TrackingQuality, GraphOnAnUndeformedScanStaysWithTheRigidAnswer) {
   // Full size: at 320 x 240 a node sees a quarter of the points and the graph fits twice the noise.
   const Scan s = scan_of(*f, f->source.V, camera_pose(*f, -8, 5, {-6, 4, 0}), 5, true);
   RegisterPlan plan;
-  auto rigid = register_mesh(s.target, f->source, plan);
-  ASSERT_TRUE(rigid) << rigid.error().message;
-  plan.method = RegisterMethod::Graph;
-  plan.start.kind = StartKind::Given;
-  plan.start.T_target_source_mm = rigid->T_target_source;
-  auto graph = register_mesh(s.target, f->source, plan);
-  ASSERT_TRUE(graph) << graph.error().message;
-  const double e_rigid = visible_rms(rigid->V, s), e_graph = visible_rms(graph->V, s);
-  std::printf("undeformed face: rigid %.3f mm, graph %.3f mm (visible RMS to the truth)\n", e_rigid, e_graph);
-  // Nothing to deform: whatever the graph moves is noise it fitted. Measured in tracking_bench: rigid 0.06 mm,
-  // graph 0.36 mm; the bound catches the graph getting worse, and the gap is the open part of the
-  // tracking-quality issue (docs/benchmarks.md, "tracking").
-  EXPECT_LT(e_graph, e_rigid + 0.4) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
+  std::optional<RegisterResult> rigid, graph;
+  ASSERT_NO_FATAL_FAILURE(rigid_then_graph(*f, s, plan, rigid, graph));
+  // The same without the evidence test: the free fit, which follows the noise.
+  plan.graph.evidence_z_full = 0;
+  auto free = register_mesh(s.target, f->source, plan);
+  ASSERT_TRUE(free) << free.error().message;
+  const double e_rigid = visible_rms(rigid->V, s), e_graph = visible_rms(graph->V, s), e_free = visible_rms(free->V, s);
+  std::printf("undeformed face: rigid %.3f mm, graph %.3f mm, graph without the evidence test %.3f mm "
+              "(visible RMS to the truth)\n", e_rigid, e_graph, e_free);
+  // Nothing to deform: whatever the graph moves is noise it fitted. Without the evidence test the graph ends
+  // 0.3 mm from the truth, where the rigid answer is 0.06 mm; with it, the scan supports no node's change.
+  EXPECT_GT(e_free, e_rigid + 0.1) << "the free fit should show the noise it fits (else this test proves nothing)";
+  EXPECT_LT(e_graph, e_rigid + 0.02) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
+  EXPECT_GT(graph->num_nodes, 0);
+  EXPECT_EQ(graph->nodes_held + graph->nodes_partial + graph->nodes_free, graph->num_nodes);
+  EXPECT_GE(graph->nodes_held, 0.9 * graph->num_nodes) << graph->nodes_partial << " partial, " << graph->nodes_free << " free";
   EXPECT_LT(graph->rms_mm, 1.5 * rigid->rms_mm + 0.05) << "the graph fits the scan at least about as well";
+}
+
+TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  // A moderate smile with the jaw a little open: the nodes around the mouth must be freed, the forehead held.
+  std::vector<double> w(f->model.deltas.size(), 0.0);
+  for (const char* name : {"mouthSmile_L", "mouthSmile_R", "jawOpen"}) {
+    const int k = f->model.shape_index(name);
+    ASSERT_GE(k, 0) << name;
+    w[size_t(k)] = std::string(name) == "jawOpen" ? 0.25 : 0.5;
+  }
+  const MatrixX3f X = f->model.pose(w).topRows(f->source.V.rows());
+  const Scan s = scan_of(*f, X, camera_pose(*f, 6, -4, {3, -2, 5}), 11, true);
+  RegisterPlan plan;
+  std::optional<RegisterResult> rigid, graph;
+  ASSERT_NO_FATAL_FAILURE(rigid_then_graph(*f, s, plan, rigid, graph));
+  const double e_rigid = visible_rms(rigid->V, s), e_graph = visible_rms(graph->V, s);
+  std::printf("smile: rigid %.3f mm, graph %.3f mm; nodes held %d, partial %d, free %d\n", e_rigid, e_graph,
+              graph->nodes_held, graph->nodes_partial, graph->nodes_free);
+  EXPECT_GT(graph->nodes_free, 0);
+  EXPECT_GT(graph->nodes_held, 0);
+  EXPECT_LT(e_graph, 0.8 * e_rigid) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
 }
 
 TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
@@ -130,6 +173,8 @@ TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
   auto jitter_of = [&](double w_temporal) {
     TrackParams tp;
     tp.plan.method = RegisterMethod::Graph;
+    // The temporal term alone: with the evidence test a still face is held at the rigid answer anyway.
+    tp.plan.graph.evidence_z_full = 0;
     tp.w_temporal = w_temporal;
     Tracker tracker(f->source, tp);
     std::vector<MatrixX3f> out;
