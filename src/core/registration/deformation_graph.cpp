@@ -187,6 +187,8 @@ void DeformationGraphSolver::Impl::test_evidence() {
   // clamp at 9 sigma^2 (sigma^2 from the median, 0.455 sigma^2 for chi^2_1) bounds flying pixels in both alike.
   auto mid = vars.begin() + static_cast<std::ptrdiff_t>(vars.size() / 2);
   std::nth_element(vars.begin(), mid, vars.end());
+  // A target whose noise is under 0.02 mm (a synthetic or CAD mesh) is not a sensor's: nothing to guard.
+  if (!(double(*mid) / 0.455 >= 0.02 * 0.02)) return;
   const double clamp = 9.0 * double(*mid) / 0.455;
   std::vector<double> misfit(m, 0.0), noise(m, 0.0);
   std::vector<int64_t> count(m, 0);
