@@ -23,7 +23,10 @@
 // Unreliable pairs (far, normals apart, target boundary) are dropped; unseen parts follow by E_smooth/E_rigid.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -138,6 +141,10 @@ class DeformationGraphSolver {
   struct Impl;
   Impl* impl_;
 };
+
+// "A:B" (evidence_z_start : evidence_z_full) as the command line and the workbench's settings write it:
+// 0 <= A < B, or 0:0 (off). Empty when the text is not that.
+std::optional<std::pair<double, double>> parse_evidence_z(std::string_view text);
 
 DeformationGraphResult deformation_graph_register(const RegistrationTarget& target, const Mesh& source,
                                                   const DeformationGraphParams& params = {},

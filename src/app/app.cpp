@@ -1093,14 +1093,13 @@ bool App::apply_set(const AutomationStep& step) {
     if (!number(x, 0.1)) return false;
     register_.settings.plan.graph.node_spacing_mm = x;
   } else if (key == "register.evidence_z") {
-    double a = 0, b = 0;
-    char tail = 0;
-    if (std::sscanf(v.c_str(), "%lf:%lf%c", &a, &b, &tail) != 2 || !(a >= 0) || !(b >= 0) || (b > 0 && !(b > a))) {
+    const auto z = parse_evidence_z(v);
+    if (!z) {
       log_.error(key + ": '" + v + "' is not A:B with 0 <= A < B (0:0: off)");
       return false;
     }
-    register_.settings.plan.graph.evidence_z_start = a;
-    register_.settings.plan.graph.evidence_z_full = b;
+    register_.settings.plan.graph.evidence_z_start = z->first;
+    register_.settings.plan.graph.evidence_z_full = z->second;
   } else if (key == "register.max_rms_mm") {
     if (!number(x, 0.0)) return false;
     register_.settings.track.max_rms_mm = x;

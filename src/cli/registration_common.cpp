@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -123,12 +124,9 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
   plan.graph.node_spacing_mm = args.get_double("node-spacing-mm", plan.graph.node_spacing_mm);
   if (!(plan.graph.node_spacing_mm > 0)) throw UsageError("--node-spacing-mm must be > 0");
   if (auto e = args.get("evidence-z")) {
-    double a = 0, b = 0;
-    char tail = 0;
-    if (std::sscanf(e->c_str(), "%lf:%lf%c", &a, &b, &tail) != 2 || !(a >= 0) || !(b >= 0) || (b > 0 && !(b > a)))
-      throw UsageError("--evidence-z must be A:B with 0 <= A < B (or 0:0: off), got '" + *e + "'");
-    plan.graph.evidence_z_start = a;
-    plan.graph.evidence_z_full = b;
+    const auto z = parse_evidence_z(*e);
+    if (!z) throw UsageError("--evidence-z must be A:B with 0 <= A < B (or 0:0: off), got '" + *e + "'");
+    std::tie(plan.graph.evidence_z_start, plan.graph.evidence_z_full) = *z;
   }
   return plan;
 }

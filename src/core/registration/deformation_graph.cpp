@@ -15,6 +15,7 @@
 #include <cassert>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <numeric>
 #include <queue>
@@ -833,21 +834,22 @@ bool DeformationGraphSolver::step() {
     s.result.converged = false;
     s.result.message = "reached max_iterations (" + std::to_string(s.p.max_iterations) + ") before the stiffness schedule ended";
   }
+  MatrixX3d Vx = s.deform(s.x);
   if (s.done && !s.shared && !s.share.empty()) {
     s.apply_shares();
     // The figures of the result as held, not of the free fit.
-    const MatrixX3d Vh = s.deform(s.x);
+    Vx = s.deform(s.x);
     MatrixX3d Nh;
-    if (s.F.rows() > 0) Nh = vertex_normals(Vh.cast<float>(), s.F).cast<double>();
-    const auto held = detail::find_pairs(*s.target, Vh, Nh, {}, s.p.correspondence);
+    if (s.F.rows() > 0) Nh = vertex_normals(Vx.cast<float>(), s.F).cast<double>();
+    const auto held = detail::find_pairs(*s.target, Vx, Nh, {}, s.p.correspondence);
     if (!held.empty()) {
       double e = 0;
       for (const auto& pr : held) e += pr.dist2;
       s.result.rms_mm = std::sqrt(e / double(held.size()));
-      s.result.inlier_fraction = double(held.size()) / std::max<double>(1.0, double(Vh.rows()));
+      s.result.inlier_fraction = double(held.size()) / std::max<double>(1.0, double(Vx.rows()));
     }
   }
-  s.result.V = s.deform(s.x).cast<float>();
+  s.result.V = Vx.cast<float>();
   s.result.node_params = s.x;
   finish_timing();
   return !s.done;
@@ -877,6 +879,15 @@ DeformationGraphResult deformation_graph_register(const RegistrationTarget& targ
     return r;
   }
   return run_deformation_graph(s, params, progress);
+}
+
+std::optional<std::pair<double, double>> parse_evidence_z(std::string_view text) {
+  const std::string t(text);
+  double a = 0, b = 0;
+  char tail = 0;
+  if (std::sscanf(t.c_str(), "%lf:%lf%c", &a, &b, &tail) != 2 || !(a >= 0) || !(b >= 0) || (b > 0 && !(b > a)))
+    return std::nullopt;
+  return std::make_pair(a, b);
 }
 
 Eigen::VectorXd compose_rigid(const Eigen::Matrix4d& T, const MatrixX3d& node_positions, const Eigen::VectorXd& node_params) {

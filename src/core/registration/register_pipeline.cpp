@@ -200,7 +200,7 @@ Status RegisterSession::init(const RegistrationTarget& target, const Mesh& sourc
   }
   if (Status st = s.rigid.init(target, s.source_cloud, T0, plan.rigid); !st) return st;
   s.start_seconds = seconds_since(t0);
-  s.result.T_target_source = T0;
+  s.result.T_target_source = s.result.T_pose = T0;
   s.result.V = transform_points(source.V, T0);
   s.result.seconds = s.start_seconds;
   s.stage = RegisterStage::Rigid;
@@ -215,7 +215,7 @@ bool RegisterSession::step() {
       const bool more = s.rigid.step();
       const RigidIcpResult& r = s.rigid.result();
       s.result.rigid = r;
-      s.result.T_target_source = r.T_target_source;
+      s.result.T_target_source = s.result.T_pose = r.T_target_source;
       s.result.V = transform_points(s.source.V, r.T_target_source);
       s.result.rms_history_mm = r.rms_history_mm;
       take_outcome(s.result, r, 0);
@@ -325,7 +325,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.start += ": " + r->start;
     out.V = std::move(r->V);
     out.state.T_rest = r->T_target_source;
-    out.state.T_pose = r->method == RegisterMethod::Rigid ? r->T_target_source : r->T_pose;
+    out.state.T_pose = r->T_pose;
     out.state.node_params = r->node_params;
     out.nodes_held = r->nodes_held;
     out.nodes_partial = r->nodes_partial;
