@@ -319,18 +319,22 @@ void App::start_open_project(const std::string& path, bool from_recovery) {
           autosaved_change_ = ws.change_count();
           if (!from_recovery && !project.empty()) note_recent_project(project);
           for (const RestoredProject::Regenerate& r : restored->regenerate) {
-            const uint64_t id = ids[r.asset_index];
-            JobFn inner = make_generate_take_job(r.generation, ws.find(id)->name, id);
-            // Frames made again from the recording are what the project holds: no unsaved mark for them.
-            jobs_.submit("Read take " + ws.find(id)->name, [this, inner](const ProgressFn& p) -> JobOutput {
-              JobOutput o = inner(p);
-              if (o.apply) {
-                o.apply = [this, apply = o.apply](Workspace& w) {
-                  const bool clean = !unsaved();
-                  apply(w);
-                  if (clean) saved_change_ = autosaved_change_ = w.change_count();
-                };
-              }
+            std::vector<uint64_t> takes, tracked;
+            for (size_t i : r.take_assets) takes.push_back(ids[i]);
+            for (size_t i : r.tracked_by) tracked.push_back(ids[i]);
+            const std::string label = ws.find(takes.empty() ? tracked.front() : takes.front())->name;
+            jobs_.submit("Read take " + label, [this, gen = r.generation, takes, tracked](const ProgressFn& p) -> JobOutput {
+              auto take = generate_take(gen, p);
+              if (!take) return {nullptr, take.error(), ""};
+              JobOutput o;
+              o.summary = std::to_string((*take)->frames.size()) + " frames read again from " + gen.source.location;
+              o.apply = [this, take = *take, takes, tracked](Workspace& w) {
+                // Frames made again from the recording are what the project holds: no unsaved mark for them.
+                const bool clean = !unsaved();
+                for (uint64_t id : takes) w.set_data(id, take);
+                for (uint64_t id : tracked) w.set_tracked_take(id, take);
+                if (clean) saved_change_ = autosaved_change_ = w.change_count();
+              };
               return o;
             });
           }
@@ -520,10 +524,11 @@ void App::print_assets() const {
   for (const Asset& a : workspace_.assets()) {
     const AssetStats st = asset_stats(a);
     const Eigen::Vector3f lo = st.box.min, hi = st.box.max;
-    std::printf("asset: %s | %s | %lld points | %lld faces | %lld frames | normals %s | box mm %.1f %.1f %.1f .. %.1f %.1f %.1f\n",
+    // scans: the frames of the take an animation was tracked from (Play shows them beside it).
+    std::printf("asset: %s | %s | %lld points | %lld faces | %lld frames | normals %s | box mm %.1f %.1f %.1f .. %.1f %.1f %.1f | scans %zu\n",
                 a.name.c_str(), asset_kind_name(a.kind()), static_cast<long long>(st.vertices),
                 static_cast<long long>(st.faces), static_cast<long long>(st.frames), st.has_normals ? "yes" : "no",
-                lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
+                lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), a.tracked_take ? a.tracked_take->frames.size() : size_t(0));
   }
   std::fflush(stdout);
 }

@@ -173,51 +173,53 @@ JobFn make_photo_set_job(std::string path, PhotoCheckParams params) {
   };
 }
 
-JobFn make_generate_take_job(TakeGeneration gen, std::string name, std::optional<uint64_t> replace_id) {
-  return [gen = std::move(gen), name = std::move(name), replace_id](const ProgressFn& progress) -> JobOutput {
-    auto src = capture::open_depth_source(gen.source);
-    if (!src) return {nullptr, src.error(), ""};
-    const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
-    // One take asset holding every frame (view frame, points with normals): the Register tab tracks it, the
-    // viewport shows the frame Play is on. A grid mesh's faces only gave its normals, which stay.
-    auto take = std::make_shared<TakeFrames>();
-    take->fps = (*src)->info().fps > 0 ? (*src)->info().fps : 30.0;
-    take->source = gen.source.location;
-    take->generation = gen;
-    OrganizedPointCloud scratch;  // one back-projection buffer for every frame
-    while (gen.max_frames == 0 || static_cast<int>(take->frames.size()) < gen.max_frames) {
-      auto f = (*src)->next_frame(10000);
-      if (!f) return {nullptr, f.error(), ""};
-      if (!f.value()) break;
-      auto m = capture::mesh_depth_frame(*f.value(), gen.mesh, gen.min_depth_mm, gen.max_depth_mm, {}, 8, scratch);
-      if (!m) return {nullptr, m.error(), ""};
-      camera_to_view(m.value());
-      auto cloud = std::make_shared<PointCloud>();
-      cloud->P = std::move(m->V);
-      if (m->N.rows() == cloud->P.rows()) cloud->N = std::move(m->N);
-      else if (m->F.rows() > 0) cloud->N = vertex_normals(cloud->P, m->F);
-      if (m->C.rows() == cloud->P.rows()) cloud->C = std::move(m->C);
-      take->frames.push_back(std::move(cloud));
-      const double denom = gen.max_frames > 0 ? (total > 0 ? std::min<double>(total, gen.max_frames) : gen.max_frames) : total;
-      if (!report(progress, denom > 0 ? static_cast<double>(take->frames.size()) / denom : 0.5,
-                  "frame " + std::to_string(take->frames.size()))) {
-        return {nullptr, Error{"cancelled"}, ""};
-      }
+Expected<std::shared_ptr<const TakeFrames>> generate_take(const TakeGeneration& gen, const ProgressFn& progress) {
+  auto src = capture::open_depth_source(gen.source);
+  if (!src) return src.error();
+  const double total = (*src)->info().frame_count ? static_cast<double>(*(*src)->info().frame_count) : 0.0;
+  // One take asset holding every frame (view frame, points with normals): the Register tab tracks it, the
+  // viewport shows the frame Play is on. A grid mesh's faces only gave its normals, which stay.
+  auto take = std::make_shared<TakeFrames>();
+  take->fps = (*src)->info().fps > 0 ? (*src)->info().fps : 30.0;
+  take->source = gen.source.location;
+  take->generation = gen;
+  OrganizedPointCloud scratch;  // one back-projection buffer for every frame
+  while (gen.max_frames == 0 || static_cast<int>(take->frames.size()) < gen.max_frames) {
+    auto f = (*src)->next_frame(10000);
+    if (!f) return f.error();
+    if (!f.value()) break;
+    auto m = capture::mesh_depth_frame(*f.value(), gen.mesh, gen.min_depth_mm, gen.max_depth_mm, {}, 8, scratch);
+    if (!m) return m.error();
+    camera_to_view(m.value());
+    auto cloud = std::make_shared<PointCloud>();
+    cloud->P = std::move(m->V);
+    if (m->N.rows() == cloud->P.rows()) cloud->N = std::move(m->N);
+    else if (m->F.rows() > 0) cloud->N = vertex_normals(cloud->P, m->F);
+    if (m->C.rows() == cloud->P.rows()) cloud->C = std::move(m->C);
+    take->frames.push_back(std::move(cloud));
+    const double denom = gen.max_frames > 0 ? (total > 0 ? std::min<double>(total, gen.max_frames) : gen.max_frames) : total;
+    if (!report(progress, denom > 0 ? static_cast<double>(take->frames.size()) / denom : 0.5,
+                "frame " + std::to_string(take->frames.size()))) {
+      return Error{"cancelled"};
     }
-    (*src)->close();
-    const size_t n = take->frames.size();
-    if (n == 0) return {nullptr, Error{gen.source.location + ": no depth frames to generate from"}, ""};
+  }
+  (*src)->close();
+  if (take->frames.empty()) return Error{gen.source.location + ": no depth frames to generate from"};
+  return std::shared_ptr<const TakeFrames>(std::move(take));
+}
+
+JobFn make_generate_take_job(TakeGeneration gen, std::string name) {
+  return [gen = std::move(gen), name = std::move(name)](const ProgressFn& progress) -> JobOutput {
+    auto generated = generate_take(gen, progress);
+    if (!generated) return {nullptr, generated.error(), ""};
+    std::shared_ptr<const TakeFrames> take = *generated;
     JobOutput out;
-    out.summary = std::to_string(n) + " frames in a take";
-    out.apply = [take, name, replace_id](Workspace& ws) {
-      if (replace_id && ws.find(*replace_id)) {
-        ws.set_data(*replace_id, std::shared_ptr<const TakeFrames>(take));
-        return;
-      }
+    out.summary = std::to_string(take->frames.size()) + " frames in a take";
+    out.apply = [take, name](Workspace& ws) {
       Asset a;
       a.name = name;
       a.frame = AssetFrame::DepthCamera;
-      a.data = std::shared_ptr<const TakeFrames>(take);
+      a.data = take;
       ws.select(ws.add(std::move(a)));
     };
     return out;
@@ -855,6 +857,10 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     }
     out.keep_when_cancelled = true;
     std::shared_ptr<const Animation> result = anim;
+    // The scans of a whole take from the store are that take's frames: a project keeps them, like the take, by
+    // reference to the recording, and reads them once for both on open.
+    if (take.store && take.store->generation && shown->frames.size() == take.store->frames.size())
+      shown->generation = take.store->generation;
     std::shared_ptr<const TakeFrames> frames = shown;
     std::shared_ptr<const TrackingInfo> tracking = info;
     const AssetFrame frame = !settings.stabilize && camera_frame ? AssetFrame::DepthCamera : AssetFrame::Model;

@@ -54,9 +54,10 @@ JobFn make_prepare_job(uint64_t asset_id, std::shared_ptr<const Mesh> mesh, Prep
 JobFn make_photo_set_job(std::string path, PhotoCheckParams params = {});
 // Capture's Generate meshes: every frame of a recording or image folder meshed (or kept as points), turned
 // into the view frame, as one take asset named `name` (with its TakeGeneration, so a project can keep it
-// by reference). With `replace_id`, the frames go into that existing asset instead (a project's take made
-// again from its recording on open).
-JobFn make_generate_take_job(TakeGeneration generation, std::string name, std::optional<uint64_t> replace_id = {});
+// by reference).
+JobFn make_generate_take_job(TakeGeneration generation, std::string name);
+// The frames themselves, for callers that place them elsewhere (a project's takes read again on open).
+Expected<std::shared_ptr<const TakeFrames>> generate_take(const TakeGeneration& generation, const ProgressFn& progress);
 // Writes the mesh as OBJ (the texture placed beside it), PLY or .glb (texture embedded), in `unit`.
 JobFn make_save_mesh_job(std::shared_ptr<const Mesh> mesh, std::string path, Unit unit);
 uint64_t open_file(Jobs& jobs, const std::string& path, const OpenParams& params = {});

@@ -1,5 +1,6 @@
 #include "project_session.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -179,6 +180,26 @@ fs::path xdg_dir(const char* var, const char* fallback_under_home) {
   return fs::path(home && *home ? home : "/tmp") / fallback_under_home / "meshreel";
 }
 
+// A by-reference take that can be read again: its generation, pointed at where the project says the recording
+// is now. Nothing, and a warning naming `what`, when the project does not say how the frames were made or the
+// recording is not there.
+std::optional<TakeGeneration> readable_reference(std::optional<TakeGeneration> generation, const std::string& reference,
+                                                 const std::string& what, std::vector<std::string>& warnings) {
+  std::error_code ec;
+  if (!generation) {
+    warnings.push_back(what + ": kept by reference to " + reference +
+                       ", but the project does not say how its frames were made; generate it again in the Capture tab");
+    return std::nullopt;
+  }
+  if (!fs::exists(reference, ec)) {
+    warnings.push_back(what + ": its recording " + reference +
+                       " is not there (moved or deleted); the take is empty until it is put back and the project opened again");
+    return std::nullopt;
+  }
+  generation->source.location = reference;
+  return generation;
+}
+
 }  // namespace
 
 Project snapshot_project(const Workspace& ws, const json& settings, const SnapshotParams& params) {
@@ -256,6 +277,7 @@ RestoredProject restore_project(const Project& project) {
     a.coloring = parse_coloring(pa.coloring);
     a.frame = pa.depth_camera_frame ? AssetFrame::DepthCamera : AssetFrame::Model;
     const json& x = pa.extra;
+    std::optional<std::pair<TakeGeneration, bool>> request;  // frames to read again; true: the tracked take
     if (x.is_object() && x.contains("registration") && x["registration"].is_object())
       a.registration = std::make_shared<const RegistrationInfo>(parse_registration(x["registration"]));
     bool keep = true;
@@ -271,17 +293,9 @@ RestoredProject restore_project(const Project& project) {
         }
         if (x.is_object() && x.contains("generation")) t->generation = parse_generation(x["generation"]);
         if (!pa.take_reference.empty() && t->frames.empty()) {
-          std::error_code ec;
-          if (!t->generation) {
-            out.warnings.push_back("take '" + pa.name + "': kept by reference to " + pa.take_reference +
-                                   ", but the project does not say how its frames were made; generate it again in the Capture tab");
-          } else if (!fs::exists(pa.take_reference, ec)) {
-            out.warnings.push_back("take '" + pa.name + "': its recording " + pa.take_reference +
-                                   " is not there (moved or deleted); the take is empty until it is put back and the project opened again");
-          } else {
-            t->generation->source.location = pa.take_reference;  // where the project says it is now
+          if (auto g = readable_reference(t->generation, pa.take_reference, "take '" + pa.name + "'", out.warnings)) {
             t->source = pa.take_reference;
-            out.regenerate.push_back({out.assets.size(), *t->generation});
+            request = {*g, false};
           }
         }
         a.data = std::shared_ptr<const TakeFrames>(t);
@@ -318,11 +332,30 @@ RestoredProject restore_project(const Project& project) {
           t->fps = pa.tracked_take->fps;
           t->source = pa.tracked_take->source;
           a.tracked_take = t;
+        } else if (!pa.tracked_take_reference.empty()) {
+          // Play shows the scans beside a tracked animation; kept by reference, they are read again like a take.
+          std::optional<TakeGeneration> gen;
+          if (x.is_object() && x.contains("tracked_take_generation")) gen = parse_generation(x["tracked_take_generation"]);
+          if (auto g = readable_reference(gen, pa.tracked_take_reference, "animation '" + pa.name + "': its tracked take", out.warnings))
+            request = {*g, true};
         }
         break;
       }
     }
     if (!keep) continue;
+    if (request) {
+      // One read per recording: a take and the animation tracked from it share the frames (Play pairs them
+      // by identity), as they did before the save.
+      const std::string key = generation_json(request->first).dump();
+      auto same = std::find_if(out.regenerate.begin(), out.regenerate.end(), [&](const RestoredProject::Regenerate& r) {
+        return generation_json(r.generation).dump() == key;
+      });
+      if (same == out.regenerate.end()) {
+        out.regenerate.push_back({request->first, {}, {}});
+        same = out.regenerate.end() - 1;
+      }
+      (request->second ? same->tracked_by : same->take_assets).push_back(out.assets.size());
+    }
     if (pa.name == project.selected) out.selected = out.assets.size();
     out.assets.push_back(std::move(a));
   }

@@ -39,9 +39,12 @@ Project snapshot_project(const Workspace& workspace, const nlohmann::json& setti
 struct RestoredProject {
   std::vector<Asset> assets;
   std::optional<size_t> selected;
+  // One recording to read again, and the assets its frames go to: take assets (as their data) and
+  // animations tracked from it (as their tracked take, the scans Play shows beside them).
   struct Regenerate {
-    size_t asset_index = 0;
     TakeGeneration generation;
+    std::vector<size_t> take_assets;
+    std::vector<size_t> tracked_by;
   };
   std::vector<Regenerate> regenerate;
   std::vector<std::string> warnings;

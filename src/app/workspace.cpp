@@ -151,6 +151,14 @@ bool Workspace::set_visible(uint64_t id, bool visible) {
   return true;
 }
 
+bool Workspace::set_tracked_take(uint64_t id, std::shared_ptr<const TakeFrames> take) {
+  Asset* a = find_mutable(id);
+  if (!a) return false;
+  a->tracked_take = std::move(take);
+  ++changes_;
+  return true;
+}
+
 bool Workspace::set_coloring(uint64_t id, Coloring coloring) {
   Asset* a = find_mutable(id);
   if (!a) return false;

@@ -181,6 +181,8 @@ class Workspace {
   bool set_visible(uint64_t id, bool visible);
   bool set_coloring(uint64_t id, Coloring coloring);
   bool set_registration(uint64_t id, std::shared_ptr<const RegistrationInfo> info);
+  // An animation's scans (Play shows them beside it): a project's tracked take read again on open.
+  bool set_tracked_take(uint64_t id, std::shared_ptr<const TakeFrames> take);
   // Reinterprets the file's unit: geometry is rescaled by the ratio of the units (a mesh read as cm and now
   // declared mm shrinks tenfold), and the unit no longer counts as guessed.
   bool set_file_unit(uint64_t id, Unit unit);

@@ -420,7 +420,7 @@ namespace {
 // One `--list-assets` line: "asset: NAME | KIND | N points | F faces | K frames | normals yes|no | box mm ...".
 struct ListedAsset {
   std::string name, kind;
-  long long points = -1, faces = -1, frames = -1;
+  long long points = -1, faces = -1, frames = -1, scans = -1;
   bool normals = false;
   float box[6] = {0, 0, 0, 0, 0, 0};  // min xyz, max xyz
 };
@@ -444,6 +444,7 @@ std::vector<ListedAsset> listed_assets(const std::string& output) {
     }
     a.kind = kind;
     while (!a.kind.empty() && a.kind.back() == ' ') a.kind.pop_back();
+    if (const size_t sc = line.find(" | scans "); sc != std::string::npos) a.scans = std::atoll(line.c_str() + sc + 9);
     a.normals = std::string(normals) == "yes";
     out.push_back(a);
   }
@@ -577,6 +578,11 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
       EXPECT_EQ(before[i].points, after[i].points) << before[i].name;
       EXPECT_EQ(before[i].faces, after[i].faces) << before[i].name;
       EXPECT_EQ(before[i].frames, after[i].frames) << before[i].name;
+      // The scans Play shows beside a tracked animation (and its compressed form) come back with it.
+      EXPECT_EQ(before[i].scans, after[i].scans) << before[i].name;
+      if (before[i].kind == "animation") {
+        EXPECT_EQ(before[i].scans, before[i].frames) << before[i].name;
+      }
       // A take comes back read again from its recording: its frames, counts and near its box (the .oni
       // playback gave a box 1-14 mm different in one run under load: a frame other than the first may lead).
       const double tolerance = before[i].kind == "take" ? 25.0 : 0.01;
@@ -587,6 +593,9 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
     for (const auto& a : info->assets) {
       if (a.kind == meshreel::ProjectAssetKind::Take) {
         EXPECT_FALSE(a.take_reference.empty()) << "a take of a recording is kept by reference";
+      }
+      if (a.kind == meshreel::ProjectAssetKind::Animation) {
+        EXPECT_FALSE(a.take_reference.empty()) << a.name << ": the scans it was tracked from are kept by reference";
       }
     }
   }

@@ -102,6 +102,7 @@ TEST(ProjectSession, StoreRoundTripsThroughAProjectFolder) {
   ci.curve = {{1, 3.5, 0.9, 0.1}, {2, 5.0, 0.1, 0.01}};
   a.compression = ci;
   a.original = anim;
+  a.tracked_take = take;  // tracked from the take: its scans are the take's frames
   ws.add(std::move(a));
   ws.select(cloud_id);
 
@@ -140,8 +141,11 @@ TEST(ProjectSession, StoreRoundTripsThroughAProjectFolder) {
   // The take by reference: no frames in the project; the app reads them again from the recording.
   ASSERT_TRUE(r.assets[2].take());
   EXPECT_TRUE(r.assets[2].take()->frames.empty());
+  // One read of the recording for both the take and the animation tracked from it.
   ASSERT_EQ(r.regenerate.size(), 1u);
-  EXPECT_EQ(r.regenerate[0].asset_index, 2u);
+  EXPECT_EQ(r.regenerate[0].take_assets, std::vector<size_t>{2});
+  EXPECT_EQ(r.regenerate[0].tracked_by, std::vector<size_t>{3});
+  EXPECT_FALSE(r.assets[3].tracked_take) << "the scans come with the read, not from the project";
   EXPECT_EQ(r.regenerate[0].generation.max_depth_mm, 900);
   EXPECT_EQ(r.regenerate[0].generation.source.location, fs::absolute(recording).string());
 
@@ -168,6 +172,9 @@ TEST(ProjectSession, StoreRoundTripsThroughAProjectFolder) {
   const RestoredProject rr = restore_project(*re);
   EXPECT_TRUE(rr.regenerate.empty());
   ASSERT_EQ(rr.assets[2].take()->frames.size(), 2u);
+  ASSERT_TRUE(rr.assets[3].tracked_take);
+  ASSERT_EQ(rr.assets[3].tracked_take->frames.size(), 2u);
+  EXPECT_EQ(rr.assets[3].tracked_take->frames[0]->P, cloud_of(4, 600)->P);
   EXPECT_EQ(rr.assets[2].take()->frames[1]->P, cloud_of(4, 601)->P);
 }
 

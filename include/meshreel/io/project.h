@@ -124,7 +124,7 @@ struct ProjectAssetInfo {
   bool compressed_v1 = false;
   bool has_original = false;
   bool has_tracked_take = false;
-  std::string take_reference;  // absolute, when the take is kept by reference
+  std::string take_reference;  // absolute, when the take (an animation's: its tracked take) is kept by reference
   int blobs = 0;               // distinct blob files the asset names
   uint64_t blob_bytes = 0;     // their sizes as the manifest records them
   int blobs_missing = 0;       // of those, not in data/ (checked by name only)

@@ -1677,6 +1677,7 @@ Expected<ProjectInfo> inspect_project(const std::string& dir_or_manifest) {
       ai.compressed_v1 = a.compressed_v1.has_value();
       ai.has_original = a.original.has_value();
       ai.has_tracked_take = a.tracked_take.has_value();
+      if (a.tracked_take) ai.take_reference = a.tracked_take->reference;
       for (const BlobRef& b : blobs_of(a)) {
         ++ai.blobs;
         ai.blob_bytes += b.bytes;
