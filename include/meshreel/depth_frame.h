@@ -29,11 +29,22 @@ struct CameraIntrinsics {
   double cy = 239.5;
 };
 
+// An 8-bit RGB image, row-major, 3 bytes a pixel.
+struct ColorImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgb;
+  bool empty() const { return rgb.empty(); }
+};
+
 struct DepthFrame {
   CameraIntrinsics intrinsics;
   std::vector<uint16_t> depth;          // width * height, row-major; 0 means "no measurement"
   double depth_units_per_metre = 1000;  // depth scale: 1000 for mm PNGs (Kinect/OpenNI), 5000 for TUM
   double timestamp_s = 0.0;
+  // The colour image registered to this depth image (same size and intrinsics: pixel (u, v) of both sees the
+  // same point), or empty. back_project gives each point its colour.
+  ColorImage color;
 
   int width() const { return intrinsics.width; }
   int height() const { return intrinsics.height; }
@@ -78,5 +89,7 @@ Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntri
                                       double depth_units_per_metre);
 // Writes a 16-bit PNG (temporary file then rename).
 Status write_depth_png(const std::string& path, const DepthFrame& frame);
+// Writes an 8-bit RGB PNG or JPEG (by the extension; temporary file then rename).
+Status write_color_image(const std::string& path, const ColorImage& image);
 
 }  // namespace meshreel

@@ -1,5 +1,7 @@
-// Source specs and the image-sequence source (no OpenNI here).
+// Source specs and the image-sequence source over any RGB-D folder (no OpenNI here).
 #include "meshreel/capture/depth_source.h"
+
+#include "meshreel/capture/rgbd_folder.h"
 
 #include <algorithm>
 #include <cctype>
@@ -55,76 +57,38 @@ Expected<SourceSpec> parse_source_spec(const std::string& text) {
   return s;
 }
 
-bool natural_less(const std::string& a, const std::string& b) {
-  size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) && std::isdigit(static_cast<unsigned char>(b[j]))) {
-      size_t i2 = i, j2 = j;
-      while (i2 < a.size() && std::isdigit(static_cast<unsigned char>(a[i2]))) ++i2;
-      while (j2 < b.size() && std::isdigit(static_cast<unsigned char>(b[j2]))) ++j2;
-      // Compare as numbers without overflow: strip leading zeros, then by length, then lexically.
-      size_t ia = i, jb = j;
-      while (ia + 1 < i2 && a[ia] == '0') ++ia;
-      while (jb + 1 < j2 && b[jb] == '0') ++jb;
-      const std::string_view na(a.data() + ia, i2 - ia), nb(b.data() + jb, j2 - jb);
-      if (na.size() != nb.size()) return na.size() < nb.size();
-      if (na != nb) return na < nb;
-      if (i2 - i != j2 - j) return i2 - i < j2 - j;  // "01" before "001" only to keep the order strict
-      i = i2;
-      j = j2;
-    } else {
-      if (a[i] != b[j]) return a[i] < b[j];
-      ++i;
-      ++j;
-    }
-  }
-  return a.size() - i < b.size() - j;
-}
-
 Expected<std::vector<std::string>> list_depth_images(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return Error{dir + ": not a folder of depth images"};
-  std::vector<std::string> all, depth;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    if (!e.is_regular_file(ec)) continue;
-    std::string ext = e.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (ext != ".png" && ext != ".tif" && ext != ".tiff") continue;
-    all.push_back(e.path().string());
-    std::string name = e.path().filename().string();
-    std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (name.find("depth") != std::string::npos) depth.push_back(e.path().string());
-  }
-  if (ec) return Error{dir + ": cannot list: " + ec.message()};
-  std::vector<std::string>& files = depth.empty() ? all : depth;
-  if (files.empty()) return Error{dir + ": holds no .png, .tif or .tiff depth images"};
-  std::sort(files.begin(), files.end(), natural_less);
-  return files;
+  auto folder = scan_rgbd_folder(dir);
+  if (!folder) return folder.error();
+  std::vector<std::string> out;
+  for (const RgbdFrameFiles& f : folder->frames) out.push_back(f.depth);
+  return out;
 }
 
 namespace {
 
+// Any RGB-D folder (rgbd_folder.h) frame by frame, with its colour where the folder has it.
 class ImageSequenceSource final : public DepthSource {
  public:
-  ImageSequenceSource(std::vector<std::string> files, SourceInfo info, double scale)
-      : files_(std::move(files)), info_(std::move(info)), scale_(scale) {}
+  ImageSequenceSource(RgbdFolder folder, SourceInfo info, double scale)
+      : folder_(std::move(folder)), info_(std::move(info)), scale_(scale) {}
   const SourceInfo& info() const override { return info_; }
   Expected<std::optional<DepthFrame>> next_frame(int) override {
-    if (next_ >= files_.size()) return std::optional<DepthFrame>();
-    auto f = read_depth_image(files_[next_], info_.intrinsics, scale_);
+    if (next_ >= folder_.frames.size()) return std::optional<DepthFrame>();
+    auto f = read_rgbd_frame(folder_, next_, info_.intrinsics, scale_);
     if (!f) return f.error();
     if (f->width() != info_.intrinsics.width || f->height() != info_.intrinsics.height)
-      return Error{files_[next_] + ": is " + std::to_string(f->width()) + "x" + std::to_string(f->height()) +
+      return Error{folder_.frames[next_].depth + ": is " + std::to_string(f->width()) + "x" + std::to_string(f->height()) +
                    ", the first image is " + std::to_string(info_.intrinsics.width) + "x" +
                    std::to_string(info_.intrinsics.height)};
-    f->timestamp_s = static_cast<double>(next_) / info_.fps;
+    if (!folder_.frames[next_].timestamp_s) f->timestamp_s = static_cast<double>(next_) / info_.fps;
     ++next_;
     return std::optional<DepthFrame>(std::move(f.value()));
   }
-  void close() override { next_ = files_.size(); }
+  void close() override { next_ = folder_.frames.size(); }
 
  private:
-  std::vector<std::string> files_;
+  RgbdFolder folder_;
   SourceInfo info_;
   double scale_;
   size_t next_ = 0;
@@ -132,20 +96,36 @@ class ImageSequenceSource final : public DepthSource {
 
 }  // namespace
 
-Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& dir, const CameraIntrinsics& intrinsics,
-                                                           double depth_units_per_metre) {
-  auto files = list_depth_images(dir);
-  if (!files) return files.error();
-  // The first image fixes the size and tells early whether the folder holds 16-bit depth at all.
-  auto first = read_depth_image(files->front(), intrinsics, depth_units_per_metre);
+Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& dir,
+                                                           const std::optional<CameraIntrinsics>& intrinsics,
+                                                           std::optional<double> depth_units_per_metre) {
+  auto folder = scan_rgbd_folder(dir);
+  if (!folder) return folder.error();
+  // What the folder states wins (rgbd_folder.h); the caller's values are for folders that say nothing.
+  std::optional<CameraIntrinsics> k = folder->intrinsics ? folder->intrinsics : intrinsics;
+  if (!k)
+    return Error{dir + ": intrinsics missing: this " + std::string(rgbd_layout_name(folder->layout)) +
+                 " folder does not state them; give --intrinsics fx,fy,cx,cy (e.g. 525,525,319.5,239.5 for a Kinect v1 / "
+                 "PrimeSense at 640x480)"};
+  const double scale = folder->depth_units_per_metre.value_or(depth_units_per_metre.value_or(1000.0));
+  // The first frame fixes the size and tells early whether the folder holds 16-bit depth at all.
+  auto first = read_rgbd_frame(*folder, 0, *k, scale);
   if (!first) return first.error();
+  if (folder->intrinsics && folder->intrinsics->width > 0 &&
+      (folder->intrinsics->width != first->width() || folder->intrinsics->height != first->height()))
+    return Error{folder->frames[0].depth + ": is " + std::to_string(first->width()) + "x" + std::to_string(first->height()) +
+                 ", the folder's intrinsics say " + std::to_string(folder->intrinsics->width) + "x" +
+                 std::to_string(folder->intrinsics->height)};
   SourceInfo info;
   info.intrinsics = first->intrinsics;
-  info.depth_units_per_metre = depth_units_per_metre;
-  info.frame_count = static_cast<int64_t>(files->size());
-  info.description = "image sequence " + dir + " (" + std::to_string(files->size()) + " frames, " +
-                     std::to_string(first->width()) + "x" + std::to_string(first->height()) + ")";
-  return std::unique_ptr<DepthSource>(new ImageSequenceSource(std::move(files.value()), info, depth_units_per_metre));
+  info.depth_units_per_metre = scale;
+  info.fps = folder->fps.value_or(30.0);
+  info.frame_count = static_cast<int64_t>(folder->frames.size());
+  info.has_color = folder->has_color();
+  info.description = std::string(rgbd_layout_name(folder->layout)) + " " + dir + " (" + std::to_string(folder->frames.size()) +
+                     " frames, " + std::to_string(first->width()) + "x" + std::to_string(first->height()) +
+                     (info.has_color ? ", with colour" : "") + ")" + (folder->note.empty() ? "" : "; " + folder->note);
+  return std::unique_ptr<DepthSource>(new ImageSequenceSource(std::move(folder.value()), info, scale));
 }
 
 }  // namespace meshreel::capture

@@ -9,11 +9,7 @@ Expected<std::unique_ptr<DepthSource>> open_depth_source(const SourceSpec& spec,
   Expected<std::unique_ptr<DepthSource>> src = Error{""};
   switch (spec.kind) {
     case SourceKind::Images:
-      if (!spec.intrinsics)
-        return Error{"images:" + spec.location +
-                     ": intrinsics missing: a folder of depth images needs --intrinsics fx,fy,cx,cy (e.g. "
-                     "525,525,319.5,239.5 for a Kinect v1 / PrimeSense at 640x480)"};
-      return open_image_sequence(spec.location, *spec.intrinsics, spec.depth_units_per_metre.value_or(1000.0));
+      return open_image_sequence(spec.location, spec.intrinsics, spec.depth_units_per_metre);
     case SourceKind::OniFile:
       src = open_oni_file(spec.location, params);
       break;

@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "meshreel/animation_io.h"
 #include "meshreel/capture/depth_source.h"
+#include "meshreel/capture/rgbd_folder.h"
 #include "meshreel/io/mesh_io.h"
 
 namespace meshreel::capture {
@@ -110,11 +112,26 @@ class RecordingTake final : public TakeReader {
   int width_ = 0, height_ = 0;
 };
 
+// Scans, or depth frames of any RGB-D folder (rgbd_folder.h; a glob of depth images is a plain one): what the
+// folder states (intrinsics, depth units, rate) wins over the params, which are for folders that say nothing.
 class FilesTake final : public TakeReader {
  public:
   FilesTake(TakeKind kind, std::vector<std::string> files, TakeParams params, const std::string& spec)
       : kind_(kind), files_(std::move(files)), params_(std::move(params)) {
     desc_ = std::to_string(files_.size()) + (kind_ == TakeKind::Scans ? " scans" : " depth images") + " (" + spec + ")";
+    if (kind_ == TakeKind::DepthImages) {
+      folder_.dir = spec;
+      for (const std::string& f : files_) folder_.frames.push_back({f, "", std::nullopt});
+    }
+  }
+  FilesTake(RgbdFolder folder, TakeParams params, const std::string& spec)
+      : kind_(TakeKind::DepthImages), params_(std::move(params)), folder_(std::move(folder)) {
+    for (const RgbdFrameFiles& f : folder_.frames) files_.push_back(f.depth);
+    if (folder_.intrinsics) params_.intrinsics = folder_.intrinsics;  // the size comes from each image
+    if (folder_.depth_units_per_metre) params_.depth_units_per_metre = *folder_.depth_units_per_metre;
+    if (folder_.fps) params_.fps = *folder_.fps;
+    desc_ = std::to_string(files_.size()) + " depth frames" + (folder_.has_color() ? " with colour" : "") + " (" +
+            rgbd_layout_name(folder_.layout) + " " + spec + ")" + (folder_.note.empty() ? "" : "; " + folder_.note);
   }
   TakeKind kind() const override { return kind_; }
   int64_t frame_count() const override { return static_cast<int64_t>(files_.size()); }
@@ -127,7 +144,7 @@ class FilesTake final : public TakeReader {
     out.index = static_cast<int64_t>(next_);
     out.name = frame_name(out.index);
     if (kind_ == TakeKind::DepthImages) {
-      auto f = read_depth_image(file, *params_.intrinsics, params_.depth_units_per_metre);
+      auto f = read_rgbd_frame(folder_, next_, *params_.intrinsics, params_.depth_units_per_metre);
       if (!f) return f.error();
       if (Status st = check_size(*f, width_, height_, file); !st) return st.error();
       auto t = depth_target(*f, params_, file);
@@ -159,6 +176,7 @@ class FilesTake final : public TakeReader {
   TakeKind kind_;
   std::vector<std::string> files_;
   TakeParams params_;
+  RgbdFolder folder_;  // depth images: the files paired with their colour
   std::string desc_;
   size_t next_ = 0;
   int width_ = 0, height_ = 0;
@@ -206,6 +224,19 @@ Expected<std::unique_ptr<TakeReader>> open_take(const std::string& spec, const T
     if (take->frame_count() <= 0) return Error{spec + ": the recording holds no depth frames"};
     return std::unique_ptr<TakeReader>(std::move(take));
   }
+  if (!(params.fps > 0)) return Error{spec + ": the frame rate must be positive"};
+  if (fs::is_directory(spec, ec)) {
+    // A folder with a layout of its own (a take folder, TUM, Redwood, the grabber's) or colour beside its depth.
+    auto folder = scan_rgbd_folder(spec);
+    const bool rgbd = folder && (folder->layout != RgbdLayout::DepthImages || folder->has_color());
+    if (!folder && list_take_files(spec).empty()) return folder.error();
+    if (rgbd) {
+      if (!folder->intrinsics && !params.intrinsics)
+        return Error{spec + ": this " + std::string(rgbd_layout_name(folder->layout)) +
+                     " folder does not state its camera intrinsics; give them (fx, fy, cx, cy in pixels)"};
+      return std::unique_ptr<TakeReader>(std::make_unique<FilesTake>(std::move(*folder), params, spec));
+    }
+  }
   std::vector<std::string> files = list_take_files(spec);
   if (files.empty()) {
     const bool is_dir = fs::is_directory(spec, ec);
@@ -219,7 +250,6 @@ Expected<std::unique_ptr<TakeReader>> open_take(const std::string& spec, const T
   const TakeKind kind = images > 0 ? TakeKind::DepthImages : TakeKind::Scans;
   if (kind == TakeKind::DepthImages && !params.intrinsics)
     return Error{spec + ": depth images need the camera intrinsics (fx, fy, cx, cy in pixels)"};
-  if (!(params.fps > 0)) return Error{spec + ": the frame rate must be positive"};
   return std::unique_ptr<TakeReader>(std::make_unique<FilesTake>(kind, std::move(files), params, spec));
 }
 

@@ -1,5 +1,5 @@
 // meshreel capture: a static scan (frames combined into one point cloud or mesh) or a dynamic recording
-// (an .oni through OpenNI2's recorder) from any depth source.
+// (an .oni through OpenNI2's recorder, or a take folder of depth and colour images) from any depth source.
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "meshreel/capture/depth_scan.h"
 #include "meshreel/capture/depth_source.h"
+#include "meshreel/capture/rgbd_folder.h"
 #include "meshreel/io/mesh_io.h"
 #include "progress_bar.h"
 
@@ -21,12 +22,15 @@ constexpr const char* kHelp = R"(usage: meshreel capture --source SRC --mode sta
 Sources (SRC):
   device[:URI]           a live OpenNI2 depth camera (the first one without URI)
   oni:FILE               an .oni recording, played through OpenNI2 frame by frame
-  images:DIR             16-bit PNG/TIFF depth images in natural order (needs --intrinsics)
+  images:DIR             an RGB-D folder: a take folder, TUM, Redwood, the PCL grabber's, or 16-bit PNG/TIFF
+                         depth images in natural order (--intrinsics where the folder does not state them)
   virtual:MESH_OR_ANIM   MeshReel's virtual OpenNI2 sensor: a mesh (OBJ/PLY/glTF) rendered with Kinect-like
                          noise, a sensor spec (*.vsensor: mesh + expressions, or an image folder), or an image folder
 
 Options:
-  --mode static|dynamic      static: combine frames into OUT (.ply or .obj); dynamic: record OUT (.oni)
+  --mode static|dynamic      static: combine frames into OUT (.ply or .obj); dynamic: record OUT (.oni),
+                             or a take folder when OUT ends in / (depth/, color/ where the source has
+                             colour, intrinsics.json; docs/formats.md)
   --frames N                 frames to combine or record (default 30; dynamic 0: until Ctrl-C)
   --intrinsics fx,fy,cx,cy   pixels; overrides what an OpenNI2 source derives from its field of view
   --depth-scale U            depth units per metre of images (default 1000 = mm; TUM: 5000)
@@ -42,6 +46,54 @@ Options:
 
 std::atomic<bool> g_stop{false};
 void on_sigint(int) { g_stop = true; }
+
+// Dynamic capture into a take folder: every frame the source delivers (colour with it where it has colour),
+// through TakeFolderWriter, which never writes over an existing take. A source that stops mid-take keeps
+// the frames so far in a finished folder, and the error says so.
+int record_take_folder(const capture::SourceSpec& spec, const std::string& out, const Args& args, int timeout_ms) {
+  const int frames = args.get_int("frames", 30);
+  if (frames < 0) throw UsageError("--frames must be 0 (until the source ends or Ctrl-C) or more");
+  capture::OpenParams op;
+  op.timeout_ms = timeout_ms;
+  auto src = capture::open_depth_source(spec, op);
+  if (!src) throw UsageError(src.error().message);
+  const capture::SourceInfo& info = (*src)->info();
+  capture::TakeFolderInfo tf;
+  tf.intrinsics = info.intrinsics;
+  tf.depth_units_per_metre = info.depth_units_per_metre;
+  tf.fps = info.fps > 0 ? info.fps : 30.0;
+  const std::string dir = out.substr(0, out.size() - 1);
+  auto writer = capture::TakeFolderWriter::create(dir, tf);
+  if (!writer) throw UsageError(writer.error().message);
+  g_stop = false;
+  std::signal(SIGINT, on_sigint);
+  if (frames == 0) std::fprintf(stderr, "recording until the source ends or Ctrl-C ...\n");
+  const int64_t total = frames > 0 ? frames : info.frame_count.value_or(0);
+  ProgressBar bar("capture");
+  std::string interruption;
+  bool with_color = false;
+  while (!g_stop && (frames == 0 || writer->frames() < frames)) {
+    auto f = (*src)->next_frame(timeout_ms);
+    if (!f) {
+      interruption = f.error().message;
+      break;
+    }
+    if (!f->has_value()) break;  // a recording or folder that ended
+    if (writer->frames() == 0) with_color = !(*f)->color.empty();
+    if (Status st = writer->add(**f); !st) throw UsageError(st.error().message);
+    bar.update(total > 0 ? double(writer->frames()) / double(total) : 0.5, "frame " + std::to_string(writer->frames()));
+  }
+  bar.finish();
+  (*src)->close();
+  if (writer->frames() == 0) throw UsageError(dir + ": the source delivered no frame" + (interruption.empty() ? "" : ": " + interruption));
+  if (Status st = writer->finish(); !st) throw UsageError(st.error().message);
+  std::printf("recorded take folder %s\n  source   %s\n  frames   %lld%s\n", dir.c_str(), info.description.c_str(),
+              static_cast<long long>(writer->frames()), with_color ? ", with colour" : ", depth only");
+  if (!interruption.empty())
+    throw UsageError(dir + ": the source stopped during the take (" + interruption + "); the " +
+                     std::to_string(writer->frames()) + " frames it sent before are kept");
+  return 0;
+}
 
 }  // namespace
 
@@ -88,9 +140,10 @@ int cmd_capture(const Argv& argv) {
   const int timeout_ms = args.get_int("timeout-ms", 2000);
   if (timeout_ms < 1) throw UsageError("--timeout-ms must be positive");
 
+  if (mode == "dynamic" && !out->empty() && out->back() == '/') return record_take_folder(*spec, *out, args, timeout_ms);
   if (mode == "dynamic") {
     if (format_from_path(*out) != MeshFormat::Unknown || out->size() < 4 || out->substr(out->size() - 4) != ".oni")
-      throw UsageError("dynamic mode records an .oni file: --out must end in .oni");
+      throw UsageError("dynamic mode records an .oni file or a take folder: --out must end in .oni or /");
     std::string uri;
     switch (spec->kind) {
       case capture::SourceKind::OniFile:

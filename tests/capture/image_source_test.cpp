@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "meshreel/animation_io.h"
 #include "meshreel/capture/depth_source.h"
 #include "test_env.h"
 

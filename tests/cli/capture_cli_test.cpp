@@ -142,6 +142,57 @@ TEST(CaptureCli, RecordingInterruptedKeepsTheFramesSoFar) {
   EXPECT_LE(frames, 3);
 }
 
+// Dynamic capture into a take folder (rgbd_folder.h): a real RGB-D folder's depth and colour, a recording's
+// depth, a source that stops mid-take, and a take that is never written over.
+TEST(CaptureCli, DynamicCaptureIntoATakeFolder) {
+  const std::string redwood = std::string(MESHREEL_SHARED_DATA_DIR) + "/depth-frames/redwood";
+  if (fs::exists(redwood)) {
+    const fs::path out = temp_dir() / "redwood_take";
+    fs::remove_all(out);
+    CliRun r = run("capture --source images:" + redwood + " --mode dynamic --frames 0 --out " + out.string() + "/");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("5, with colour"), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::is_regular_file(out / "depth" / "000004.png"));
+    EXPECT_TRUE(fs::is_regular_file(out / "color" / "000004.png"));
+    std::ifstream in(out / "intrinsics.json");
+    const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(json.find("\"fx\": 525.0"), std::string::npos) << json;
+    r = run("capture --source images:" + redwood + " --mode dynamic --frames 2 --out " + out.string() + "/");
+    EXPECT_EQ(r.rc, 1) << r.out;
+    EXPECT_NE(r.out.find("never written over"), std::string::npos) << r.out;
+    // The take folder is itself a source (and a take): its own intrinsics, no --intrinsics needed.
+    const fs::path again = temp_dir() / "redwood_take_again";
+    fs::remove_all(again);
+    r = run("capture --source images:" + out.string() + " --mode dynamic --frames 2 --out " + again.string() + "/");
+    ASSERT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("2, with colour"), std::string::npos) << r.out;
+  }
+  const std::string oni = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  const fs::path from_oni = temp_dir() / "oni_take";
+  fs::remove_all(from_oni);
+  CliRun r = run("capture --source oni:" + oni + " --mode dynamic --frames 3 --out " + from_oni.string() + "/", "");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_NE(r.out.find("3, depth only"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(from_oni / "depth" / "000002.png"));
+  EXPECT_FALSE(fs::exists(from_oni / "depth" / "000003.png"));
+
+  // A source that stops sending after three frames: they are kept in a finished take folder.
+  const fs::path dir = temp_dir() / "unplugged_take_src";
+  fs::create_directories(dir);
+  for (int i = 0; i < 3; ++i)
+    cv::imwrite((dir / ("depth_" + std::to_string(i) + ".png")).string(), cv::Mat(48, 64, CV_16UC1, cv::Scalar(700 + i)));
+  std::ofstream(dir / "depth_3.png") << "not a png";
+  const fs::path cut = temp_dir() / "unplugged_take";
+  fs::remove_all(cut);
+  r = run("capture --source images:" + dir.string() + " --intrinsics 60,60,31.5,23.5 --mode dynamic --frames 30 --out " +
+          cut.string() + "/");
+  EXPECT_EQ(r.rc, 1) << r.out;
+  EXPECT_NE(r.out.find("stopped during the take"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("3 frames it sent before are kept"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_regular_file(cut / "intrinsics.json")) << "the take folder is finished";
+  EXPECT_TRUE(fs::is_regular_file(cut / "depth" / "000002.png"));
+}
+
 TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
   const std::string mesh = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
   const fs::path oni = temp_dir() / "v.oni";

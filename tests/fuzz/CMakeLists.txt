@@ -1,7 +1,7 @@
 # Fuzz harnesses for every reader (docs/reliability.md). With MESHREEL_FUZZ (clang; scripts/fuzz) each links
 # libFuzzer's main for the long runs; otherwise replay_main.cpp, and ctest's Fuzz.* replays the committed
 # corpus and every crash found so far (label "sanitize" in the sanitizer build, which is where it matters).
-set(MESHREEL_FUZZ_READERS obj ply gltf pc2 3ba depth_image point_file vsensor text photo_set arkit_csv project)
+set(MESHREEL_FUZZ_READERS obj ply gltf pc2 3ba depth_image point_file vsensor text photo_set arkit_csv project rgbd_folder)
 set(MESHREEL_FUZZ_READERS ${MESHREEL_FUZZ_READERS} PARENT_SCOPE)
 set(_labels fuzz)
 if(MESHREEL_SANITIZE)

@@ -56,6 +56,14 @@ def png16(width, height, value_of):
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
 
 
+def png_rgb(width, height):
+    rows = b"".join(b"\0" + b"".join(bytes(((x * 40) % 256, (y * 50) % 256, 128)) for x in range(width)) for y in range(height))
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+
+
 def tiff16(width, height, value_of):
     pixels = b"".join(struct.pack("<H", value_of(x, y)) for y in range(height) for x in range(width))
     entries = [(256, 3, 1, width), (257, 3, 1, height), (258, 3, 1, 16), (259, 3, 1, 1), (262, 3, 1, 1),
@@ -99,6 +107,18 @@ def main():
         return 0 if (x + y) % 7 == 0 else 800 + 3 * x + 5 * y
     add("depth_image", "seed-8x6.png", png16(8, 6, value))
     add("depth_image", "seed-8x6.tiff", tiff16(8, 6, value))
+
+    # RGB-D folders (fuzz_rgbd_folder.cpp): layout byte, then that layout's files.
+    depth, color = png16(8, 6, value), png_rgb(8, 6)
+    take_json = b'{"width": 8, "height": 6, "fx": 10, "fy": 10, "cx": 3.5, "cy": 2.5, "depth_units_per_metre": 1000, "fps": 30}'
+    add("rgbd_folder", "seed-take-folder", b"\x00" + take_json + SEP + depth + SEP + color)
+    add("rgbd_folder", "seed-tum", b"\x01" + b"# depth\n1.0 depth/1.png\n" + SEP + b"# rgb\n1.01 rgb/1.png\n" + SEP + depth + SEP + color)
+    redwood_json = b'{"width": 8, "height": 6, "intrinsic_matrix": [10, 0, 0, 0, 10, 0, 3.5, 2.5, 1]}'
+    add("rgbd_folder", "seed-redwood", b"\x02" + redwood_json + SEP + depth + SEP + color)
+    xml = (b"<rgb><focal_length_x>10</focal_length_x></rgb>\n<depth><focal_length_x>10</focal_length_x><focal_length_y>10"
+           b"</focal_length_y><principal_point_x>3.5</principal_point_x><principal_point_y>2.5</principal_point_y>"
+           b"<z_multiplication_factor>0.001</z_multiplication_factor></depth>\n")
+    add("rgbd_folder", "seed-pcl-grabber", b"\x03" + xml + SEP + tiff16(8, 6, value) + SEP + color)
 
     with open(os.path.join(repo, "data/ict-face/ict_face_sensor.vsensor"), "rb") as f:
         add("vsensor", "seed-bundled.vsensor", f.read())

@@ -58,14 +58,14 @@ struct OpenParams {
 // Opens whichever source the spec names.
 Expected<std::unique_ptr<DepthSource>> open_depth_source(const SourceSpec& spec, const OpenParams& params = {});
 
-// A folder of 16-bit PNG or TIFF depth images, in natural order (frame2 before frame10). When some file
-// names contain "depth", only those are taken (folders that hold colour frames beside depth frames).
-Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& dir, const CameraIntrinsics& intrinsics,
-                                                           double depth_units_per_metre);
+// A folder of depth frames in any layout rgbd_folder.h reads (a take folder, TUM, Redwood, the PCL grabber, a
+// plain folder of 16-bit PNG/TIFF depth images in natural order), with colour where the folder has it. The
+// folder's own intrinsics, depth units and rate win; `intrinsics` is required for folders that state none.
+Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& dir,
+                                                           const std::optional<CameraIntrinsics>& intrinsics,
+                                                           std::optional<double> depth_units_per_metre);
 // The depth image files open_image_sequence would read, in order.
 Expected<std::vector<std::string>> list_depth_images(const std::string& dir);
-// Natural order: digit runs compare as numbers.
-bool natural_less(const std::string& a, const std::string& b);
 
 // OpenNI2: a device by URI (empty: the first one), mirroring off, depth started (colour too where present).
 Expected<std::unique_ptr<DepthSource>> open_openni_device(const std::string& uri, const OpenParams& params = {});

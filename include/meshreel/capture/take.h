@@ -1,7 +1,9 @@
 // A take: the frames a performance was captured in, read one at a time as registration targets, so that a
 // long take is never all in memory. What `meshreel track --targets` and the Register tab's take field name:
 //   an .oni recording                      (played through OpenNI2, frame by frame)
-//   a folder or glob of 16-bit PNG/TIFF depth images (needs intrinsics and the depth units per metre)
+//   a folder or glob of 16-bit PNG/TIFF depth images (needs intrinsics and the depth units per metre), or
+//   an RGB-D folder in a layout of its own (rgbd_folder.h: a take folder, TUM, Redwood, the PCL grabber),
+//   which states them; colour, where the folder has it, reaches the targets' points
 //   a folder or glob of PLY/OBJ scans      (meshes or point clouds; unit guessed unless given)
 // Frames from depth data are in the camera frame (x right, y down, z away from the camera), millimetres;
 // scans are in their own frame, millimetres.

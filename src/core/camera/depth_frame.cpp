@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 namespace meshreel {
@@ -258,7 +259,9 @@ struct SampleGrid {
 
 }  // namespace
 
-void back_project(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out) {
+namespace {
+
+void back_project_geometry(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out) {
   out.intrinsics = frame.intrinsics;
   // Every element of these is overwritten below, so resizing (not clearing) keeps last frame's pages.
   out.cloud.C.resize(0, 3);
@@ -325,6 +328,25 @@ void back_project(const DepthFrame& frame, const BackProjectParams& params, Orga
   for (std::thread& h : helpers) h.join();
 }
 
+}  // namespace
+
+void back_project(const DepthFrame& frame, const BackProjectParams& params, OrganizedPointCloud& out) {
+  back_project_geometry(frame, params, out);
+  const ColorImage& c = frame.color;
+  // Registered colour: each point takes its own pixel's. An image of another size is not registered to this
+  // depth image, and no colour is better than the wrong one (readers refuse such pairs with a message).
+  if (c.empty() || c.width != frame.width() || c.height != frame.height() ||
+      c.rgb.size() != size_t(c.width) * size_t(c.height) * 3 || out.pixel_of_point.empty()) {
+    return;
+  }
+  const int64_t n = static_cast<int64_t>(out.pixel_of_point.size());
+  out.cloud.C.resize(n, 3);
+  for (int64_t i = 0; i < n; ++i) {
+    const uint8_t* px = c.rgb.data() + size_t(out.pixel_of_point[size_t(i)]) * 3;
+    out.cloud.C.row(i) << px[0] / 255.0f, px[1] / 255.0f, px[2] / 255.0f;
+  }
+}
+
 Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntrinsics& intrinsics,
                                       double depth_units_per_metre) {
   std::error_code ec;
@@ -356,22 +378,40 @@ Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntri
   return f;
 }
 
-Status write_depth_png(const std::string& path, const DepthFrame& frame) {
-  if (frame.depth.size() != static_cast<size_t>(frame.width()) * frame.height() || frame.width() <= 0)
-    return Error{path + ": depth frame has inconsistent size"};
-  cv::Mat img(frame.height(), frame.width(), CV_16UC1, const_cast<uint16_t*>(frame.depth.data()));
-  const std::string tmp = path + ".tmp.png";
+namespace {
+
+// Encodes by the extension into a temporary file beside `path` (same extension, which picks the codec), then
+// renames it over `path`: a failed write leaves the old file.
+Status write_image_atomically(const std::string& path, const cv::Mat& img) {
+  const std::string tmp = path + ".tmp" + std::filesystem::path(path).extension().string();
   bool ok = false;
   try {
     ok = cv::imwrite(tmp, img);
   } catch (const cv::Exception& e) {
     return Error{path + ": cannot write: " + e.what()};
   }
-  if (!ok) return Error{path + ": cannot write"};
+  if (!ok) return Error{path + ": cannot write (not a .png or .jpg name?)"};
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) return Error{path + ": cannot rename temporary file: " + ec.message()};
   return Status::Ok();
+}
+
+}  // namespace
+
+Status write_depth_png(const std::string& path, const DepthFrame& frame) {
+  if (frame.depth.size() != static_cast<size_t>(frame.width()) * frame.height() || frame.width() <= 0)
+    return Error{path + ": depth frame has inconsistent size"};
+  return write_image_atomically(path, cv::Mat(frame.height(), frame.width(), CV_16UC1, const_cast<uint16_t*>(frame.depth.data())));
+}
+
+Status write_color_image(const std::string& path, const ColorImage& image) {
+  if (image.width <= 0 || image.height <= 0 || image.rgb.size() != size_t(image.width) * size_t(image.height) * 3)
+    return Error{path + ": colour image has inconsistent size"};
+  // OpenCV's channel order is BGR.
+  cv::Mat rgb(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  return write_image_atomically(path, bgr);
 }
 
 }  // namespace meshreel
