@@ -87,6 +87,10 @@ void back_project(const DepthFrame& frame, const BackProjectParams& params, Orga
 // what was found.
 Expected<DepthFrame> read_depth_image(const std::string& path, const CameraIntrinsics& intrinsics,
                                       double depth_units_per_metre);
+// An 8-bit colour image (PNG, JPEG or TIFF; a file, or encoded bytes such as an embedded texture) as RGB;
+// grey is widened, alpha dropped, EXIF orientation ignored. 16-bit or float colour is an error naming it.
+Expected<ColorImage> read_color_image(const std::string& path);
+Expected<ColorImage> decode_color_image(const std::vector<unsigned char>& bytes, const std::string& what);
 // Writes a 16-bit PNG (temporary file then rename).
 Status write_depth_png(const std::string& path, const DepthFrame& frame);
 // Writes an 8-bit RGB PNG or JPEG (by the extension; temporary file then rename).

@@ -39,6 +39,17 @@ struct VirtualDepthResult {
   std::vector<uint8_t> vertex_visible;  // #V: 1 when the vertex faces the camera and is not occluded
 };
 
+// Which triangle each pixel sees and where on it: a z-buffer rasterisation of V (camera frame, mm) through
+// the pinhole `intrinsics`, pixel centres at integer coordinates. `bary` holds the perspective-correct
+// barycentric weights of corners 1 and 2 (corner 0's is 1 - both). Shared by the depth and colour renders.
+struct Raster {
+  int width = 0, height = 0;
+  std::vector<float> z_mm;          // width * height, 0 where no triangle
+  std::vector<int32_t> triangle;    // width * height, -1 where none
+  std::vector<Eigen::Vector2f> bary;  // width * height
+};
+Raster rasterize(const MatrixX3d& V_camera, const MatrixX3i& F, const CameraIntrinsics& intrinsics);
+
 // Renders mesh (V, F in mm, model frame) seen by a camera whose pose is T_camera_model (maps model points to
 // camera coordinates: x right, y down, z forward). Back faces are rendered too (a depth camera sees them).
 VirtualDepthResult render_depth(const MatrixX3f& V, const MatrixX3i& F, const Eigen::Isometry3d& T_camera_model,

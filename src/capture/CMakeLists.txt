@@ -8,7 +8,7 @@ find_library(USB1_LIB usb-1.0 REQUIRED)
 add_library(meshreel_capture_base STATIC depth_source.cpp rgbd_folder.cpp virtual_driver/virtual_sensor.cpp)
 set_property(TARGET meshreel_capture_base PROPERTY POSITION_INDEPENDENT_CODE ON)
 target_include_directories(meshreel_capture_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshreel_capture_base PUBLIC meshreel_core PRIVATE meshreel_opencv)
+target_link_libraries(meshreel_capture_base PUBLIC meshreel_core)
 
 # The virtual sensor as an OpenNI2 driver. OpenNI loads drivers by the name lib<name>.so.0 from its own
 # folder; reexec_with_private_openni links this file into a private driver folder.

@@ -12,9 +12,6 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "meshreel/animation_io.h"
 #include "meshreel/io/atomic_file.h"
@@ -365,35 +362,6 @@ Expected<RgbdFolder> scan_rgbd_folder(const std::string& dir_text) {
   if (fs::is_regular_file(dir / "depth.txt", ec) && fs::is_regular_file(dir / "rgb.txt", ec)) return scan_tum(dir);
   if (fs::is_directory(dir / "color", ec)) return scan_redwood(dir);
   return scan_flat(dir);
-}
-
-Expected<ColorImage> read_color_image(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) return Error{path + ": no such file"};
-  cv::Mat img;
-  try {
-    // IGNORE_ORIENTATION: a sensor's frames are stored as captured; an EXIF tag must not turn colour against depth.
-    img = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH | cv::IMREAD_IGNORE_ORIENTATION);
-  } catch (const cv::Exception& e) {
-    return Error{path + ": cannot decode image: " + e.what()};
-  }
-  if (img.empty()) return Error{path + ": cannot decode image (not a PNG, JPEG or TIFF?)"};
-  if (img.depth() != CV_8U)
-    return Error{path + ": colour image must be 8-bit, found " + std::string(img.depth() == CV_16U ? "16-bit" : "non-8-bit")};
-  cv::Mat rgb;
-  switch (img.channels()) {
-    case 1: cv::cvtColor(img, rgb, cv::COLOR_GRAY2RGB); break;
-    case 3: cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB); break;
-    case 4: cv::cvtColor(img, rgb, cv::COLOR_BGRA2RGB); break;
-    default: return Error{path + ": colour image with " + std::to_string(img.channels()) + " channels"};
-  }
-  ColorImage out;
-  out.width = rgb.cols;
-  out.height = rgb.rows;
-  out.rgb.resize(size_t(rgb.cols) * size_t(rgb.rows) * 3);
-  for (int v = 0; v < rgb.rows; ++v)
-    std::copy(rgb.ptr<uint8_t>(v), rgb.ptr<uint8_t>(v) + size_t(rgb.cols) * 3, out.rgb.begin() + std::ptrdiff_t(v) * rgb.cols * 3);
-  return out;
 }
 
 Expected<DepthFrame> read_rgbd_frame(const RgbdFolder& folder, size_t i, const CameraIntrinsics& intrinsics,

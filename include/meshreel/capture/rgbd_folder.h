@@ -50,10 +50,6 @@ struct RgbdFolder {
 // whose colour frames do not pair one to one with its depth frames.
 Expected<RgbdFolder> scan_rgbd_folder(const std::string& dir);
 
-// An 8-bit colour image (PNG, JPEG or TIFF) as RGB; grey is widened and alpha dropped. 16-bit or float colour
-// is an error naming the file.
-Expected<ColorImage> read_color_image(const std::string& path);
-
 // Frame i: its depth with its colour attached (DepthFrame::color), read with `intrinsics` and
 // `depth_units_per_metre` (width and height from the image). A colour image of another size than the depth
 // image is an error naming both files (colour must be registered to depth).

@@ -399,6 +399,54 @@ Status write_image_atomically(const std::string& path, const cv::Mat& img) {
 
 }  // namespace
 
+namespace {
+
+// An 8-bit image OpenCV decoded (BGR order, 1, 3 or 4 channels) as RGB; `what` names it in errors.
+Expected<ColorImage> to_rgb(const cv::Mat& img, const std::string& what) {
+  if (img.empty()) return Error{what + ": cannot decode image (not a PNG, JPEG or TIFF?)"};
+  if (img.depth() != CV_8U)
+    return Error{what + ": colour image must be 8-bit, found " + std::string(img.depth() == CV_16U ? "16-bit" : "non-8-bit")};
+  cv::Mat rgb;
+  switch (img.channels()) {
+    case 1: cv::cvtColor(img, rgb, cv::COLOR_GRAY2RGB); break;
+    case 3: cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB); break;
+    case 4: cv::cvtColor(img, rgb, cv::COLOR_BGRA2RGB); break;
+    default: return Error{what + ": colour image with " + std::to_string(img.channels()) + " channels"};
+  }
+  ColorImage out;
+  out.width = rgb.cols;
+  out.height = rgb.rows;
+  out.rgb.resize(size_t(rgb.cols) * size_t(rgb.rows) * 3);
+  for (int v = 0; v < rgb.rows; ++v)
+    std::copy(rgb.ptr<uint8_t>(v), rgb.ptr<uint8_t>(v) + size_t(rgb.cols) * 3, out.rgb.begin() + std::ptrdiff_t(v) * rgb.cols * 3);
+  return out;
+}
+
+// Sensor frames and textures are stored as their pixels lie: an EXIF orientation tag must not turn colour
+// against depth, or a texture against its UVs (the photogrammetry head in ../shared/data carries a wrong one).
+constexpr int kColorFlags = cv::IMREAD_UNCHANGED | cv::IMREAD_ANYDEPTH | cv::IMREAD_IGNORE_ORIENTATION;
+
+}  // namespace
+
+Expected<ColorImage> read_color_image(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return Error{path + ": no such file"};
+  try {
+    return to_rgb(cv::imread(path, kColorFlags), path);
+  } catch (const cv::Exception& e) {
+    return Error{path + ": cannot decode image: " + e.what()};
+  }
+}
+
+Expected<ColorImage> decode_color_image(const std::vector<unsigned char>& bytes, const std::string& what) {
+  if (bytes.empty()) return Error{what + ": no image bytes"};
+  try {
+    return to_rgb(cv::imdecode(bytes, kColorFlags), what);
+  } catch (const cv::Exception& e) {
+    return Error{what + ": cannot decode image: " + e.what()};
+  }
+}
+
 Status write_depth_png(const std::string& path, const DepthFrame& frame) {
   if (frame.depth.size() != static_cast<size_t>(frame.width()) * frame.height() || frame.width() <= 0)
     return Error{path + ": depth frame has inconsistent size"};

@@ -10,24 +10,15 @@
 
 namespace meshreel {
 
-VirtualDepthResult render_depth(const MatrixX3f& V, const MatrixX3i& F, const Eigen::Isometry3d& T_camera_model,
-                                const VirtualDepthCameraParams& params) {
-  const CameraIntrinsics& K = params.intrinsics;
-  const int W = K.width, H = K.height;
-  VirtualDepthResult out;
-  out.frame.intrinsics = K;
-  out.frame.depth_units_per_metre = params.depth_units_per_metre;
-  out.frame.depth.assign(static_cast<size_t>(W) * H, 0);
-  out.true_depth_mm.assign(static_cast<size_t>(W) * H, 0.0f);
-  out.vertex_visible.assign(static_cast<size_t>(V.rows()), 0);
-  if (W <= 0 || H <= 0) return out;
-
-  const Eigen::Index nv = V.rows();
-  MatrixX3d Vc(nv, 3);
-  for (Eigen::Index i = 0; i < nv; ++i) Vc.row(i) = (T_camera_model * V.row(i).cast<double>().transpose()).transpose();
-
-  std::vector<float>& zbuf = out.true_depth_mm;
-  std::vector<int32_t> tri_at(static_cast<size_t>(W) * H, -1);
+Raster rasterize(const MatrixX3d& Vc, const MatrixX3i& F, const CameraIntrinsics& K) {
+  Raster r;
+  const int W = std::max(0, K.width), H = std::max(0, K.height);
+  r.width = W;
+  r.height = H;
+  r.z_mm.assign(static_cast<size_t>(W) * H, 0.0f);
+  r.triangle.assign(static_cast<size_t>(W) * H, -1);
+  r.bary.assign(static_cast<size_t>(W) * H, Eigen::Vector2f::Zero());
+  const Eigen::Index nv = Vc.rows();
   constexpr double kNear = 10.0;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     Eigen::Vector3d p[3];
@@ -57,15 +48,41 @@ VirtualDepthResult render_depth(const MatrixX3f& V, const MatrixX3i& F, const Ei
         const double w1 = ((px[2] - u) * (py[0] - v) - (px[0] - u) * (py[2] - v)) / area;
         const double w2 = 1.0 - w0 - w1;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
-        // Perspective-correct depth: 1/z is affine in screen space.
-        const double z = 1.0 / (w0 / p[0].z() + w1 / p[1].z() + w2 / p[2].z());
+        // Perspective-correct depth: 1/z is affine in screen space (and so are w_k / z_k).
+        const double iz = w0 / p[0].z() + w1 / p[1].z() + w2 / p[2].z();
+        const double z = 1.0 / iz;
         const size_t idx = static_cast<size_t>(v) * W + u;
-        if (zbuf[idx] == 0.0f || z < zbuf[idx]) {
-          zbuf[idx] = static_cast<float>(z);
-          tri_at[idx] = static_cast<int32_t>(f);
+        if (r.z_mm[idx] == 0.0f || z < r.z_mm[idx]) {
+          r.z_mm[idx] = static_cast<float>(z);
+          r.triangle[idx] = static_cast<int32_t>(f);
+          r.bary[idx] = Eigen::Vector2f(float(w1 / p[1].z() * z), float(w2 / p[2].z() * z));
         }
       }
   }
+  return r;
+}
+
+VirtualDepthResult render_depth(const MatrixX3f& V, const MatrixX3i& F, const Eigen::Isometry3d& T_camera_model,
+                                const VirtualDepthCameraParams& params) {
+  const CameraIntrinsics& K = params.intrinsics;
+  const int W = K.width, H = K.height;
+  VirtualDepthResult out;
+  out.frame.intrinsics = K;
+  out.frame.depth_units_per_metre = params.depth_units_per_metre;
+  out.frame.depth.assign(static_cast<size_t>(W) * H, 0);
+  out.true_depth_mm.assign(static_cast<size_t>(W) * H, 0.0f);
+  out.vertex_visible.assign(static_cast<size_t>(V.rows()), 0);
+  if (W <= 0 || H <= 0) return out;
+
+  const Eigen::Index nv = V.rows();
+  MatrixX3d Vc(nv, 3);
+  for (Eigen::Index i = 0; i < nv; ++i) Vc.row(i) = (T_camera_model * V.row(i).cast<double>().transpose()).transpose();
+
+  Raster raster = rasterize(Vc, F, K);
+  std::vector<float>& zbuf = out.true_depth_mm;
+  zbuf = std::move(raster.z_mm);
+  const std::vector<int32_t>& tri_at = raster.triangle;
+  constexpr double kNear = 10.0;  // as rasterize's near plane
 
   std::mt19937_64 rng(params.seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
