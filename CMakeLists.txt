@@ -51,14 +51,15 @@ find_package(meshoptimizer REQUIRED)  # Debian's libmeshoptimizer-dev: the .3ba 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
-# Debian ships no CMake config for the split OpenCV -dev packages: only core, imgproc and imgcodecs are used.
+# Debian ships no CMake config for the split OpenCV -dev packages: only core, imgproc, imgcodecs and video (the
+# texture term's dense optical flow) are used.
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
-foreach(_m core imgproc imgcodecs)
+foreach(_m core imgproc imgcodecs video)
   find_library(OPENCV_${_m}_LIB opencv_${_m} REQUIRED)
 endforeach()
 add_library(meshreel_opencv INTERFACE)
 target_include_directories(meshreel_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
-target_link_libraries(meshreel_opencv INTERFACE ${OPENCV_core_LIB} ${OPENCV_imgproc_LIB} ${OPENCV_imgcodecs_LIB})
+target_link_libraries(meshreel_opencv INTERFACE ${OPENCV_core_LIB} ${OPENCV_imgproc_LIB} ${OPENCV_imgcodecs_LIB} ${OPENCV_video_LIB})
 
 set(MESHREEL_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
 include(${CMAKE_CURRENT_SOURCE_DIR}/cmake/MeshreelPaths.cmake)

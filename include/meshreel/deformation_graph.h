@@ -35,6 +35,7 @@
 #include "meshreel/progress.h"
 #include "meshreel/registration_target.h"
 #include "meshreel/status.h"
+#include "meshreel/texture_term.h"
 
 namespace meshreel {
 
@@ -82,6 +83,12 @@ struct DeformationGraphParams {
   // the target carries no noise model (not denoised).
   double evidence_z_start = 2.0;
   double evidence_z_full = 4.0;
+  // E_texture (texture_term.h): 2D reprojection constraints from optical flow between the source's texture
+  // rendered at the current estimate and the target's colour image, sum_c (e_c^T W_c e_c) scaled like E_fit
+  // (w_fit * #nodes / #constraints, times texture.w_texture), re-made every step, on through the whole
+  // stiffness schedule. Used when the target has colour registered to its depth image (organized) and the
+  // source has a texture; texture.w_texture = 0 turns it off.
+  TextureTermParams texture;
   int max_fit_vertices = 0;            // E_fit uses at most this many paired vertices (evenly strided); 0: all
   int max_iterations = 40;             // Gauss-Newton iterations in all (each re-pairs)
   double energy_change_tolerance = 1e-3;  // relative; ends a stage early (or the last one: converged)
@@ -104,6 +111,10 @@ struct DeformationGraphResult {
   // The rigid motion (target frame, mm) that refined the rigid answer before the held nodes went back to it:
   // the best rigid map of the rigid answer onto the free fit over the held parts (identity when off).
   Eigen::Matrix4d T_reference_correction = Eigen::Matrix4d::Identity();
+  // E_texture: the constraints of the last step, and the time spent making them (render, flow) in all.
+  int64_t texture_constraints = 0;
+  double texture_median_flow_px = 0.0;
+  double texture_seconds = 0.0;
   double seconds = 0.0;                 // wall clock in step()
   double cpu_seconds = 0.0;             // process CPU time in step() (std::clock)
   std::string message;

@@ -36,8 +36,15 @@ struct RegistrationTarget {
   // evidence test compares a fit's misfit to the measured points with this noise (deformation_graph.h).
   MatrixX3f raw_P;
   std::vector<float> noise_var_mm2;
+  // The colour image registered to the organized depth image (same size and intrinsics), or empty: what the
+  // deformation graph's texture term matches the source's texture against.
+  ColorImage color;
 
   int64_t size() const { return cloud.size(); }
+  bool has_color() const {
+    return organized && !color.empty() && color.width == intrinsics.width && color.height == intrinsics.height &&
+           point_at_pixel.size() == size_t(intrinsics.width) * size_t(intrinsics.height);
+  }
   bool has_noise_model() const {
     return raw_P.rows() == cloud.P.rows() && noise_var_mm2.size() == static_cast<size_t>(cloud.P.rows());
   }

@@ -24,6 +24,7 @@
 
 #include "meshreel/deformation_graph.h"
 #include "meshreel/kabsch.h"
+#include "meshreel/virtual_color_camera.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
 
@@ -59,6 +60,13 @@ struct DeformationGraphSolver::Impl {
     std::vector<double> node_w;
   };
   Prior temporal;
+  // E_texture: the source's faces and UVs with its albedo (empty texture: off), this step's constraints and
+  // their rest-shape points (each moved with its vertex's influences).
+  Mesh textured;
+  AlbedoSource albedo;
+  std::vector<TextureConstraint> tex;
+  std::vector<Eigen::Vector3d> tex_rest;
+  bool texture_on() const { return p.texture.w_texture > 0 && !albedo.texture.empty() && target && target->has_color(); }
   // The evidence test: the rigid answer's maps and each node's share of the fit (empty: off).
   Eigen::VectorXd rigid_ref;
   std::vector<double> share;
@@ -98,7 +106,10 @@ struct DeformationGraphSolver::Impl {
   Eigen::Vector3d deform_vertex(const Eigen::VectorXd& xs, int32_t i) const;
   // Energy for fixed pairs and confidences; with g != nullptr, also the Gauss-Newton system (H, g) at xs.
   double energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs, const std::vector<double>& conf,
-                double fit_scale, Eigen::VectorXd* g);
+                double fit_scale, Eigen::VectorXd* g, double tex_scale = 0.0);
+  // Gathers one 3-vector residual term (M, M r) at a point moved with vertex i's influences (alpha = w (p - g), w).
+  void add_point_term(int32_t i, const Eigen::Vector3d& p_rest, const Eigen::Matrix3d& M, const Eigen::Vector3d& Mr,
+                      Eigen::VectorXd& g);
   void add_block(int32_t blk, const Eigen::Vector4d& aa, const Eigen::Vector4d& ab, const Eigen::Matrix3d& M);
   // Node j's RMS offset from the reference over its samples (the node and its neighbours' rest positions).
   double prior_offset(const Prior& pr, const Eigen::VectorXd& xs, Eigen::Index j) const;
@@ -510,8 +521,22 @@ MatrixX3d DeformationGraphSolver::Impl::deform(const Eigen::VectorXd& xs) const 
   return out;
 }
 
+void DeformationGraphSolver::Impl::add_point_term(int32_t i, const Eigen::Vector3d& p_rest, const Eigen::Matrix3d& M,
+                                                  const Eigen::Vector3d& Mr, Eigen::VectorXd& g) {
+  std::array<Eigen::Vector4d, 16> alpha;
+  const auto& inf = influence[static_cast<size_t>(i)];
+  for (size_t a = 0; a < inf.size(); ++a) {
+    alpha[a] << inf[a].w * (p_rest - G.row(inf[a].node).transpose()), inf[a].w;
+    for (int kk = 0; kk < 4; ++kk) g.segment<3>(12 * inf[a].node + 3 * kk) += alpha[a](kk) * Mr;
+  }
+  const int32_t* blk = vertex_blocks.data() + vertex_blocks_start[static_cast<size_t>(i)];
+  for (size_t a = 0; a < inf.size(); ++a)
+    for (size_t b = 0; b < inf.size(); ++b) add_block(blk[a * inf.size() + b], alpha[a], alpha[b], M);
+}
+
 double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std::vector<detail::Pair>& pairs,
-                                            const std::vector<double>& conf, double fit_scale, Eigen::VectorXd* g) {
+                                            const std::vector<double>& conf, double fit_scale, Eigen::VectorXd* g,
+                                            double tex_scale) {
   const bool sys = g != nullptr;
   if (sys) {
     std::fill(H.valuePtr(), H.valuePtr() + H.nonZeros(), 0.0);
@@ -520,7 +545,6 @@ double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std
   double E = 0.0;
   const MatrixX3f& TP = target->cloud.P;
   const MatrixX3f& TN = target->cloud.N;
-  std::array<Eigen::Vector4d, 16> alpha;
   for (size_t k = 0; k < pairs.size(); ++k) {
     const auto& pr = pairs[k];
     const Eigen::Vector3d vd = deform_vertex(xs, pr.source);
@@ -532,16 +556,28 @@ double DeformationGraphSolver::Impl::energy(const Eigen::VectorXd& xs, const std
     E += c2 * (w_point * d.squaredNorm() + p.w_plane * dn * dn);
     if (!sys) continue;
     const Eigen::Matrix3d M = c2 * (w_point * Eigen::Matrix3d::Identity() + p.w_plane * nq * nq.transpose());
-    const Eigen::Vector3d Mr = M * d;
-    const auto& inf = influence[static_cast<size_t>(pr.source)];
-    const Eigen::Vector3d v = V0.row(pr.source).transpose();
-    for (size_t a = 0; a < inf.size(); ++a) {
-      alpha[a] << inf[a].w * (v - G.row(inf[a].node).transpose()), inf[a].w;
-      for (int kk = 0; kk < 4; ++kk) g->segment<3>(12 * inf[a].node + 3 * kk) += alpha[a](kk) * Mr;
+    add_point_term(pr.source, V0.row(pr.source).transpose(), M, M * d, *g);
+  }
+  // E_texture: e = J p' (linear in the moved point p', texture_residual), weighted by the constraint's tensor.
+  for (size_t c = 0; c < tex.size() && tex_scale > 0; ++c) {
+    const TextureConstraint& tc = tex[c];
+    const auto& inf = influence[static_cast<size_t>(tc.vertex)];
+    Eigen::Vector3d pd = tex_rest[c];
+    if (!inf.empty()) {
+      pd.setZero();
+      for (const auto& in : inf) {
+        const Eigen::Map<const Eigen::Matrix3d> A(xs.data() + 12 * in.node);
+        const Eigen::Vector3d gj = G.row(in.node).transpose();
+        pd += in.w * (A * (tex_rest[c] - gj) + gj + xs.segment<3>(12 * in.node + 9));
+      }
     }
-    const int32_t* blk = vertex_blocks.data() + vertex_blocks_start[static_cast<size_t>(pr.source)];
-    for (size_t a = 0; a < inf.size(); ++a)
-      for (size_t b = 0; b < inf.size(); ++b) add_block(blk[a * inf.size() + b], alpha[a], alpha[b], M);
+    Eigen::Vector2d e;
+    Eigen::Matrix<double, 2, 3> J;
+    texture_residual(pd, tc.target_px, target->intrinsics, e, J);
+    const Eigen::Matrix2d Wc = tex_scale * tc.weight;
+    E += e.dot(Wc * e);
+    if (!sys) continue;
+    add_point_term(tc.vertex, tex_rest[c], J.transpose() * Wc * J, J.transpose() * (Wc * e), *g);
   }
   const Eigen::Matrix3d Ms = w_smooth * Eigen::Matrix3d::Identity();
   const Eigen::Vector4d et(0, 0, 0, -1);
@@ -674,6 +710,15 @@ Status DeformationGraphSolver::init(const RegistrationTarget& target, const Mesh
   }
   s.build_graph(1);
   s.build_pattern();
+  if (params.texture.w_texture > 0 && source.has_uvs() && target.has_color()) {
+    // A texture that does not load leaves the term off; depth still registers.
+    if (auto a = load_albedo(source)) {
+      s.albedo = std::move(*a);
+      s.textured.F = source.F;
+      s.textured.UV = source.UV;
+      s.textured.FUV = source.FUV;
+    }
+  }
   return restart(params, initial_node_params, priors);
 }
 
@@ -769,11 +814,30 @@ bool DeformationGraphSolver::step() {
   }
   const double rms = std::sqrt(e2 / double(pairs.size()));
   const double fit_scale = s.p.w_fit * double(s.nn()) / double(pairs.size());
+  double tex_scale = 0.0;
+  s.tex.clear();
+  s.tex_rest.clear();
+  if (s.texture_on()) {
+    TextureTermResult tr = texture_constraints(s.textured, s.albedo, Vd, s.target->color, s.target->point_at_pixel,
+                                               s.target->intrinsics, s.p.texture);
+    s.result.texture_seconds += tr.seconds;
+    s.result.texture_constraints = tr.pixels_kept;
+    s.result.texture_median_flow_px = tr.median_flow_px;
+    s.tex = std::move(tr.constraints);
+    s.tex_rest.reserve(s.tex.size());
+    for (const TextureConstraint& tc : s.tex) {
+      const float b0 = 1.0f - tc.bary.x() - tc.bary.y();
+      s.tex_rest.push_back(double(b0) * s.V0.row(s.F(tc.triangle, 0)).transpose() +
+                           double(tc.bary.x()) * s.V0.row(s.F(tc.triangle, 1)).transpose() +
+                           double(tc.bary.y()) * s.V0.row(s.F(tc.triangle, 2)).transpose());
+    }
+    if (!s.tex.empty()) tex_scale = s.p.w_fit * double(s.nn()) / double(s.tex.size());
+  }
   s.w_point = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end ? s.p.w_point_end : s.p.w_point;
   if (s.settling) s.reweight(s.temporal, s.x);
   else s.temporal.node_w.clear();
   Eigen::VectorXd g;
-  const double E0 = s.energy(s.x, pairs, conf, fit_scale, &g);
+  const double E0 = s.energy(s.x, pairs, conf, fit_scale, &g, tex_scale);
   // A tiny Levenberg term keeps nodes without any fit or with collinear neighbours solvable.
   const double mu = 1e-8 * (s.H.diagonal().maxCoeff() + 1.0);
   for (Eigen::Index d = 0; d < s.H.rows(); ++d) s.H.coeffRef(d, d) += mu;
@@ -789,7 +853,7 @@ bool DeformationGraphSolver::step() {
       // Step halving on the same pairs: E_rigid is not quadratic.
       for (double t = 1.0; t > 0.1; t *= 0.5) {
         const Eigen::VectorXd xn = s.x + t * dx;
-        const double En = s.energy(xn, pairs, conf, fit_scale, nullptr);
+        const double En = s.energy(xn, pairs, conf, fit_scale, nullptr, tex_scale);
         if (En <= E0) {
           s.x = xn;
           E = En;

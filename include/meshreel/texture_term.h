@@ -1,0 +1,72 @@
+// The texture term: where depth alone cannot see skin slide along the surface (a jaw opening, a mouth pulled
+// sideways), the colour image can. The base model's texture is rendered at the current estimate into the
+// depth camera, dense optical flow from that render to the observed colour image says where each rendered
+// surface point is seen, and each becomes a 2D reprojection constraint on the deformation.
+// After Weise, Bouaziz, Li, Pauly 2011 ("Realtime performance-based facial animation": optical flow between
+// a rendering of the model and the colour image as a tracking term), Thies et al. 2016 (Face2Face: a
+// photometric term), Innmann et al. 2016 (VolumeDeform: sparse colour features beside dense depth) and Fyffe
+// et al. 2014 (flow against a reference appearance). Flow: DIS (Kroeger, Timofte, Dai, Van Gool 2016),
+// OpenCV's video module, coarse to fine.
+//
+// Robust to lighting: the render carries albedo only (no shading), and both images are locally normalised
+// (grey minus its local mean, over its local standard deviation), which removes smooth shading and gain.
+// Each kept pixel is weighted by the render's structure tensor: blank skin constrains nothing, an edge
+// constrains across itself, a corner both ways (the aperture problem, stated as a 2 x 2 weight).
+// A pixel is kept when the flow passes a forward-backward check, the render sees a surface there that is not
+// at a depth edge, and the observed depth image has a reading where the flow lands.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "meshreel/depth_frame.h"
+#include "meshreel/mesh.h"
+#include "meshreel/virtual_color_camera.h"
+
+namespace meshreel {
+
+struct TextureTermParams {
+  double w_texture = 1.0;                // weight beside the point and plane terms (0: off)
+  double forward_backward_px = 0.75;     // a pixel whose flow does not come back within this is dropped
+  double depth_edge_mm = 8.0;            // rendered depth jump to a neighbour that makes a pixel an edge
+  double normalise_sigma_px = 6.0;       // local mean / deviation window (Gaussian sigma) of the normalisation
+  double tensor_sigma_px = 2.0;          // integration window of the structure tensor
+  int stride_px = 2;                     // every stride-th pixel in x and y becomes a constraint
+  int margin_px = 12;                    // crop around the rendered face (the flow runs on the crop only)
+  double max_flow_px = 40.0;             // longer flows are taken for mismatches
+};
+
+// One kept pixel: the surface point it saw (a rest-shape point of triangle `triangle` at barycentric `bary`,
+// moved with the deformation of its nearest corner `vertex`), the pixel the flow says it is seen at in the
+// observed image, and the 2 x 2 weight (the normalised structure tensor, times w_texture).
+struct TextureConstraint {
+  int32_t vertex = -1;
+  int32_t triangle = -1;
+  Eigen::Vector2f bary = Eigen::Vector2f::Zero();  // corners 1 and 2 (corner 0: 1 - both)
+  Eigen::Vector2d target_px = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d weight = Eigen::Matrix2d::Zero();
+};
+
+struct TextureTermResult {
+  std::vector<TextureConstraint> constraints;
+  int64_t pixels_rendered = 0;   // surface pixels in the render
+  int64_t pixels_checked = 0;    // of those, sampled (stride)
+  int64_t pixels_kept = 0;       // passed every check
+  double median_flow_px = 0.0;   // of the kept pixels
+  double seconds = 0.0;
+};
+
+// The constraints for the mesh with vertex positions V (camera frame, mm) against `observed` (registered to
+// the depth image `observed_depth` points: point_at_pixel, width * height, -1 where none).
+TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albedo, const MatrixX3d& V,
+                                      const ColorImage& observed, const std::vector<int32_t>& observed_point_at_pixel,
+                                      const CameraIntrinsics& intrinsics, const TextureTermParams& params = {});
+
+// A constraint's 2D residual in mm at the point's depth, and its Jacobian with respect to the point (camera
+// frame): e = (z / fx) (project(p) - target), J = d e / d p.
+void texture_residual(const Eigen::Vector3d& p, const Eigen::Vector2d& target_px, const CameraIntrinsics& intrinsics,
+                      Eigen::Vector2d& e, Eigen::Matrix<double, 2, 3>& J);
+
+}  // namespace meshreel

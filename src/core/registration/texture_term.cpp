@@ -1,0 +1,183 @@
+// The texture term's constraints (texture_term.h). Papers: Weise et al. 2011, Thies et al. 2016, Innmann et
+// al. 2016, Fyffe et al. 2014 (see the header); DIS flow: T. Kroeger, R. Timofte, D. Dai, L. Van Gool, "Fast
+// optical flow using dense inverse search", ECCV 2016.
+#include "meshreel/texture_term.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "meshreel/virtual_depth_camera.h"
+
+namespace meshreel {
+
+namespace {
+
+float grey(float r, float g, float b) { return 0.299f * r + 0.587f * g + 0.114f * b; }
+
+// (I - local mean) / local deviation over the pixels of `mask` (1) only, 0 elsewhere: smooth shading, gain
+// and the render's missing lighting all vanish, texture stays. As 8 bits around 128 for the flow.
+cv::Mat normalise(const cv::Mat& I, const cv::Mat& mask, double sigma) {
+  cv::Mat Im = I.mul(mask), I2m = I.mul(I).mul(mask), m, s1, s2;
+  const cv::Size k(0, 0);
+  cv::GaussianBlur(mask, m, k, sigma, sigma, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(Im, s1, k, sigma, sigma, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(I2m, s2, k, sigma, sigma, cv::BORDER_REPLICATE);
+  cv::Mat out(I.size(), CV_32F);
+  for (int y = 0; y < I.rows; ++y)
+    for (int x = 0; x < I.cols; ++x) {
+      const float w = m.at<float>(y, x);
+      if (mask.at<float>(y, x) <= 0 || w < 1e-3f) {
+        out.at<float>(y, x) = 0;
+        continue;
+      }
+      const float mean = s1.at<float>(y, x) / w;
+      const float var = std::max(0.0f, s2.at<float>(y, x) / w - mean * mean);
+      // The floor: 8-bit quantisation and sensor noise are ~1-2 levels; below that there is no texture.
+      out.at<float>(y, x) = (I.at<float>(y, x) - mean) / std::sqrt(var + 2.5e-5f);
+    }
+  return out;
+}
+
+cv::Mat to8(const cv::Mat& n) {
+  cv::Mat out;
+  n.convertTo(out, CV_8U, 32.0, 128.0);  // +-4 deviations fill the range
+  return out;
+}
+
+Eigen::Vector2f bilinear_flow(const cv::Mat& flow, float x, float y) {
+  const int x0 = std::clamp(int(std::floor(x)), 0, flow.cols - 2), y0 = std::clamp(int(std::floor(y)), 0, flow.rows - 2);
+  const float fx = std::clamp(x - float(x0), 0.0f, 1.0f), fy = std::clamp(y - float(y0), 0.0f, 1.0f);
+  auto at = [&](int xx, int yy) {
+    const cv::Vec2f v = flow.at<cv::Vec2f>(yy, xx);
+    return Eigen::Vector2f(v[0], v[1]);
+  };
+  return (1 - fy) * ((1 - fx) * at(x0, y0) + fx * at(x0 + 1, y0)) + fy * ((1 - fx) * at(x0, y0 + 1) + fx * at(x0 + 1, y0 + 1));
+}
+
+}  // namespace
+
+void texture_residual(const Eigen::Vector3d& p, const Eigen::Vector2d& t, const CameraIntrinsics& K, Eigen::Vector2d& e,
+                      Eigen::Matrix<double, 2, 3>& J) {
+  // (z / fx) (project(p) - t) = (x + (cx - tu) z / fx, (fy / fx) y + (cy - tv) z / fx): linear in p, so
+  // Gauss-Newton takes it exactly, and its size is the miss in mm at the point's depth.
+  J << 1.0, 0.0, (K.cx - t.x()) / K.fx, 0.0, K.fy / K.fx, (K.cy - t.y()) / K.fx;
+  e = J * p;
+}
+
+TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albedo, const MatrixX3d& V,
+                                      const ColorImage& observed, const std::vector<int32_t>& pap,
+                                      const CameraIntrinsics& K, const TextureTermParams& params) {
+  const auto t0 = std::chrono::steady_clock::now();
+  TextureTermResult out;
+  const int W = K.width, H = K.height;
+  if (params.w_texture <= 0 || W <= 0 || H <= 0 || observed.width != W || observed.height != H ||
+      observed.rgb.size() != size_t(W) * size_t(H) * 3 || pap.size() != size_t(W) * size_t(H) || mesh.F.rows() == 0) {
+    return out;
+  }
+  const Raster r = rasterize(V, mesh.F, K);
+  int u0 = W, v0 = H, u1 = -1, v1 = -1;
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u)
+      if (r.triangle[size_t(v) * size_t(W) + size_t(u)] >= 0) {
+        u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+        ++out.pixels_rendered;
+      }
+  if (out.pixels_rendered < 16) return out;
+  u0 = std::max(0, u0 - params.margin_px), v0 = std::max(0, v0 - params.margin_px);
+  u1 = std::min(W - 1, u1 + params.margin_px), v1 = std::min(H - 1, v1 + params.margin_px);
+  const int cw = u1 - u0 + 1, ch = v1 - v0 + 1;
+
+  // The render (albedo only) and the observation, grey, on the crop.
+  cv::Mat R(ch, cw, CV_32F, cv::Scalar(0)), Rmask(ch, cw, CV_32F, cv::Scalar(0)), O(ch, cw, CV_32F), Omask(ch, cw, CV_32F, cv::Scalar(1));
+  for (int y = 0; y < ch; ++y)
+    for (int x = 0; x < cw; ++x) {
+      const size_t idx = size_t(v0 + y) * size_t(W) + size_t(u0 + x);
+      const uint8_t* c = observed.rgb.data() + idx * 3;
+      O.at<float>(y, x) = grey(c[0], c[1], c[2]) / 255.0f;
+      const int32_t f = r.triangle[idx];
+      if (f < 0) continue;
+      const Eigen::Vector3f a = albedo_at(mesh, albedo, f, r.bary[idx].x(), r.bary[idx].y());
+      R.at<float>(y, x) = grey(a.x(), a.y(), a.z());
+      Rmask.at<float>(y, x) = 1;
+    }
+  const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px), On = normalise(O, Omask, params.normalise_sigma_px);
+  const cv::Mat R8 = to8(Rn), O8 = to8(On);
+  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+  cv::Mat fw, bw;
+  dis->calc(R8, O8, fw);
+  dis->calc(O8, R8, bw);
+
+  // The render's structure tensor (of the normalised render, so its size is in deviations per pixel).
+  cv::Mat Ix, Iy;
+  cv::Sobel(Rn, Ix, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(Rn, Iy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::Mat Txx = Ix.mul(Ix), Txy = Ix.mul(Iy), Tyy = Iy.mul(Iy);
+  const cv::Size k(0, 0);
+  cv::GaussianBlur(Txx, Txx, k, params.tensor_sigma_px);
+  cv::GaussianBlur(Txy, Txy, k, params.tensor_sigma_px);
+  cv::GaussianBlur(Tyy, Tyy, k, params.tensor_sigma_px);
+  // Saturation scale: the median tensor trace over the face, so a pixel of typical texture weighs about 1/2
+  // and a strong edge or corner nearly 1.
+  std::vector<float> traces;
+  for (int y = 0; y < ch; y += 2)
+    for (int x = 0; x < cw; x += 2)
+      if (Rmask.at<float>(y, x) > 0) traces.push_back(Txx.at<float>(y, x) + Tyy.at<float>(y, x));
+  if (traces.empty()) return out;
+  std::nth_element(traces.begin(), traces.begin() + std::ptrdiff_t(traces.size() / 2), traces.end());
+  const double t_half = std::max(1e-6, double(traces[traces.size() / 2]));
+
+  std::vector<double> flows;
+  const int stride = std::max(1, params.stride_px);
+  for (int y = 1; y + 1 < ch; y += stride) {
+    for (int x = 1; x + 1 < cw; x += stride) {
+      const int u = u0 + x, v = v0 + y;
+      const size_t idx = size_t(v) * size_t(W) + size_t(u);
+      const int32_t f = r.triangle[idx];
+      if (f < 0) continue;
+      ++out.pixels_checked;
+      // Not at a depth edge of the render: all four neighbours on a surface within depth_edge_mm.
+      bool edge = false;
+      for (const int d : {-1, 1}) {
+        for (const size_t n : {idx + size_t(d), size_t(int64_t(idx) + int64_t(d) * W)}) {
+          if (n >= r.z_mm.size() || r.triangle[n] < 0 || std::abs(r.z_mm[n] - r.z_mm[idx]) > params.depth_edge_mm) edge = true;
+        }
+      }
+      if (edge) continue;
+      const cv::Vec2f fv = fw.at<cv::Vec2f>(y, x);
+      const Eigen::Vector2f fl(fv[0], fv[1]);
+      if (!(fl.norm() < params.max_flow_px)) continue;
+      const float xt = float(x) + fl.x(), yt = float(y) + fl.y();
+      if (xt < 0 || yt < 0 || xt > float(cw - 1) || yt > float(ch - 1)) continue;
+      if ((fl + bilinear_flow(bw, xt, yt)).norm() > params.forward_backward_px) continue;
+      const int ut = u0 + int(std::lround(xt)), vt = v0 + int(std::lround(yt));
+      if (ut < 0 || vt < 0 || ut >= W || vt >= H || pap[size_t(vt) * size_t(W) + size_t(ut)] < 0) continue;
+      Eigen::Matrix2d T;
+      T << Txx.at<float>(y, x), Txy.at<float>(y, x), Txy.at<float>(y, x), Tyy.at<float>(y, x);
+      const double tr = T.trace();
+      if (!(tr > 0.05 * t_half)) continue;  // blank: nothing to constrain, skip the work
+      TextureConstraint c;
+      c.triangle = f;
+      c.bary = r.bary[idx];
+      const float b0 = 1.0f - c.bary.x() - c.bary.y();
+      const int corner = b0 >= c.bary.x() && b0 >= c.bary.y() ? 0 : c.bary.x() >= c.bary.y() ? 1 : 2;
+      c.vertex = mesh.F(f, corner);
+      c.target_px = Eigen::Vector2d(double(u0) + xt, double(v0) + yt);
+      c.weight = params.w_texture * T / (tr + t_half);
+      out.constraints.push_back(c);
+      flows.push_back(fl.norm());
+    }
+  }
+  out.pixels_kept = int64_t(out.constraints.size());
+  if (!flows.empty()) {
+    std::nth_element(flows.begin(), flows.begin() + std::ptrdiff_t(flows.size() / 2), flows.end());
+    out.median_flow_px = flows[flows.size() / 2];
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace meshreel

@@ -1,0 +1,144 @@
+// The texture term (texture_term.h) on a textured plane whose texture slid sideways: depth sees nothing move,
+// colour does. The graph must follow the slide with the term and stay without it.
+#include "meshreel/texture_term.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+
+#include "meshreel/deformation_graph.h"
+#include "meshreel/registration_target.h"
+#include "meshreel/virtual_color_camera.h"
+#include "meshreel/virtual_depth_camera.h"
+
+namespace meshreel {
+namespace {
+
+constexpr double kSide = 240.0, kDepth = 600.0;
+constexpr int kGrid = 41;
+
+// A plane facing the camera (camera frame), UVs over it, its texture a field of soft blobs (seeded).
+Mesh textured_plane(const std::string& texture_path) {
+  Mesh m;
+  m.V.resize(kGrid * kGrid, 3);
+  m.UV.resize(kGrid * kGrid, 2);
+  for (int j = 0; j < kGrid; ++j)
+    for (int i = 0; i < kGrid; ++i) {
+      const double s = double(i) / (kGrid - 1), t = double(j) / (kGrid - 1);
+      m.V.row(j * kGrid + i) << float((s - 0.5) * kSide), float((t - 0.5) * kSide), float(kDepth);
+      m.UV.row(j * kGrid + i) << float(s), float(1.0 - t);
+    }
+  m.F.resize(2 * (kGrid - 1) * (kGrid - 1), 3);
+  int f = 0;
+  for (int j = 0; j + 1 < kGrid; ++j)
+    for (int i = 0; i + 1 < kGrid; ++i) {
+      const int a = j * kGrid + i, b = a + 1, c = a + kGrid, d = c + 1;
+      m.F.row(f++) << a, d, b;
+      m.F.row(f++) << a, c, d;
+    }
+  m.FUV = m.F;
+  m.material.texture_path = texture_path;
+  return m;
+}
+
+std::string blob_texture() {
+  const std::string path = (std::filesystem::temp_directory_path() / "meshreel_texture_term_blobs.png").string();
+  constexpr int N = 192;
+  std::vector<float> I(N * N, 0.55f);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> pos(0, N), amp(-0.25f, 0.25f), sig(2.0f, 5.0f);
+  for (int k = 0; k < 220; ++k) {
+    const float cx = pos(rng), cy = pos(rng), a = amp(rng), s = sig(rng);
+    for (int y = std::max(0, int(cy - 3 * s)); y < std::min(N, int(cy + 3 * s) + 1); ++y)
+      for (int x = std::max(0, int(cx - 3 * s)); x < std::min(N, int(cx + 3 * s) + 1); ++x)
+        I[size_t(y * N + x)] += a * std::exp(-((x - cx) * (x - cx) + (y - cy) * (y - cy)) / (2 * s * s));
+  }
+  ColorImage t;
+  t.width = t.height = N;
+  for (float v : I) {
+    const auto c = uint8_t(std::clamp(v, 0.0f, 1.0f) * 255);
+    t.rgb.insert(t.rgb.end(), {c, uint8_t(c * 0.8), uint8_t(c * 0.7)});
+  }
+  EXPECT_TRUE(write_color_image(path, t).ok());
+  return path;
+}
+
+struct SlideResult {
+  Eigen::Vector3d mean_motion;  // of the interior vertices
+  int64_t constraints = 0;
+};
+
+SlideResult register_slid(double slide_mm, double w_texture) {
+  const Mesh plane = textured_plane(blob_texture());
+  auto albedo = load_albedo(plane);
+  EXPECT_TRUE(albedo.ok());
+  const CameraIntrinsics K{320, 240, 262.5, 262.5, 159.5, 119.5};
+  VirtualDepthCameraParams dp;
+  dp.intrinsics = K;
+  dp.min_range_mm = 100;
+  dp.seed = 3;
+  const VirtualDepthResult depth = render_depth(plane.V, plane.F, Eigen::Isometry3d::Identity(), dp);
+  // The skin slid: the same surface, its texture moved slide_mm along x, seen under a light from the side.
+  MatrixX3f slid = plane.V;
+  slid.col(0).array() += float(slide_mm);
+  VirtualColorCameraParams cp;
+  cp.intrinsics = K;
+  cp.light_direction_camera = Eigen::Vector3d(0.5, -0.3, -0.8).normalized();
+  const VirtualColorResult color = render_color(plane, *albedo, slid, Eigen::Isometry3d::Identity(), cp);
+  DepthFrame frame = depth.frame;
+  frame.color = color.image;
+  auto target = make_target(back_project(frame));
+  EXPECT_TRUE(target.ok());
+  target->color = frame.color;
+  DeformationGraphParams gp;
+  gp.texture.w_texture = w_texture;
+  gp.evidence_z_start = gp.evidence_z_full = 0;  // the evidence test measures depth alone
+  const DeformationGraphResult r = deformation_graph_register(*target, plane, gp);
+  SlideResult out;
+  out.constraints = r.texture_constraints;
+  int n = 0;
+  out.mean_motion.setZero();
+  for (Eigen::Index i = 0; i < plane.V.rows(); ++i) {
+    if (std::abs(plane.V(i, 0)) > 60 || std::abs(plane.V(i, 1)) > 60) continue;
+    out.mean_motion += (r.V.row(i) - plane.V.row(i)).cast<double>().transpose();
+    ++n;
+  }
+  out.mean_motion /= std::max(1, n);
+  return out;
+}
+
+TEST(TextureTerm, ResidualIsTheMissInMillimetresAtThePointsDepth) {
+  const CameraIntrinsics K{320, 240, 262.5, 262.5, 159.5, 119.5};
+  const Eigen::Vector3d p(10, -5, 600);
+  const Eigen::Vector2d at(K.fx * p.x() / p.z() + K.cx, K.fy * p.y() / p.z() + K.cy);
+  Eigen::Vector2d e;
+  Eigen::Matrix<double, 2, 3> J;
+  texture_residual(p, at, K, e, J);
+  EXPECT_NEAR(e.norm(), 0.0, 1e-9);
+  // One pixel off at 600 mm with fx 262.5: 600 / 262.5 = 2.286 mm.
+  texture_residual(p, at + Eigen::Vector2d(1, 0), K, e, J);
+  EXPECT_NEAR(e.x(), -600.0 / 262.5, 1e-9);
+  EXPECT_NEAR(e.y(), 0.0, 1e-9);
+  // Linear in p: J is the derivative everywhere.
+  Eigen::Vector2d e2;
+  texture_residual(p + Eigen::Vector3d(1, 2, 3), at + Eigen::Vector2d(1, 0), K, e2, J);
+  EXPECT_NEAR((e2 - e - J * Eigen::Vector3d(1, 2, 3)).norm(), 0.0, 1e-9);
+}
+
+TEST(TextureTerm, GraphFollowsTextureThatSlidAlongAFlatSurface) {
+  const SlideResult with = register_slid(6.0, 1.0);
+  const SlideResult without = register_slid(6.0, 0.0);
+  std::printf("slide 6 mm: with the texture term %.2f %.2f %.2f mm (%lld constraints), depth only %.2f %.2f %.2f mm\n",
+              with.mean_motion.x(), with.mean_motion.y(), with.mean_motion.z(), static_cast<long long>(with.constraints),
+              without.mean_motion.x(), without.mean_motion.y(), without.mean_motion.z());
+  EXPECT_GT(with.constraints, 1000);
+  EXPECT_NEAR(with.mean_motion.x(), 6.0, 1.0);
+  EXPECT_NEAR(with.mean_motion.y(), 0.0, 0.5);
+  EXPECT_NEAR(with.mean_motion.z(), 0.0, 0.5);
+  EXPECT_EQ(without.constraints, 0);
+  EXPECT_NEAR(without.mean_motion.x(), 0.0, 0.5) << "depth alone cannot see a slide along a plane";
+}
+
+}  // namespace
+}  // namespace meshreel
