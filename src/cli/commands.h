@@ -17,6 +17,7 @@ int cmd_decompress(const Argv& args);
 int cmd_export(const Argv& args);
 int cmd_register(const Argv& args);
 int cmd_smooth(const Argv& args);
+int cmd_albedo(const Argv& args);
 int cmd_capture(const Argv& args);
 int cmd_frames(const Argv& args);
 int cmd_repair(const Argv& args);

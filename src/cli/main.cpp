@@ -28,6 +28,7 @@ commands:
                                 --out take.html / --format web, the web player with the file (docs/web.md)
   register --source S --target T [--method rigid|affine|rbf|graph]   register a model onto a scan
   smooth IN OUT           Laplacian / Taubin smoothing, keeping the mesh layout
+  albedo MESH             bake a procedural skin albedo into a head mesh's UVs
   repair IN OUT           fill holes, rebuild from points by screened Poisson, smooth (mesh or point files)
   photos MODEL            check a photogrammetry shoot's photos (COLMAP text model or Meshroom cameras.sfm)
                           against the thesis' rules: count, rings, gaps, focal length, coverage
@@ -57,7 +58,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, int (*)(const Argv&)> commands = {
       {"info", cmd_info},         {"convert", cmd_convert},       {"demo", cmd_demo},
       {"compress", cmd_compress}, {"decompress", cmd_decompress}, {"export", cmd_export},
-      {"register", cmd_register}, {"smooth", cmd_smooth},         {"capture", cmd_capture},
+      {"register", cmd_register}, {"smooth", cmd_smooth}, {"albedo", cmd_albedo},         {"capture", cmd_capture},
       {"frames", cmd_frames},     {"repair", cmd_repair},         {"track", cmd_track},
       {"merge", cmd_merge},       {"prepare", cmd_prepare},       {"photos", cmd_photos}};
   // Commands that use OpenNI2 restart once with its private driver folder (for the virtual sensor); a failure
