@@ -8,8 +8,10 @@
 // et al. 2014 (flow against a reference appearance). Flow: DIS (Kroeger, Timofte, Dai, Van Gool 2016),
 // OpenCV's video module, coarse to fine.
 //
-// Robust to lighting: the render carries albedo only (no shading), and both images are locally normalised
-// (grey minus its local mean, over its local standard deviation), which removes smooth shading and gain.
+// Robust to lighting: the render is the albedo under the lighting the observation shows (second-order
+// spherical harmonics of the normal, fitted to the observed grey, as Face2Face estimates its light), and both
+// images are then locally normalised (grey minus its local mean, over its local standard deviation), which
+// removes what the fit left of smooth shading and gain.
 // Each kept pixel is weighted by the render's structure tensor: blank skin constrains nothing, an edge
 // constrains across itself, a corner both ways (the aperture problem, stated as a 2 x 2 weight).
 // A pixel is kept when the flow passes a forward-backward check, the render sees a surface there that is not
@@ -17,6 +19,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +40,14 @@ struct TextureTermParams {
   int stride_px = 2;                     // every stride-th pixel in x and y becomes a constraint
   int margin_px = 12;                    // crop around the rendered face (the flow runs on the crop only)
   double max_flow_px = 40.0;             // longer flows are taken for mismatches
+  // The flow's own error where nothing moved (px): the deformation graph's evidence test weighs the rigid
+  // answer's texture misfit against it, as it weighs the depth misfit against the depth noise.
+  double flow_sigma_px = 0.5;
+  // The aperture oracle (benchmarks only): when set, the flow is not computed; each kept pixel's target is
+  // where this says the surface point it sees (source triangle, barycentric corners 1 and 2) truly is in the
+  // observed image (nothing: occluded). With the structure-tensor weights kept, it measures the ceiling of
+  // the term: what perfect flow would reach, given what the texture can constrain.
+  std::function<std::optional<Eigen::Vector2d>(int32_t triangle, const Eigen::Vector2f& bary)> oracle;
 };
 
 // One kept pixel: the surface point it saw (a rest-shape point of triangle `triangle` at barycentric `bary`,

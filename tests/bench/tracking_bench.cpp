@@ -7,11 +7,13 @@
 // tracked frames are then split into head pose and expression (head_stabilization.h), and the v1 file of
 // the take is measured at a 0.5 mm bound with and without that split (issue 17).
 //
-//   tracking_bench [--take dao|moderate|strong|still|turn|all] [--frames N] [--stride S] [--methods rigid,graph]
+//   tracking_bench [--take dao|moderate|strong|still|turn|sliding|all] [--frames N] [--stride S] [--methods rigid,graph]
 //                  [--data DIR] [--set NAME=VALUE ...]
 // `all` is dao, moderate, strong and still; `turn` (300 frames, the head turning +-30 deg) is left out of it
 // because it alone takes about as long as all of them together (5-10 minutes, the graph at ~1 s a frame), so
 // it runs only when named.
+// `sliding` (issue 11): strong expressions one after another, each rising and falling; with --set color=1 the
+// virtual colour camera renders each frame too and the graph's texture term is on.
 // --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
 // stderr one line per frame.
 #include <Eigen/Geometry>
@@ -22,6 +24,7 @@
 #include <ctime>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -37,6 +40,7 @@
 #include "meshreel/kabsch.h"
 #include "meshreel/register_pipeline.h"
 #include "meshreel/registration_target.h"
+#include "meshreel/virtual_color_camera.h"
 #include "meshreel/virtual_depth_camera.h"
 
 using namespace meshreel;
@@ -164,6 +168,39 @@ TakeSpec synthetic_take(const IctFaceModel& model, const std::string& name, int 
   return t;
 }
 
+// Strong expressions that slide skin along the surface (issue 11): jawOpen, mouthLeft, mouthRight,
+// mouthPucker, mouthFunnel, cheekPuff, jawForward and mouthSmile, one after another, each rising from
+// neutral to its peak and back over `per_shape` frames, the head turning a few degrees.
+TakeSpec sliding_take(const IctFaceModel& model, int per_shape) {
+  TakeSpec t;
+  t.name = "sliding";
+  t.fps = 30;
+  const std::vector<std::pair<std::vector<std::string>, double>> shapes = {
+      {{"jawOpen"}, 0.7},      {{"mouthLeft"}, 0.9},   {{"mouthRight"}, 0.9},
+      {{"mouthPucker"}, 0.8},  {{"mouthFunnel"}, 0.8}, {{"cheekPuff_L", "cheekPuff_R"}, 0.8},
+      {{"jawForward"}, 0.8},   {{"mouthSmile_L", "mouthSmile_R"}, 0.8}};
+  for (const auto& [names, peak] : shapes) {
+    for (int f = 0; f < per_shape; ++f) {
+      std::vector<double> w(model.deltas.size(), 0.0);
+      const double x = double(f + 1) / double(per_shape + 1);
+      for (const std::string& n : names)
+        if (const int s = model.shape_index(n); s >= 0) w[size_t(s)] = peak * std::pow(std::sin(kPi * x), 2);
+      t.weights.push_back(std::move(w));
+    }
+  }
+  const int frames = int(t.weights.size());
+  for (int f = 0; f < frames; ++f) {
+    const double x = double(f) / std::max(1, frames - 1);
+    const double deg = kPi / 180 * 5;
+    t.R_head.push_back(ypr(deg * std::sin(2 * kPi * x), 0.5 * deg * std::sin(2 * kPi * x + 1.0), 0));
+    t.t_head_mm.emplace_back(3 * std::sin(2 * kPi * x), 2 * std::sin(2 * kPi * x + 2), 2 * std::sin(2 * kPi * x + 4));
+  }
+  t.description = std::to_string(frames) + " frames: jawOpen 0.7, mouthLeft 0.9, mouthRight 0.9, mouthPucker 0.8, "
+                  "mouthFunnel 0.8, cheekPuff 0.8, jawForward 0.8, mouthSmile 0.8, each rising and falling over " +
+                  std::to_string(per_shape) + " frames; head turning +-5 deg";
+  return t;
+}
+
 // The long turning take (issue 17): in the camera's frame a head turn this large is a motion the PCA can
 // only spend components on, while stabilised frames keep the expression alone, so this is where the head
 // track (HPOS) must pay for itself. 300 frames at 30 fps (10 s): yaw +-30 deg in two 5 s periods (at most
@@ -283,6 +320,11 @@ double jitter(const std::vector<MatrixX3f>& frames) {
 
 struct Knobs {
   double smooth_sigma_frames = 0;  // > 0: a centred Gaussian over each vertex's trajectory after tracking
+  // Colour (issue 11): the virtual colour camera renders the subject with data/ict-face/ict_albedo.png beside
+  // each depth frame, under a light that swings by light_swing_deg over the take, and the target carries it.
+  bool color = false;
+  double light_swing_deg = 10.0;
+  bool oracle = false;  // the texture term's aperture oracle: true correspondences, tensor-weighted
   TrackParams track;
   TargetParams target;
   VirtualDepthCameraParams camera;
@@ -315,6 +357,12 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.nodes_per_vertex", [&] { g.nodes_per_vertex = int(v); }},
       {"graph.evidence_z_start", [&] { g.evidence_z_start = v; }},
       {"graph.evidence_z_full", [&] { g.evidence_z_full = v; }},
+      {"graph.texture_w", [&] { g.texture.w_texture = v; }},
+      {"graph.texture_flow_sigma_px", [&] { g.texture.flow_sigma_px = v; }},
+      {"graph.texture_stride_px", [&] { g.texture.stride_px = int(v); }},
+      {"color", [&] { k.color = v != 0; }},
+      {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
+      {"color.oracle", [&] { k.oracle = v != 0; }},
       {"graph.adaptive_sigma", [&] { g.correspondence.adaptive_rejection_sigma = v; }},
       {"graph.max_dist_mm", [&] { g.correspondence.max_correspondence_dist_mm = v; }},
       {"graph.max_angle_deg", [&] { g.correspondence.max_normal_angle_deg = v; }},
@@ -409,7 +457,30 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   }
   MatrixX3i F_subject(Eigen::Index(tris.size()), 3);
   for (size_t i = 0; i < tris.size(); ++i) F_subject.row(Eigen::Index(i)) = tris[i].transpose();
-  const Mesh source = ict_face_part(model.neutral);
+  Mesh source = ict_face_part(model.neutral);
+  Mesh subject;  // what the colour camera sees: the rendered parts, textured
+  AlbedoSource albedo;
+  if (knobs.color) {
+    const std::string tex = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_albedo.png";
+    source.material.texture_path = tex;
+    auto a = load_albedo(source);
+    if (!a || a->texture.empty() || !source.has_uvs()) {
+      std::fprintf(stderr, "colour: %s\n", a ? "the ICT model has no UVs" : a.error().message.c_str());
+      return 1;
+    }
+    albedo = std::move(*a);
+    subject = model.neutral;
+    subject.F = F_subject;
+    if (model.neutral.has_uvs()) {
+      std::vector<Eigen::Vector3i> fuv;
+      for (Eigen::Index f = 0; f < model.neutral.F.rows(); ++f) {
+        const Eigen::Vector3i t = model.neutral.F.row(f).transpose();
+        if (rendered(t[0]) && rendered(t[1]) && rendered(t[2])) fuv.push_back(model.neutral.FUV.row(f).transpose());
+      }
+      subject.FUV.resize(Eigen::Index(fuv.size()), 3);
+      for (size_t i = 0; i < fuv.size(); ++i) subject.FUV.row(Eigen::Index(i)) = fuv[i].transpose();
+    }
+  }
   const int nv = int(source.V.rows());
   const std::vector<int> region = face_regions(model, nv);
   const int nregions = int(region_shapes().size());
@@ -424,10 +495,32 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   }
   MethodRun best;
   best.name = "best rigid (Kabsch onto the truth)";
+  // The aperture oracle's truth for the frame being tracked: the source's true positions and the camera.
+  struct OracleFrame {
+    MatrixX3f truth;
+    std::vector<float> z_buffer;
+    CameraIntrinsics K;
+  };
+  auto oracle_frame = std::make_shared<OracleFrame>();
   std::vector<Tracker> trackers;
   for (const MethodRun& r : runs) {
     TrackParams tp = knobs.track;
     tp.plan.method = r.method;
+    if (knobs.oracle) {
+      const MatrixX3i Fs = source.F;
+      tp.plan.graph.texture.oracle = [oracle_frame, Fs](int32_t f, const Eigen::Vector2f& b) -> std::optional<Eigen::Vector2d> {
+        const OracleFrame& o = *oracle_frame;
+        const Eigen::Vector3d p = double(1 - b.x() - b.y()) * o.truth.row(Fs(f, 0)).cast<double>().transpose() +
+                                  double(b.x()) * o.truth.row(Fs(f, 1)).cast<double>().transpose() +
+                                  double(b.y()) * o.truth.row(Fs(f, 2)).cast<double>().transpose();
+        const double u = o.K.fx * p.x() / p.z() + o.K.cx, v = o.K.fy * p.y() / p.z() + o.K.cy;
+        const int ui = int(std::lround(u)), vi = int(std::lround(v));
+        if (ui < 0 || vi < 0 || ui >= o.K.width || vi >= o.K.height) return std::nullopt;
+        const float z = o.z_buffer[size_t(vi) * size_t(o.K.width) + size_t(ui)];
+        if (!(z > 0) || p.z() > z + 3.0) return std::nullopt;  // occluded where it truly is
+        return Eigen::Vector2d(u, v);
+      };
+    }
     trackers.emplace_back(source, tp);
   }
   std::vector<MatrixX3f> truth_frames, truth_model_frames;
@@ -451,11 +544,22 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     const std::clock_t ct0 = std::clock();
     auto target = make_target(back_project(scan.frame), knobs.target);
     target_cpu += double(std::clock() - ct0) / CLOCKS_PER_SEC;
+    if (target && knobs.color) {
+      VirtualColorCameraParams cc;
+      cc.intrinsics = cp.intrinsics;
+      cc.seed = 5000 + uint64_t(f);
+      const double swing = kPi / 180 * knobs.light_swing_deg * std::sin(2 * kPi * double(f) / std::max(1, frames - 1));
+      cc.light_direction_camera = Eigen::AngleAxisd(swing, Eigen::Vector3d::UnitY()) * cc.light_direction_camera;
+      target->color = render_color(subject, albedo, X, Eigen::Isometry3d(T_cam_model), cc).image;
+    }
     if (!target) {
       std::fprintf(stderr, "%s frame %d: %s\n", take.name.c_str(), f, target.error().message.c_str());
       return 1;
     }
     const MatrixX3f truth = apply(T_cam_model, MatrixX3f(X.topRows(nv)));
+    oracle_frame->truth = truth;
+    oracle_frame->z_buffer = scan.true_depth_mm;
+    oracle_frame->K = cp.intrinsics;
     truth_frames.push_back(truth);
     truth_model_frames.push_back(X.topRows(nv));
     truth_poses.push_back(T_cam_model);
@@ -730,6 +834,7 @@ int main(int argc, char** argv) {
   if (take == "moderate" || take == "all") takes.push_back(synthetic_take(*model, "moderate", synth_frames, 0.3, 0.4, 3, 5));
   if (take == "strong" || take == "all") takes.push_back(synthetic_take(*model, "strong", synth_frames, 0.8, 1.0, 8, 9));
   if (take == "still" || take == "all") takes.push_back(still_take(*model, synth_frames));
+  if (take == "sliding") takes.push_back(sliding_take(*model, frames > 0 ? std::max(3, frames / 8) : 8));
   if (take == "turn") {
     TakeSpec t = turn_take(*model);
     if (frames > 0 && int(t.weights.size()) > frames) {
@@ -741,7 +846,7 @@ int main(int argc, char** argv) {
     takes.push_back(std::move(t));
   }
   if (takes.empty()) {
-    std::fprintf(stderr, "unknown take %s (dao, moderate, strong, still, turn or all)\n", take.c_str());
+    std::fprintf(stderr, "unknown take %s (dao, moderate, strong, still, turn, sliding or all)\n", take.c_str());
     return 2;
   }
   std::printf("Errors are distances to the true vertex positions (mm) of the face part of the ICT model (9409 "

@@ -81,11 +81,18 @@ Mesh ict_face_part(const Mesh& head) {
   Mesh face;
   const Eigen::Index n = std::min<Eigen::Index>(kIctFaceVertices, head.V.rows());
   face.V = head.V.topRows(n);
-  std::vector<Eigen::Vector3i> tris;
+  std::vector<Eigen::Index> kept;
   for (Eigen::Index f = 0; f < head.F.rows(); ++f)
-    if (head.F.row(f).maxCoeff() < n) tris.emplace_back(head.F.row(f).transpose());
-  face.F.resize(Eigen::Index(tris.size()), 3);
-  for (size_t i = 0; i < tris.size(); ++i) face.F.row(Eigen::Index(i)) = tris[i].transpose();
+    if (head.F.row(f).maxCoeff() < n) kept.push_back(f);
+  face.F.resize(Eigen::Index(kept.size()), 3);
+  for (size_t i = 0; i < kept.size(); ++i) face.F.row(Eigen::Index(i)) = head.F.row(kept[i]);
+  // The face keeps its UVs (and the head's material), so its texture still maps.
+  if (head.has_uvs()) {
+    face.UV = head.UV;
+    face.FUV.resize(face.F.rows(), 3);
+    for (size_t i = 0; i < kept.size(); ++i) face.FUV.row(Eigen::Index(i)) = head.FUV.row(kept[i]);
+  }
+  face.material = head.material;
   return face;
 }
 

@@ -229,6 +229,49 @@ void DeformationGraphSolver::Impl::test_evidence() {
     const double z = (e / v - 1.0) / std::sqrt(2.0 / double(c));
     share[j] = std::clamp((z - p.evidence_z_start) / span, 0.0, 1.0);
   }
+  if (texture_on()) {
+    // Skin that slid along the surface leaves no depth misfit; the flow sees it. The same test on the rigid
+    // answer's texture misfit: sum e^T W e against its expectation under flow noise alone, sigma^2 tr(W)
+    // (sigma: flow_sigma_px at the point's depth). Neighbouring pixels share one flow patch, so n counts
+    // patches (8 x 8 pixels), not pixels.
+    const TextureTermResult tr = texture_constraints(textured, albedo, Vr, target->color, target->point_at_pixel,
+                                                     target->intrinsics, p.texture);
+    result.texture_seconds += tr.seconds;
+    std::vector<double> tm(m, 0.0), tv(m, 0.0);
+    std::vector<int64_t> tcount(m, 0);
+    const double per_patch = std::max(1.0, 64.0 / double(p.texture.stride_px * p.texture.stride_px));
+    for (const TextureConstraint& tc : tr.constraints) {
+      const auto& inf = influence[static_cast<size_t>(tc.vertex)];
+      if (inf.empty()) continue;
+      const float b0 = 1.0f - tc.bary.x() - tc.bary.y();
+      const Eigen::Vector3d q = double(b0) * Vr.row(F(tc.triangle, 0)).transpose() +
+                                double(tc.bary.x()) * Vr.row(F(tc.triangle, 1)).transpose() +
+                                double(tc.bary.y()) * Vr.row(F(tc.triangle, 2)).transpose();
+      Eigen::Vector2d e;
+      Eigen::Matrix<double, 2, 3> J;
+      texture_residual(q, tc.target_px, target->intrinsics, e, J);
+      const Eigen::Matrix2d Wn = tc.weight / std::max(1e-12, p.texture.w_texture);
+      const double sigma_mm = p.texture.flow_sigma_px * q.z() / target->intrinsics.fx;
+      const auto j = static_cast<size_t>(inf.front().node);
+      tm[j] += e.dot(Wn * e);
+      tv[j] += sigma_mm * sigma_mm * Wn.trace();
+      ++tcount[j];
+    }
+    for (size_t j = 0; j < m; ++j) {
+      double e = tm[j], v = tv[j];
+      int64_t c = tcount[j];
+      for (int32_t k : edges[j]) {
+        e += tm[static_cast<size_t>(k)];
+        v += tv[static_cast<size_t>(k)];
+        c += tcount[static_cast<size_t>(k)];
+      }
+      const double n = double(c) / per_patch;
+      if (n < 4 || !(v > 0)) continue;
+      const double z = (e / v - 1.0) / std::sqrt(2.0 / n);
+      share[j] = std::max(share[j], std::clamp((z - p.evidence_z_start) / span, 0.0, 1.0));
+      seen[j] = 1;
+    }
+  }
   // Unseen nodes follow their seen neighbours' largest share (a jaw's underside follows the open jaw); what
   // nothing around supports stays rigid.
   for (int pass = 0; pass < 3; ++pass) {

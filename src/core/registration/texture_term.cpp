@@ -10,6 +10,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include <Eigen/Dense>
+
 #include "meshreel/virtual_depth_camera.h"
 
 namespace meshreel {
@@ -91,8 +93,16 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   u1 = std::min(W - 1, u1 + params.margin_px), v1 = std::min(H - 1, v1 + params.margin_px);
   const int cw = u1 - u0 + 1, ch = v1 - v0 + 1;
 
-  // The render (albedo only) and the observation, grey, on the crop.
+  // The render and the observation, grey, on the crop. The render is the albedo under the lighting the
+  // observation shows: second-order spherical harmonics of the normal (Ramamoorthi and Hanrahan 2001, "An
+  // efficient representation for irradiance environment maps"), fitted by least squares to the observed grey
+  // over the rendered surface, as Face2Face estimates its lighting. Without it, the shading of the nose and eye
+  // sockets in the observation (at the scale of the texture) is what the flow would match.
+  const MatrixX3f N = vertex_normals(V.cast<float>(), mesh.F);
   cv::Mat R(ch, cw, CV_32F, cv::Scalar(0)), Rmask(ch, cw, CV_32F, cv::Scalar(0)), O(ch, cw, CV_32F), Omask(ch, cw, CV_32F, cv::Scalar(1));
+  std::vector<Eigen::Matrix<double, 9, 1>> basis;
+  std::vector<float> albedo_grey, observed_grey;
+  std::vector<std::pair<int, int>> where;
   for (int y = 0; y < ch; ++y)
     for (int x = 0; x < cw; ++x) {
       const size_t idx = size_t(v0 + y) * size_t(W) + size_t(u0 + x);
@@ -100,16 +110,53 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
       O.at<float>(y, x) = grey(c[0], c[1], c[2]) / 255.0f;
       const int32_t f = r.triangle[idx];
       if (f < 0) continue;
-      const Eigen::Vector3f a = albedo_at(mesh, albedo, f, r.bary[idx].x(), r.bary[idx].y());
-      R.at<float>(y, x) = grey(a.x(), a.y(), a.z());
+      const float b1 = r.bary[idx].x(), b2 = r.bary[idx].y(), b0 = 1.0f - b1 - b2;
+      const Eigen::Vector3f a = albedo_at(mesh, albedo, f, b1, b2);
+      Eigen::Vector3d n = (b0 * N.row(mesh.F(f, 0)) + b1 * N.row(mesh.F(f, 1)) + b2 * N.row(mesh.F(f, 2))).cast<double>().transpose();
+      const Eigen::Vector3d ray((u0 + x - K.cx) / K.fx, (v0 + y - K.cy) / K.fy, 1.0);
+      if (n.dot(ray) > 0) n = -n;
+      n.normalize();
+      Eigen::Matrix<double, 9, 1> Y;
+      Y << 1, n.x(), n.y(), n.z(), n.x() * n.y(), n.x() * n.z(), n.y() * n.z(), n.x() * n.x() - n.y() * n.y(), 3 * n.z() * n.z() - 1;
+      basis.push_back(Y);
+      albedo_grey.push_back(grey(a.x(), a.y(), a.z()));
+      observed_grey.push_back(O.at<float>(y, x));
+      where.emplace_back(x, y);
       Rmask.at<float>(y, x) = 1;
     }
+  // O ~ albedo * (l . Y(n)): linear in l. Twice: the second time without the pixels the first fit missed by
+  // more than 3 robust deviations (a specular highlight, a region that moved).
+  Eigen::Matrix<double, 9, 1> l = Eigen::Matrix<double, 9, 1>::Zero();
+  l(0) = 1;
+  std::vector<uint8_t> use(basis.size(), 1);
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix<double, 9, 9> A = Eigen::Matrix<double, 9, 9>::Zero();
+    Eigen::Matrix<double, 9, 1> bvec = Eigen::Matrix<double, 9, 1>::Zero();
+    for (size_t i = 0; i < basis.size(); ++i) {
+      if (!use[i]) continue;
+      const Eigen::Matrix<double, 9, 1> row = double(albedo_grey[i]) * basis[i];
+      A += row * row.transpose();
+      bvec += row * double(observed_grey[i]);
+    }
+    A.diagonal().array() += 1e-6 * (A.trace() / 9 + 1e-12);
+    l = A.ldlt().solve(bvec);
+    std::vector<float> res(basis.size());
+    for (size_t i = 0; i < basis.size(); ++i) res[i] = std::abs(observed_grey[i] - float(albedo_grey[i] * l.dot(basis[i])));
+    std::vector<float> sorted = res;
+    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+    const float cut = 3.0f * 1.4826f * std::max(1e-4f, sorted[sorted.size() / 2]);
+    for (size_t i = 0; i < basis.size(); ++i) use[i] = res[i] <= cut;
+  }
+  for (size_t i = 0; i < basis.size(); ++i)
+    R.at<float>(where[i].second, where[i].first) = float(albedo_grey[i] * l.dot(basis[i]));
   const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px), On = normalise(O, Omask, params.normalise_sigma_px);
   const cv::Mat R8 = to8(Rn), O8 = to8(On);
-  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
   cv::Mat fw, bw;
-  dis->calc(R8, O8, fw);
-  dis->calc(O8, R8, bw);
+  if (!params.oracle) {
+    cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+    dis->calc(R8, O8, fw);
+    dis->calc(O8, R8, bw);
+  }
 
   // The render's structure tensor (of the normalised render, so its size is in deviations per pixel).
   cv::Mat Ix, Iy;
@@ -147,12 +194,19 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
         }
       }
       if (edge) continue;
-      const cv::Vec2f fv = fw.at<cv::Vec2f>(y, x);
-      const Eigen::Vector2f fl(fv[0], fv[1]);
+      Eigen::Vector2f fl;
+      if (params.oracle) {
+        const auto at = params.oracle(f, r.bary[idx]);
+        if (!at) continue;
+        fl = Eigen::Vector2f(float(at->x() - u), float(at->y() - v));
+      } else {
+        const cv::Vec2f fv = fw.at<cv::Vec2f>(y, x);
+        fl = Eigen::Vector2f(fv[0], fv[1]);
+      }
       if (!(fl.norm() < params.max_flow_px)) continue;
       const float xt = float(x) + fl.x(), yt = float(y) + fl.y();
       if (xt < 0 || yt < 0 || xt > float(cw - 1) || yt > float(ch - 1)) continue;
-      if ((fl + bilinear_flow(bw, xt, yt)).norm() > params.forward_backward_px) continue;
+      if (!params.oracle && (fl + bilinear_flow(bw, xt, yt)).norm() > params.forward_backward_px) continue;
       const int ut = u0 + int(std::lround(xt)), vt = v0 + int(std::lround(yt));
       if (ut < 0 || vt < 0 || ut >= W || vt >= H || pap[size_t(vt) * size_t(W) + size_t(ut)] < 0) continue;
       Eigen::Matrix2d T;

@@ -69,7 +69,7 @@ struct SlideResult {
   int64_t constraints = 0;
 };
 
-SlideResult register_slid(double slide_mm, double w_texture) {
+SlideResult register_slid(double slide_mm, double w_texture, bool evidence_test = false) {
   const Mesh plane = textured_plane(blob_texture());
   auto albedo = load_albedo(plane);
   EXPECT_TRUE(albedo.ok());
@@ -93,7 +93,7 @@ SlideResult register_slid(double slide_mm, double w_texture) {
   target->color = frame.color;
   DeformationGraphParams gp;
   gp.texture.w_texture = w_texture;
-  gp.evidence_z_start = gp.evidence_z_full = 0;  // the evidence test measures depth alone
+  if (!evidence_test) gp.evidence_z_start = gp.evidence_z_full = 0;
   const DeformationGraphResult r = deformation_graph_register(*target, plane, gp);
   SlideResult out;
   out.constraints = r.texture_constraints;
@@ -138,6 +138,17 @@ TEST(TextureTerm, GraphFollowsTextureThatSlidAlongAFlatSurface) {
   EXPECT_NEAR(with.mean_motion.z(), 0.0, 0.5);
   EXPECT_EQ(without.constraints, 0);
   EXPECT_NEAR(without.mean_motion.x(), 0.0, 0.5) << "depth alone cannot see a slide along a plane";
+}
+
+// The evidence test holds nodes whose scan the rigid answer explains; a slide leaves depth explained, so the
+// texture's misfit must count as evidence too, and must not free the graph where nothing slid.
+TEST(TextureTerm, EvidenceTestCountsTheTextureMisfit) {
+  const SlideResult slid = register_slid(6.0, 1.0, true);
+  const SlideResult still = register_slid(0.0, 1.0, true);
+  std::printf("evidence test on: slide 6 mm -> %.2f mm, no slide -> %.3f %.3f %.3f mm\n", slid.mean_motion.x(),
+              still.mean_motion.x(), still.mean_motion.y(), still.mean_motion.z());
+  EXPECT_NEAR(slid.mean_motion.x(), 6.0, 1.0);
+  EXPECT_LT(still.mean_motion.norm(), 0.2);
 }
 
 }  // namespace
