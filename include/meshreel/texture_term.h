@@ -32,11 +32,19 @@
 namespace meshreel {
 
 struct TextureTermParams {
-  double w_texture = 1.0;                // weight beside the point and plane terms (0: off)
+  // Weight beside the point and plane terms (0: off). With perfect correspondences (the oracle below) 1 is
+  // best; with DIS flow on the bundled face's procedural albedo, whose cheeks and forehead carry little
+  // texture, flow errors there cost the still parts of the face more as the weight grows: on the sliding take
+  // (24 frames) 1 gave 1.79 mm mean visible RMS, 0.1 gave 1.20, 0.05 gave 1.19 and 0.03 gave 1.24, against
+  // 1.78 for depth alone (docs/registration.md).
+  double w_texture = 0.05;
   double forward_backward_px = 0.75;     // a pixel whose flow does not come back within this is dropped
   double depth_edge_mm = 8.0;            // rendered depth jump to a neighbour that makes a pixel an edge
   double normalise_sigma_px = 6.0;       // local mean / deviation window (Gaussian sigma) of the normalisation
+  double normalise_floor = 0.005;        // grey (0..1): local deviations under this are not amplified
   double tensor_sigma_px = 2.0;          // integration window of the structure tensor
+  double gradient_noise = 0.02;          // grey (0..1) per pixel: gradients of this size weigh 1/2
+  int inset_px = 3;                      // kept pixels lie this far inside the rendered surface
   int stride_px = 2;                     // every stride-th pixel in x and y becomes a constraint
   int margin_px = 12;                    // crop around the rendered face (the flow runs on the crop only)
   double max_flow_px = 40.0;             // longer flows are taken for mismatches

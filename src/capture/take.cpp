@@ -54,6 +54,7 @@ Expected<RegistrationTarget> depth_target(const DepthFrame& f, const TakeParams&
   bp.max_depth_mm = p.max_depth_mm;
   auto t = make_target(back_project(f, bp), p.target);
   if (!t) return Error{what + ": " + t.error().message};
+  t->color = f.color;  // registered colour, for the deformation graph's texture term
   return t;
 }
 

@@ -24,6 +24,9 @@ Registers the source mesh (the base model) onto the target (a scan): a rigid sta
   --units U             unit of both mesh files (mm, cm, m) instead of the guess; --source-units/--target-units
   --intrinsics F        fx,fy,cx,cy of the depth image (pixels)
   --depth-scale S       depth units per metre (1000 for mm PNGs, 5000 for TUM)
+  --color C             8-bit colour image registered to the depth image target: the graph's texture term
+                        follows the source's texture in it (the source needs UVs and a texture)
+  --no-color            depth alone (no texture term), even with --color or a take with colour
   --init T.txt          start transform: 4 rows of 4 numbers, mapping source to target in the files' own units
   --landmarks L.txt     start from 3+ pairs "sx sy sz tx ty tz" (files' units)
   (with neither, the start orientation is searched automatically over the 24 axis-aligned rotations)
@@ -48,9 +51,9 @@ Exit code 0 when registered (also when not converged: see the report), 1 on erro
 int cmd_register(const Argv& argv) {
   Args args(argv,
             {"source", "target", "method", "units", "source-units", "target-units", "intrinsics", "depth-scale", "init",
-             "landmarks", "max-iterations", "metric", "correspondence", "max-dist-mm", "node-spacing-mm", "evidence-z", "denoise-mm", "out",
+             "landmarks", "max-iterations", "metric", "correspondence", "max-dist-mm", "node-spacing-mm", "evidence-z", "denoise-mm", "color", "out",
              "transform-out", "report"},
-            {"help"});
+            {"help", "no-color"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

@@ -61,8 +61,19 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
     const double scale = args.get_double("depth-scale", 1000.0);
     auto frame = read_depth_image(path, K, scale);
     if (!frame) throw UsageError(frame.error().message);
+    if (auto c = args.get("color"); c && !args.flag("no-color")) {
+      // Registered colour: the graph's texture term matches the source's texture against it.
+      auto color = read_color_image(*c);
+      if (!color) throw UsageError(color.error().message);
+      if (color->width != frame->width() || color->height != frame->height())
+        throw UsageError(*c + ": colour is " + std::to_string(color->width) + "x" + std::to_string(color->height) + ", the depth image " +
+                         path + " is " + std::to_string(frame->width()) + "x" + std::to_string(frame->height()) +
+                         " (colour must be registered to depth: same size and intrinsics)");
+      frame->color = std::move(*color);
+    }
     auto t = make_target(back_project(*frame), target_params(args));
     if (!t) throw UsageError(path + ": " + t.error().message);
+    t->color = frame->color;
     lt.target = std::move(*t);
     lt.depth_camera_frame = true;
     return lt;
@@ -123,6 +134,8 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
     c->max_correspondence_dist_mm = max_dist;
   plan.graph.node_spacing_mm = args.get_double("node-spacing-mm", plan.graph.node_spacing_mm);
   if (!(plan.graph.node_spacing_mm > 0)) throw UsageError("--node-spacing-mm must be > 0");
+  // Colour is used where the target has it (and the source a texture); --no-color is depth alone.
+  if (args.flag("no-color")) plan.graph.texture.w_texture = 0;
   if (auto e = args.get("evidence-z")) {
     const auto z = parse_evidence_z(*e);
     if (!z) throw UsageError("--evidence-z must be A:B with 0 <= A < B (or 0:0: off), got '" + *e + "'");

@@ -325,6 +325,7 @@ struct Knobs {
   bool color = false;
   double light_swing_deg = 10.0;
   bool oracle = false;  // the texture term's aperture oracle: true correspondences, tensor-weighted
+  VirtualColorCameraParams color_camera;  // its light, specular, blur and noise (intrinsics: the depth camera's)
   TrackParams track;
   TargetParams target;
   VirtualDepthCameraParams camera;
@@ -359,10 +360,16 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.evidence_z_full", [&] { g.evidence_z_full = v; }},
       {"graph.texture_w", [&] { g.texture.w_texture = v; }},
       {"graph.texture_flow_sigma_px", [&] { g.texture.flow_sigma_px = v; }},
+      {"graph.texture_gradient_noise", [&] { g.texture.gradient_noise = v; }},
+      {"graph.texture_inset_px", [&] { g.texture.inset_px = int(v); }},
+      {"graph.texture_floor", [&] { g.texture.normalise_floor = v; }},
       {"graph.texture_stride_px", [&] { g.texture.stride_px = int(v); }},
       {"color", [&] { k.color = v != 0; }},
       {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
       {"color.oracle", [&] { k.oracle = v != 0; }},
+      {"color.specular", [&] { k.color_camera.specular = v; }},
+      {"color.noise", [&] { k.color_camera.noise_sigma = v; }},
+      {"color.blur_px", [&] { k.color_camera.blur_sigma_px = v; }},
       {"graph.adaptive_sigma", [&] { g.correspondence.adaptive_rejection_sigma = v; }},
       {"graph.max_dist_mm", [&] { g.correspondence.max_correspondence_dist_mm = v; }},
       {"graph.max_angle_deg", [&] { g.correspondence.max_normal_angle_deg = v; }},
@@ -545,7 +552,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     auto target = make_target(back_project(scan.frame), knobs.target);
     target_cpu += double(std::clock() - ct0) / CLOCKS_PER_SEC;
     if (target && knobs.color) {
-      VirtualColorCameraParams cc;
+      VirtualColorCameraParams cc = knobs.color_camera;
       cc.intrinsics = cp.intrinsics;
       cc.seed = 5000 + uint64_t(f);
       const double swing = kPi / 180 * knobs.light_swing_deg * std::sin(2 * kPi * double(f) / std::max(1, frames - 1));

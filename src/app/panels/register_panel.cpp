@@ -279,6 +279,14 @@ void RegisterPanel::Draw(PanelContext& ctx) {
         tip("stiffness starts high and is divided by 10 after each stage, down to its floor");
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("w smooth start", &settings.plan.graph.w_smooth_start, 0, 0, "%.3g");
+        {
+          bool color = settings.plan.graph.texture.w_texture > 0;
+          if (ImGui::Checkbox("use colour (texture term)", &color))
+            settings.plan.graph.texture.w_texture = color ? TextureTermParams{}.w_texture : 0.0;
+          tip("where the take has colour registered to its depth (a take folder, an RGB-D folder) and the\n"
+              "source has UVs and a texture: optical flow from the source's texture to the colour image lets\n"
+              "the graph follow skin that slides along the surface (a jaw opening, lips pulled sideways)");
+        }
         ImGui::SetNextItemWidth(140.0f);
         ImGui::InputDouble("evidence z start", &settings.plan.graph.evidence_z_start, 0, 0, "%.2f");
         tip("a node keeps the rigid answer where that fits the measured points to within their noise: its\n"

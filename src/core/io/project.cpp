@@ -21,6 +21,7 @@
 #include <set>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "meshreel/codec_v1.h"
 #include "meshreel/io/atomic_file.h"
@@ -943,10 +944,11 @@ Expected<Manifest> parse_manifest(const std::string& path, const fs::path& dir) 
 // Every blob an asset names, each once.
 std::vector<BlobRef> blobs_of(const AssetRec& a) {
   std::vector<BlobRef> out;
+  // A set, not a search of `out`: a take of k frames names k blobs, and the search made reading its project
+  // quadratic (reader_scaling_bench: 3.1 s for 32k frames, exponent 1.37; docs/benchmarks.md).
+  std::unordered_set<std::string> seen;
   const auto add = [&](const BlobRef& r) {
-    for (const BlobRef& o : out)
-      if (o.name == r.name) return;
-    out.push_back(r);
+    if (seen.insert(r.name).second) out.push_back(r);
   };
   const auto add_mesh = [&](const MeshRec& m) {
     add(m.blob);

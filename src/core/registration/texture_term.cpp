@@ -22,7 +22,7 @@ float grey(float r, float g, float b) { return 0.299f * r + 0.587f * g + 0.114f 
 
 // (I - local mean) / local deviation over the pixels of `mask` (1) only, 0 elsewhere: smooth shading, gain
 // and the render's missing lighting all vanish, texture stays. As 8 bits around 128 for the flow.
-cv::Mat normalise(const cv::Mat& I, const cv::Mat& mask, double sigma) {
+cv::Mat normalise(const cv::Mat& I, const cv::Mat& mask, double sigma, double floor) {
   cv::Mat Im = I.mul(mask), I2m = I.mul(I).mul(mask), m, s1, s2;
   const cv::Size k(0, 0);
   cv::GaussianBlur(mask, m, k, sigma, sigma, cv::BORDER_REPLICATE);
@@ -38,8 +38,9 @@ cv::Mat normalise(const cv::Mat& I, const cv::Mat& mask, double sigma) {
       }
       const float mean = s1.at<float>(y, x) / w;
       const float var = std::max(0.0f, s2.at<float>(y, x) / w - mean * mean);
-      // The floor: 8-bit quantisation and sensor noise are ~1-2 levels; below that there is no texture.
-      out.at<float>(y, x) = (I.at<float>(y, x) - mean) / std::sqrt(var + 2.5e-5f);
+      // The floor: below it there is no texture to speak of, and dividing by less would blow sensor noise up
+      // into texture the flow then matches.
+      out.at<float>(y, x) = (I.at<float>(y, x) - mean) / std::sqrt(var + float(floor * floor));
     }
   return out;
 }
@@ -149,7 +150,8 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   }
   for (size_t i = 0; i < basis.size(); ++i)
     R.at<float>(where[i].second, where[i].first) = float(albedo_grey[i] * l.dot(basis[i]));
-  const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px), On = normalise(O, Omask, params.normalise_sigma_px);
+  const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px, params.normalise_floor),
+                On = normalise(O, Omask, params.normalise_sigma_px, params.normalise_floor);
   const cv::Mat R8 = to8(Rn), O8 = to8(On);
   cv::Mat fw, bw;
   if (!params.oracle) {
@@ -158,24 +160,25 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
     dis->calc(O8, R8, bw);
   }
 
-  // The render's structure tensor (of the normalised render, so its size is in deviations per pixel).
+  // The render's structure tensor, of the render's own grey (albedo under the fitted light), so that its size
+  // is absolute: a gradient at the sensor's noise level constrains nothing. The weight W = T (T + eps I)^-1
+  // (eigenvalues lambda / (lambda + eps), eps = gradient_noise^2) is near 1 across an edge of the lips or a
+  // brow, about 1/2 on a 5 % blotch, near 0 on blank skin. (A weight relative to the face's median gradient
+  // gave blank skin half weight on a face with little texture, and its flow noise cost the still parts of the
+  // face 1.8 mm: tracking_bench --take sliding --set color=1.)
   cv::Mat Ix, Iy;
-  cv::Sobel(Rn, Ix, CV_32F, 1, 0, 3, 1.0 / 8.0);
-  cv::Sobel(Rn, Iy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::Sobel(R, Ix, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(R, Iy, CV_32F, 0, 1, 3, 1.0 / 8.0);
   cv::Mat Txx = Ix.mul(Ix), Txy = Ix.mul(Iy), Tyy = Iy.mul(Iy);
   const cv::Size k(0, 0);
   cv::GaussianBlur(Txx, Txx, k, params.tensor_sigma_px);
   cv::GaussianBlur(Txy, Txy, k, params.tensor_sigma_px);
   cv::GaussianBlur(Tyy, Tyy, k, params.tensor_sigma_px);
-  // Saturation scale: the median tensor trace over the face, so a pixel of typical texture weighs about 1/2
-  // and a strong edge or corner nearly 1.
-  std::vector<float> traces;
-  for (int y = 0; y < ch; y += 2)
-    for (int x = 0; x < cw; x += 2)
-      if (Rmask.at<float>(y, x) > 0) traces.push_back(Txx.at<float>(y, x) + Tyy.at<float>(y, x));
-  if (traces.empty()) return out;
-  std::nth_element(traces.begin(), traces.begin() + std::ptrdiff_t(traces.size() / 2), traces.end());
-  const double t_half = std::max(1e-6, double(traces[traces.size() / 2]));
+  const double eps = params.gradient_noise * params.gradient_noise;
+  // Kept pixels are this far inside the rendered surface: at the face's holes (eyes, mouth) and its border
+  // the render shows nothing where the observation shows eyeballs, teeth or hair.
+  cv::Mat inside;
+  cv::erode(Rmask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * params.inset_px + 1, 2 * params.inset_px + 1)));
 
   std::vector<double> flows;
   const int stride = std::max(1, params.stride_px);
@@ -193,7 +196,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
           if (n >= r.z_mm.size() || r.triangle[n] < 0 || std::abs(r.z_mm[n] - r.z_mm[idx]) > params.depth_edge_mm) edge = true;
         }
       }
-      if (edge) continue;
+      if (edge || inside.at<float>(y, x) <= 0) continue;
       Eigen::Vector2f fl;
       if (params.oracle) {
         const auto at = params.oracle(f, r.bary[idx]);
@@ -212,7 +215,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
       Eigen::Matrix2d T;
       T << Txx.at<float>(y, x), Txy.at<float>(y, x), Txy.at<float>(y, x), Tyy.at<float>(y, x);
       const double tr = T.trace();
-      if (!(tr > 0.05 * t_half)) continue;  // blank: nothing to constrain, skip the work
+      if (!(tr > 0.05 * eps)) continue;  // blank: nothing to constrain, skip the work
       TextureConstraint c;
       c.triangle = f;
       c.bary = r.bary[idx];
@@ -220,7 +223,8 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
       const int corner = b0 >= c.bary.x() && b0 >= c.bary.y() ? 0 : c.bary.x() >= c.bary.y() ? 1 : 2;
       c.vertex = mesh.F(f, corner);
       c.target_px = Eigen::Vector2d(double(u0) + xt, double(v0) + yt);
-      c.weight = params.w_texture * T / (tr + t_half);
+      c.weight = params.w_texture * T * (T + eps * Eigen::Matrix2d::Identity()).inverse();
+      c.weight = 0.5 * (c.weight + c.weight.transpose());  // symmetric in exact arithmetic
       out.constraints.push_back(c);
       flows.push_back(fl.norm());
     }
