@@ -59,6 +59,13 @@ target_compile_definitions(capture_bench PRIVATE MESHREEL_SHARED_DATA_DIR="${MES
   MESHREEL_SOURCE_MESH="${MESHREEL_SOURCE_DIR}/data/ict-face/ict_neutral.obj")
 add_dependencies(meshreel_bench capture_bench)
 
+# readers: every file reader timed at five doubling input sizes, the exponent of time against file size
+# fitted (issue: no reader slower than linear in the file's size). The virtual sensor's spec and --intrinsics
+# parsers live in capture_base (no OpenNI needed); OpenCV writes the TIFF inputs.
+add_executable(reader_scaling_bench reader_scaling_bench.cpp)
+target_link_libraries(reader_scaling_bench PRIVATE meshreel_core meshreel_capture_base meshreel_opencv)
+add_dependencies(meshreel_bench reader_scaling_bench)
+
 # repair: hole filling against CGAL's triangulate_refine_and_fair_hole, Poisson Open3D vs CGAL. CGAL is
 # compiled only here (its headers take minutes), and only when found.
 find_package(CGAL CONFIG QUIET)
