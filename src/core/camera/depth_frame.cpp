@@ -1,7 +1,10 @@
 // Depth frames: back-projection through the pinhole model and 16-bit image I/O (OpenCV imgcodecs).
 #include "meshreel/depth_frame.h"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -383,7 +386,11 @@ namespace {
 // Encodes by the extension into a temporary file beside `path` (same extension, which picks the codec), then
 // renames it over `path`: a failed write leaves the old file.
 Status write_image_atomically(const std::string& path, const cv::Mat& img) {
-  const std::string tmp = path + ".tmp" + std::filesystem::path(path).extension().string();
+  // A temporary name of this process and call: two writers of one path (two processes, two threads) must not
+  // share it, or one renames the other's half-written file.
+  static std::atomic<uint64_t> counter{0};
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
+                          std::filesystem::path(path).extension().string();
   bool ok = false;
   try {
     ok = cv::imwrite(tmp, img);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <random>
 
@@ -43,7 +45,9 @@ Mesh textured_plane(const std::string& texture_path) {
 }
 
 std::string blob_texture() {
-  const std::string path = (std::filesystem::temp_directory_path() / "meshreel_texture_term_blobs.png").string();
+  // Per process: ctest runs the tests of this file side by side.
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("meshreel_texture_term_blobs_" + std::to_string(::getpid()) + ".png")).string();
   constexpr int N = 192;
   std::vector<float> I(N * N, 0.55f);
   std::mt19937 rng(7);
