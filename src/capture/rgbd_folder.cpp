@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 
 #include "meshreel/animation_io.h"
@@ -65,6 +66,14 @@ std::optional<double> fps_of(const std::vector<RgbdFrameFiles>& frames) {
   const double step = steps[steps.size() / 2];
   if (!(step > 1e-4) || step > 60.0) return std::nullopt;
   return 1.0 / step;
+}
+
+// A JSON integer field in [lo, hi], read as a double first: a cast of an out-of-range float is undefined.
+int json_int(const json& j, const char* key, int lo, int hi, const std::string& path) {
+  const double v = j.at(key).get<double>();
+  if (!(v >= lo && v <= hi) || v != std::floor(v))
+    throw std::range_error(path + ": " + key + " must be a whole number in " + std::to_string(lo) + " .. " + std::to_string(hi));
+  return int(v);
 }
 
 Status check_intrinsics(const CameraIntrinsics& k, const std::string& path) {
@@ -127,8 +136,8 @@ Expected<CameraIntrinsics> parse_open3d_intrinsics(const std::string& text, cons
     const json& m = j.at("intrinsic_matrix");
     if (!m.is_array() || m.size() != 9) return Error{path + ": intrinsic_matrix must hold 9 numbers"};
     CameraIntrinsics k;
-    k.width = j.at("width").get<int>();
-    k.height = j.at("height").get<int>();
+    k.width = json_int(j, "width", 1, 16384, path);
+    k.height = json_int(j, "height", 1, 16384, path);
     // Column-major: fx at 0, fy at 4, cx at 6, cy at 7.
     k.fx = m.at(0).get<double>();
     k.fy = m.at(4).get<double>();
@@ -138,6 +147,8 @@ Expected<CameraIntrinsics> parse_open3d_intrinsics(const std::string& text, cons
     return k;
   } catch (const json::exception& e) {
     return Error{path + ": not an Open3D camera intrinsic file: " + e.what()};
+  } catch (const std::range_error& e) {
+    return Error{e.what()};
   }
 }
 
@@ -387,8 +398,8 @@ Expected<TakeFolderInfo> parse_take_intrinsics(const std::string& text, const st
     const json j = json::parse(text);
     if (!j.is_object()) return Error{path + ": not a JSON object"};
     TakeFolderInfo info;
-    info.intrinsics.width = j.at("width").get<int>();
-    info.intrinsics.height = j.at("height").get<int>();
+    info.intrinsics.width = json_int(j, "width", 1, 16384, path);
+    info.intrinsics.height = json_int(j, "height", 1, 16384, path);
     info.intrinsics.fx = j.at("fx").get<double>();
     info.intrinsics.fy = j.at("fy").get<double>();
     info.intrinsics.cx = j.at("cx").get<double>();
@@ -403,6 +414,8 @@ Expected<TakeFolderInfo> parse_take_intrinsics(const std::string& text, const st
     return info;
   } catch (const json::exception& e) {
     return Error{path + ": " + e.what()};
+  } catch (const std::range_error& e) {
+    return Error{e.what()};
   }
 }
 

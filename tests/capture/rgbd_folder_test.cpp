@@ -177,6 +177,10 @@ TEST(RgbdFolder, BadTakeFoldersGiveClearErrors) {
   EXPECT_NE(bad.error().message.find("intrinsics.json"), std::string::npos) << bad.error().message;
   std::ofstream(eight / "intrinsics.json") << R"({"width": 40)";
   EXPECT_FALSE(scan_rgbd_folder(eight.string()).ok());
+  std::ofstream(eight / "intrinsics.json") << R"({"width": 1e300, "height": 30, "fx": 5, "fy": 50, "cx": 1, "cy": 1, "depth_units_per_metre": 1000, "fps": 30})";
+  auto huge = scan_rgbd_folder(eight.string());
+  ASSERT_FALSE(huge.ok());
+  EXPECT_NE(huge.error().message.find("width must be a whole number"), std::string::npos) << huge.error().message;
 }
 
 TEST(RgbdFolder, RedwoodLayoutWithItsIntrinsicsAndColour) {
