@@ -1,6 +1,7 @@
 #include "project_session.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -63,6 +64,12 @@ json generation_json(const TakeGeneration& g) {
 // only as good as its stored frames, and a by-reference take cannot be made again: a warning says so).
 std::optional<TakeGeneration> parse_generation(const json& j) {
   if (!j.is_object()) return std::nullopt;
+  // Whole numbers in range, read as doubles first: casting an out-of-range float to int is undefined.
+  const auto whole = [](const json& v, double lo, double hi) -> std::optional<int> {
+    const double d = v.get<double>();
+    if (!(d >= lo && d <= hi) || d != std::floor(d)) return std::nullopt;
+    return int(d);
+  };
   try {
     TakeGeneration g;
     g.source.kind = j.at("kind").get<std::string>() == "images" ? capture::SourceKind::Images : capture::SourceKind::OniFile;
@@ -72,12 +79,16 @@ std::optional<TakeGeneration> parse_generation(const json& j) {
     g.mesh = *mesh;
     g.min_depth_mm = j.at("min_depth_mm").get<double>();
     g.max_depth_mm = j.at("max_depth_mm").get<double>();
-    g.max_frames = j.at("max_frames").get<int>();
+    const auto frames = whole(j.at("max_frames"), 0, 1e9);
+    if (!frames) return std::nullopt;
+    g.max_frames = *frames;
     if (j.contains("intrinsics")) {
       const json& k = j.at("intrinsics");
       CameraIntrinsics c;
-      c.width = k.at("width").get<int>();
-      c.height = k.at("height").get<int>();
+      const auto w = whole(k.at("width"), 0, 16384), h = whole(k.at("height"), 0, 16384);
+      if (!w || !h) return std::nullopt;
+      c.width = *w;
+      c.height = *h;
       c.fx = k.at("fx").get<double>();
       c.fy = k.at("fy").get<double>();
       c.cx = k.at("cx").get<double>();
