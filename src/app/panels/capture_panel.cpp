@@ -139,6 +139,7 @@ void CapturePanel::close(PanelContext& ctx) {
   live.reset();  // joins the reader (it waits at most one next_frame timeout)
   seen_frame = 0;
   depth_texture.reset();
+  color_texture.reset();
   if (live_asset) ctx.workspace.remove(*live_asset);
   live_asset.reset();
 }
@@ -188,6 +189,15 @@ void CapturePanel::update(PanelContext& ctx) {
       }
       depth_texture = std::make_unique<render::Texture2D>(
           render::Texture2D::from_rgba(frame.width(), frame.height(), rgba, false));
+      if (!frame.color.empty()) {
+        std::vector<uint8_t> crgba(frame.color.rgb.size() / 3 * 4, 255);
+        for (size_t i = 0; i * 3 < frame.color.rgb.size(); ++i)
+          std::copy_n(frame.color.rgb.data() + i * 3, 3, crgba.data() + i * 4);
+        color_texture = std::make_unique<render::Texture2D>(
+            render::Texture2D::from_rgba(frame.color.width, frame.color.height, crgba, false));
+      } else {
+        color_texture.reset();
+      }
       // The live point cloud, every other pixel, into the reused organized cloud.
       auto& organized = *std::static_pointer_cast<OrganizedPointCloud>(cloud_scratch);
       BackProjectParams bp;
@@ -407,11 +417,17 @@ void CapturePanel::Draw(PanelContext& ctx) {
     }
   }
 
-  // ---- the live depth image ----
+  // ---- the live depth image, and the colour image beside it where the source has colour ----
   if (depth_texture && depth_texture->valid()) {
-    const float w = std::min(ImGui::GetContentRegionAvail().x, 360.0f);
+    const bool color = color_texture && color_texture->valid();
+    const float avail = ImGui::GetContentRegionAvail().x;
+    const float w = std::min(color ? 0.5f * (avail - ImGui::GetStyle().ItemSpacing.x) : avail, 360.0f);
     const float h = w * static_cast<float>(depth_texture->height()) / static_cast<float>(std::max(1, depth_texture->width()));
     ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<uintptr_t>(depth_texture->id())), ImVec2(w, h));
+    if (color) {
+      ImGui::SameLine();
+      ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<uintptr_t>(color_texture->id())), ImVec2(w, h));
+    }
     ImGui::TextDisabled("%s  %.0f..%.0f mm (turbo, near is red)", live ? live->info().description.c_str() : "",
                         shown_min_mm, shown_max_mm);
   }

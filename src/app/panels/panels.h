@@ -115,6 +115,7 @@ struct CapturePanel {
   // nor a job still holds, so its buffers are reused instead of freshly faulted in every frame.
   std::array<std::shared_ptr<PointCloud>, 2> live_clouds;
   std::unique_ptr<render::Texture2D> depth_texture;
+  std::unique_ptr<render::Texture2D> color_texture;  // the frame's registered colour, where the source has it
   float shown_min_mm = 0, shown_max_mm = 0;
   // Static scan.
   float min_depth_mm = 300.0f, max_depth_mm = 1500.0f;
