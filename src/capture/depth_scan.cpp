@@ -4,6 +4,7 @@
 #include "meshreel/capture/depth_scan.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -18,6 +19,34 @@ namespace {
 double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
+// The colour of a static scan: per pixel, the mean over the frames whose depth there agrees with the combined
+// depth (within 3 of the samples' deviations, and at least 1%): a frame in which something passed in front
+// does not tint the scan. Empty unless every frame has registered colour of the depth image's size.
+ColorImage average_color(const std::vector<DepthFrame>& frames, const DepthFusionResult& fused) {
+  const int W = fused.frame.width(), H = fused.frame.height();
+  for (const DepthFrame& f : frames)
+    if (f.color.width != W || f.color.height != H || f.color.rgb.size() != size_t(W) * size_t(H) * 3) return {};
+  ColorImage out;
+  out.width = W;
+  out.height = H;
+  out.rgb.assign(size_t(W) * size_t(H) * 3, 0);
+  for (size_t i = 0; i < size_t(W) * size_t(H); ++i) {
+    const float z = fused.depth_mm[i];
+    if (!(z > 0)) continue;
+    const double tol = std::max(0.01 * z, 3.0 * double(fused.stddev_mm[i]));
+    double sum[3] = {0, 0, 0};
+    int n = 0;
+    for (const DepthFrame& f : frames) {
+      const double d = f.depth[i] * (1000.0 / f.depth_units_per_metre);
+      if (f.depth[i] == 0 || std::abs(d - z) > tol) continue;
+      for (int c = 0; c < 3; ++c) sum[c] += f.color.rgb[i * 3 + size_t(c)];
+      ++n;
+    }
+    for (int c = 0; c < 3 && n > 0; ++c) out.rgb[i * 3 + size_t(c)] = uint8_t(std::lround(sum[c] / n));
+  }
+  return out;
+}
+
 }  // namespace
 
 Expected<ScanMesh> parse_scan_mesh(const std::string& text) {
@@ -95,6 +124,7 @@ Expected<StaticScanResult> static_scan(DepthSource& source, const StaticScanPara
   r.fusion = std::move(fused.value());
   DepthFrame combined = r.fusion.frame;
   if (params.smooth) combined = bilateral_filter_depth(combined, params.bilateral);
+  combined.color = average_color(frames, r.fusion);
   r.seconds_combine = since(t0);
   report(progress, 0.9, "meshing");
 

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "meshreel/capture/depth_scan.h"
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/capture/take.h"
 #include "test_env.h"
@@ -181,6 +182,44 @@ TEST(RgbdFolder, BadTakeFoldersGiveClearErrors) {
   auto huge = scan_rgbd_folder(eight.string());
   ASSERT_FALSE(huge.ok());
   EXPECT_NE(huge.error().message.find("width must be a whole number"), std::string::npos) << huge.error().message;
+}
+
+// A static scan averages colour with the depth: five frames of the same surface whose colour rises by one
+// level per frame give the mean, the middle frame's.
+TEST(RgbdFolder, StaticScanAveragesColourWithTheDepth) {
+  const fs::path dir = fresh("static_color");
+  auto w = TakeFolderWriter::create(dir.string(), pattern_info());
+  ASSERT_TRUE(w.ok());
+  for (int k = 0; k < 5; ++k) {
+    DepthFrame f = pattern_frame(0, true);
+    for (uint8_t& c : f.color.rgb) c = uint8_t(c % 200 + k);
+    ASSERT_TRUE(w->add(f).ok());
+  }
+  ASSERT_TRUE(w->finish().ok());
+  auto src = open_image_sequence(dir.string(), std::nullopt, std::nullopt);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  StaticScanParams sp;
+  sp.frames = 5;
+  sp.mesh = ScanMesh::Grid;
+  auto scan = static_scan(**src, sp);
+  ASSERT_TRUE(scan.ok()) << scan.error().message;
+  ASSERT_TRUE(scan->mesh.has_colors());
+  const DepthFrame middle = [] {
+    DepthFrame f = pattern_frame(0, true);
+    for (uint8_t& c : f.color.rgb) c = uint8_t(c % 200 + 2);
+    return f;
+  }();
+  // Vertex i is the i-th valid pixel in row order (back_project's order).
+  int64_t i = 0, checked = 0;
+  for (size_t px = 0; px < middle.depth.size() && i < scan->mesh.V.rows(); ++px) {
+    if (middle.depth[px] == 0) continue;
+    if (i % 37 == 0) {
+      EXPECT_NEAR(scan->mesh.C(i, 0) * 255.0f, float(middle.color.rgb[px * 3]), 0.51f) << px;
+      ++checked;
+    }
+    ++i;
+  }
+  EXPECT_GT(checked, 10);
 }
 
 TEST(RgbdFolder, RedwoodLayoutWithItsIntrinsicsAndColour) {

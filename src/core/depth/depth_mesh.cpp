@@ -13,6 +13,7 @@ Mesh grid_mesh(const OrganizedPointCloud& cloud, const GridMeshParams& params) {
   Mesh mesh;
   mesh.V = cloud.cloud.P;
   if (cloud.cloud.has_normals()) mesh.N = cloud.cloud.N;
+  if (cloud.cloud.has_colors()) mesh.C = cloud.cloud.C;
   const int W = cloud.intrinsics.width, H = cloud.intrinsics.height;
   const int s = std::max(1, params.stride_px);
   if (cloud.point_at_pixel.size() != static_cast<size_t>(W) * H || W <= s || H <= s) {
