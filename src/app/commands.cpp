@@ -833,6 +833,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         std::lock_guard lock(live->mutex);
         live->frames.push_back({frame_name, r.ok, r.rms_mm, r.inlier_fraction, r.seconds, r.iterations, r.message});
         live->newest = std::move(newest);
+        live->newest_color = target.color.empty() ? nullptr : std::make_shared<const ColorImage>(target.color);
         ++live->version;
       }
     }

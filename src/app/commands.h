@@ -155,6 +155,7 @@ struct TrackLive {
   std::vector<Frame> frames;
   int64_t total = 0;
   std::shared_ptr<const Mesh> newest;  // the newest registered frame (view frame), Q = distance to its scan
+  std::shared_ptr<const ColorImage> newest_color;  // its scan's registered colour (empty: the take has none)
   uint64_t version = 0;                // moves on every change
 };
 

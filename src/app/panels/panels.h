@@ -210,6 +210,7 @@ struct RegisterPanel {
   std::shared_ptr<TrackLive> live;   // the running (or last) Track job's per-frame figures
   uint64_t live_seen = 0;
   std::optional<uint64_t> preview_asset;  // the newest tracked frame while Track runs
+  std::unique_ptr<render::Texture2D> color_texture;  // the colour image of the frame being tracked, if any
 
   // What Run / Step and Track do (buttons and --press); the job, or nothing with the reason in the log.
   std::optional<uint64_t> start_run(PanelContext& ctx, int max_steps);

@@ -145,11 +145,21 @@ std::optional<uint64_t> RegisterPanel::start_track(PanelContext& ctx) {
 void RegisterPanel::update_preview(PanelContext& ctx) {
   if (!live) return;
   std::shared_ptr<const Mesh> newest;
+  std::shared_ptr<const ColorImage> color;
   {
     std::lock_guard lock(live->mutex);
     if (live->version == live_seen) return;
     live_seen = live->version;
     newest = live->newest;
+    color = live->newest_color;
+  }
+  // The colour the texture term matches against, shown beside the plot (GL: the UI thread, here).
+  if (color && !color->empty()) {
+    std::vector<uint8_t> rgba(color->rgb.size() / 3 * 4, 255);
+    for (size_t i = 0; i * 3 < color->rgb.size(); ++i) std::copy_n(color->rgb.data() + i * 3, 3, rgba.data() + i * 4);
+    color_texture = std::make_unique<render::Texture2D>(render::Texture2D::from_rgba(color->width, color->height, rgba, false));
+  } else {
+    color_texture.reset();
   }
   if (!newest) return;
   Workspace& ws = ctx.workspace;
@@ -452,6 +462,12 @@ void RegisterPanel::draw_track_plot(PanelContext& ctx) {
     worst = std::max(worst, f.rms_mm);
   }
   ImGui::Text("%zu of %lld frames, %d failed, RMS up to %.3f mm", frames.size(), static_cast<long long>(total), failed, worst);
+  if (color_texture && color_texture->valid()) {
+    const float cw = std::min(ImGui::GetContentRegionAvail().x, 240.0f);
+    const float chh = cw * static_cast<float>(color_texture->height()) / static_cast<float>(std::max(1, color_texture->width()));
+    ImGui::Image(reinterpret_cast<ImTextureID>(static_cast<uintptr_t>(color_texture->id())), ImVec2(cw, chh));
+    ImGui::TextDisabled("the frame's colour (the texture term follows the model's texture in it)");
+  }
   const ImVec2 size(ImGui::GetContentRegionAvail().x, 90.0f);
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   ImGui::InvisibleButton("##trackplot", size);
