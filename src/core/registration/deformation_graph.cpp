@@ -18,6 +18,7 @@
 #include <cstdio>
 #include <ctime>
 #include <numeric>
+#include <optional>
 #include <queue>
 #include <random>
 #include <unordered_map>
@@ -67,6 +68,12 @@ struct DeformationGraphSolver::Impl {
   std::vector<TextureConstraint> tex;
   std::vector<Eigen::Vector3d> tex_rest;
   bool texture_on() const { return p.texture.w_texture > 0 && !albedo.texture.empty() && target && target->has_color(); }
+  // Where a constraint's pixel sees the surface of vertex positions V (its triangle at its barycentrics).
+  Eigen::Vector3d surface_point(const MatrixX3d& V, const TextureConstraint& tc) const {
+    const double b1 = tc.bary.x(), b2 = tc.bary.y();
+    return (1 - b1 - b2) * V.row(F(tc.triangle, 0)).transpose() + b1 * V.row(F(tc.triangle, 1)).transpose() +
+           b2 * V.row(F(tc.triangle, 2)).transpose();
+  }
   // The evidence test: the rigid answer's maps and each node's share of the fit (empty: off).
   Eigen::VectorXd rigid_ref;
   std::vector<double> share;
@@ -214,20 +221,27 @@ void DeformationGraphSolver::Impl::test_evidence() {
   for (size_t j = 0; j < m; ++j) seen[j] = count[j] > 0;
   share.assign(m, -1.0);  // -1: no pairs around the node
   const double span = p.evidence_z_full - p.evidence_z_start;
-  for (size_t j = 0; j < m; ++j) {
-    double e = misfit[j], v = noise[j];
-    int64_t c = count[j];
+  // z of a node and its one ring: (misfit / noise - 1) / sqrt(2 / n), n the samples counted (divided by
+  // samples_per_independent); nothing below min_n samples or without noise.
+  const auto ring_z = [&](const std::vector<double>& mis, const std::vector<double>& noi, const std::vector<int64_t>& cnt,
+                          size_t j, double samples_per_independent, double min_n) -> std::optional<double> {
+    double e = mis[j], v = noi[j];
+    int64_t c = cnt[j];
     for (int32_t k : edges[j]) {
-      e += misfit[static_cast<size_t>(k)];
-      v += noise[static_cast<size_t>(k)];
-      c += count[static_cast<size_t>(k)];
+      e += mis[static_cast<size_t>(k)];
+      v += noi[static_cast<size_t>(k)];
+      c += cnt[static_cast<size_t>(k)];
     }
-    if (c < 10 || !(v > 0)) continue;
+    const double n = double(c) / samples_per_independent;
+    if (n < min_n || !(v > 0)) return std::nullopt;
+    return (e / v - 1.0) / std::sqrt(2.0 / n);
+  };
+  for (size_t j = 0; j < m; ++j) {
     // The ratio of two sums of c chi^2_1 terms, strongly correlated (both hold the same points' noise): its
     // spread where nothing moved is at most sqrt(4 / c); sqrt(2 / c) is what tracking_bench --take still
     // measured (docs/registration.md).
-    const double z = (e / v - 1.0) / std::sqrt(2.0 / double(c));
-    share[j] = std::clamp((z - p.evidence_z_start) / span, 0.0, 1.0);
+    if (const auto z = ring_z(misfit, noise, count, j, 1.0, 10))
+      share[j] = std::clamp((*z - p.evidence_z_start) / span, 0.0, 1.0);
   }
   if (texture_on()) {
     // Skin that slid along the surface leaves no depth misfit; the flow sees it. The same test on the rigid
@@ -243,10 +257,7 @@ void DeformationGraphSolver::Impl::test_evidence() {
     for (const TextureConstraint& tc : tr.constraints) {
       const auto& inf = influence[static_cast<size_t>(tc.vertex)];
       if (inf.empty()) continue;
-      const float b0 = 1.0f - tc.bary.x() - tc.bary.y();
-      const Eigen::Vector3d q = double(b0) * Vr.row(F(tc.triangle, 0)).transpose() +
-                                double(tc.bary.x()) * Vr.row(F(tc.triangle, 1)).transpose() +
-                                double(tc.bary.y()) * Vr.row(F(tc.triangle, 2)).transpose();
+      const Eigen::Vector3d q = surface_point(Vr, tc);
       Eigen::Vector2d e;
       Eigen::Matrix<double, 2, 3> J;
       texture_residual(q, tc.target_px, target->intrinsics, e, J);
@@ -258,17 +269,9 @@ void DeformationGraphSolver::Impl::test_evidence() {
       ++tcount[j];
     }
     for (size_t j = 0; j < m; ++j) {
-      double e = tm[j], v = tv[j];
-      int64_t c = tcount[j];
-      for (int32_t k : edges[j]) {
-        e += tm[static_cast<size_t>(k)];
-        v += tv[static_cast<size_t>(k)];
-        c += tcount[static_cast<size_t>(k)];
-      }
-      const double n = double(c) / per_patch;
-      if (n < 4 || !(v > 0)) continue;
-      const double z = (e / v - 1.0) / std::sqrt(2.0 / n);
-      share[j] = std::max(share[j], std::clamp((z - p.evidence_z_start) / span, 0.0, 1.0));
+      const auto z = ring_z(tm, tv, tcount, j, per_patch, 4);
+      if (!z) continue;
+      share[j] = std::max(share[j], std::clamp((*z - p.evidence_z_start) / span, 0.0, 1.0));
       seen[j] = 1;
     }
   }
@@ -868,12 +871,7 @@ bool DeformationGraphSolver::step() {
     s.result.texture_median_flow_px = tr.median_flow_px;
     s.tex = std::move(tr.constraints);
     s.tex_rest.reserve(s.tex.size());
-    for (const TextureConstraint& tc : s.tex) {
-      const float b0 = 1.0f - tc.bary.x() - tc.bary.y();
-      s.tex_rest.push_back(double(b0) * s.V0.row(s.F(tc.triangle, 0)).transpose() +
-                           double(tc.bary.x()) * s.V0.row(s.F(tc.triangle, 1)).transpose() +
-                           double(tc.bary.y()) * s.V0.row(s.F(tc.triangle, 2)).transpose());
-    }
+    for (const TextureConstraint& tc : s.tex) s.tex_rest.push_back(s.surface_point(s.V0, tc));
     if (!s.tex.empty()) tex_scale = s.p.w_fit * double(s.nn()) / double(s.tex.size());
   }
   s.w_point = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end ? s.p.w_point_end : s.p.w_point;

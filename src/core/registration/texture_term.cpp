@@ -100,7 +100,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   // over the rendered surface, as Face2Face estimates its lighting. Without it, the shading of the nose and eye
   // sockets in the observation (at the scale of the texture) is what the flow would match.
   const MatrixX3f N = vertex_normals(V.cast<float>(), mesh.F);
-  cv::Mat R(ch, cw, CV_32F, cv::Scalar(0)), Rmask(ch, cw, CV_32F, cv::Scalar(0)), O(ch, cw, CV_32F), Omask(ch, cw, CV_32F, cv::Scalar(1));
+  cv::Mat R(ch, cw, CV_32F, cv::Scalar(0)), Rmask(ch, cw, CV_32F, cv::Scalar(0)), O(ch, cw, CV_32F);
   std::vector<Eigen::Matrix<double, 9, 1>> basis;
   std::vector<float> albedo_grey, observed_grey;
   std::vector<std::pair<int, int>> where;
@@ -151,7 +151,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   for (size_t i = 0; i < basis.size(); ++i)
     R.at<float>(where[i].second, where[i].first) = float(albedo_grey[i] * l.dot(basis[i]));
   const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px, params.normalise_floor),
-                On = normalise(O, Omask, params.normalise_sigma_px, params.normalise_floor);
+                On = normalise(O, cv::Mat(ch, cw, CV_32F, cv::Scalar(1)), params.normalise_sigma_px, params.normalise_floor);
   const cv::Mat R8 = to8(Rn), O8 = to8(On);
   cv::Mat fw, bw;
   if (!params.oracle) {
