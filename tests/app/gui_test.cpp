@@ -485,6 +485,9 @@ TEST(StudioGui, CaptureScanOfTheBundledRecordingLandsInTheAssetStore) {
 TEST(StudioGui, CaptureRecordWritesAnOniAndGenerateMakesPerFrameMeshes) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY";
   if (!fs::exists(kBundledSensor)) GTEST_SKIP() << "bundled sensor spec absent: " << kBundledSensor;
+  // The bundled spec takes its expressions from ../shared/data (not bundled).
+  const std::string blend = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/ict_expressions_f32.bin";
+  if (!fs::exists(blend)) GTEST_SKIP() << "the ICT expressions the bundled sensor plays are absent: " << blend;
   const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "capture_record";
   fs::remove_all(dir);
   fs::create_directories(dir);
