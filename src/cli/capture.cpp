@@ -172,9 +172,10 @@ int cmd_capture(const Argv& argv) {
     if (!r) throw UsageError(r.error().message);
     std::printf("recorded %s\n  source   %s\n  frames   %lld delivered by the sensor, %lld in the file (%lld not read live; "
                 "the recorder still got them)\n"
-                "  rate     %.1f fps over %.2f s\n",
+                "  rate     %.1f fps over %.2f s\n  colour   %s\n",
                 out->c_str(), r->description.c_str(), static_cast<long long>(r->frames_seen),
-                static_cast<long long>(r->frames_in_file), static_cast<long long>(r->index_gaps), r->fps, r->seconds);
+                static_cast<long long>(r->frames_in_file), static_cast<long long>(r->index_gaps), r->fps, r->seconds,
+                r->color ? "recorded (JPEG), registered to depth" : "none (the device has no colour stream)");
     if (!r->interruption.empty()) throw UsageError(*out + ": " + r->interruption);
     return 0;
   }

@@ -366,6 +366,7 @@ int cmd_demo(const Argv& argv) {
     // Back-projected into the camera frame (the truth's frame too); MLS denoising by TargetParams' default.
     auto target = make_target(back_project(recorded[k], bp));
     if (!target) throw UsageError(recording + ": frame " + row.name + ": " + target.error().message);
+    target->color = recorded[k].color;  // the recording's registered colour: the graph's texture term
     row.result = tracker.track(*target, progress_for(k + 1, "track: frame " + row.name));
     if (!row.result.ok) ++failed;
     // A failed frame keeps the last good shape in the animation (the tracker goes on from it too).

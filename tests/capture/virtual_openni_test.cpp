@@ -208,6 +208,73 @@ TEST(VirtualOpenNI, StaticScanFromRecordingAndGridMesh) {
   EXPECT_LT(worst, 6.0);
 }
 
+// The suite's sphere has vertex colours, so the device has a colour stream: registered to depth (the colour
+// camera is the depth camera's pinhole), and each depth frame paired with the colour frame of the same sensor
+// frame: its colour equals the colour the sensor rendered for that frame exactly, noise included (the noise
+// differs from frame to frame, so a colour paired with the wrong depth frame differs).
+TEST(VirtualOpenNI, ColourStreamIsRegisteredAndPairedWithItsDepthFrame) {
+  ASSERT_TRUE(sensor().has_color());
+  auto src = open_openni_device(kVirtualSensorUri);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  const SourceInfo& info = (*src)->info();
+  ASSERT_TRUE(info.has_color) << info.color_registration;
+  EXPECT_NE(info.color_registration.find("registration"), std::string::npos) << info.color_registration;
+  int64_t prev = -1;
+  for (int k = 0; k < 6; ++k) {
+    DepthFrame f;
+    int64_t i = -1;
+    ASSERT_NO_FATAL_FAILURE(read_live(**src, prev + 1, k, f, i));
+    prev = i;
+    ASSERT_EQ(f.color.width, 160);
+    ASSERT_EQ(f.color.height, 120);
+    auto ref = sensor().frame(i);
+    ASSERT_TRUE(ref.ok());
+    ASSERT_FALSE(ref->color.empty());
+    EXPECT_TRUE(f.color.rgb == ref->color.rgb) << "live frame " << k << " (sensor frame " << i << ") carries another frame's colour";
+    auto other = sensor().frame(i + 1);
+    EXPECT_FALSE(f.color.rgb == other->color.rgb) << "the sensor's colour noise does not differ between frames";
+  }
+  (*src)->close();
+}
+
+// A recording keeps colour: the recorder stores the colour stream (JPEG), playback pairs it with depth, and
+// every played frame's colour is the sensor's colour for that frame up to the JPEG's loss.
+TEST(VirtualOpenNI, RecordsColourAndPlaysItBackWithEachDepthFrame) {
+  const std::string path = test::temp_dir() + "/rgbd.oni";
+  RecordParams rp;
+  rp.frames = 12;
+  rp.frame_timeout_ms = kFrameWaitMs;
+  auto r = record_oni(kVirtualSensorUri, path, rp);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(r->color);
+  auto src = open_oni_file(path);
+  ASSERT_TRUE(src.ok()) << src.error().message;
+  ASSERT_TRUE((*src)->info().has_color);
+  EXPECT_NE((*src)->info().description.find("with colour"), std::string::npos) << (*src)->info().description;
+  int64_t prev = -1, n = 0, with_color = 0;
+  while (true) {
+    auto f = (*src)->next_frame(kFrameWaitMs);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    if (!f->has_value()) break;
+    const int64_t i = match(**f, prev + 1, prev < 0 ? 40 : 1, true);
+    ASSERT_GE(i, 0) << "played frame " << n;
+    prev = i;
+    ++n;
+    if ((*f)->color.empty()) continue;
+    ++with_color;
+    auto ref = sensor().frame(i);
+    ASSERT_TRUE(ref.ok());
+    double diff = 0;
+    for (size_t q = 0; q < ref->color.rgb.size(); ++q) diff += std::abs(int(ref->color.rgb[q]) - int((*f)->color.rgb[q]));
+    diff /= double(ref->color.rgb.size());
+    EXPECT_LT(diff, 4.0) << "played frame " << n << ": mean colour difference " << diff << " levels";
+  }
+  EXPECT_EQ(n, r->frames_in_file);
+  // The recorder is asynchronous per stream: the first or last frame may lack its colour, no more.
+  EXPECT_GE(with_color, n - 2);
+  (*src)->close();
+}
+
 // A hang here is caught by ctest's per-test timeout; the time taken is not asserted (it is the machine's).
 TEST(VirtualOpenNI, BadInputFailsWithAMessage) {
   auto dev = open_openni_device("no-such-device://x");

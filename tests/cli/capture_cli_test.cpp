@@ -172,8 +172,9 @@ TEST(CaptureCli, DynamicCaptureIntoATakeFolder) {
   fs::remove_all(from_oni);
   CliRun r = run("capture --source oni:" + oni + " --mode dynamic --frames 3 --out " + from_oni.string() + "/", "");
   ASSERT_EQ(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find("3, depth only"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("3, with colour"), std::string::npos) << r.out;  // the bundled recording has colour
   EXPECT_TRUE(fs::is_regular_file(from_oni / "depth" / "000002.png"));
+  EXPECT_TRUE(fs::is_regular_file(from_oni / "color" / "000002.png"));
   EXPECT_FALSE(fs::exists(from_oni / "depth" / "000003.png"));
 
   // A source that stops sending after three frames: they are kept in a finished take folder.

@@ -211,7 +211,8 @@ TEST(Cli, DemoWithoutTheExpressionsSkipsTheTruth) {
   const fs::path sample = d / "data" / "ict-face";
   fs::create_directories(sample);
   const fs::path bundled = fs::path(MESHREEL_SOURCE_DIR) / "data" / "ict-face";
-  for (const char* name : {"ict_neutral.obj", "ict_face_expressions.oni"}) fs::create_symlink(bundled / name, sample / name);
+  for (const char* name : {"ict_neutral.obj", "ICTFaceModelMaterial.mtl", "ict_albedo.png", "ict_face_expressions.oni"})
+    fs::create_symlink(bundled / name, sample / name);
   {
     std::ifstream in(bundled / "ict_face_sensor.vsensor");
     std::ofstream spec(sample / "ict_face_sensor.vsensor");

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "meshreel/depth_frame.h"
 #include "meshreel/status.h"
 
@@ -38,6 +40,10 @@ struct SourceInfo {
   double fps = 30;
   std::optional<int64_t> frame_count;  // known for recordings and image folders
   bool has_color = false;
+  // OpenNI2 sources with colour: how colour is brought onto the depth image ("the device's depth-to-colour
+  // registration", "reprojected through the colour stream's intrinsics and ..."), for the description and
+  // the user's log.
+  std::string color_registration;
 };
 
 class DepthSource {
@@ -53,6 +59,12 @@ class DepthSource {
 struct OpenParams {
   int timeout_ms = 3000;                       // for opening and the first frame
   std::optional<CameraIntrinsics> intrinsics;  // OpenNI sources: replaces the FOV-derived fx, fy, cx, cy
+  bool color = true;                           // OpenNI sources: read the colour stream where there is one
+  // OpenNI sources whose device has no depth-to-colour image registration: the colour camera's pose in the
+  // depth camera's frame (depth frame to colour frame, mm), from the device's calibration. Without it colour
+  // is reprojected as if the colour camera sat at the depth camera (with its own field of view), and the
+  // source's colour_registration says so.
+  std::optional<Eigen::Isometry3d> color_from_depth_mm;
 };
 
 // Opens whichever source the spec names.
@@ -67,9 +79,13 @@ Expected<std::unique_ptr<DepthSource>> open_image_sequence(const std::string& di
 // The depth image files open_image_sequence would read, in order.
 Expected<std::vector<std::string>> list_depth_images(const std::string& dir);
 
-// OpenNI2: a device by URI (empty: the first one), mirroring off, depth started (colour too where present).
+// OpenNI2: a device by URI (empty: the first one), mirroring off, depth started, and colour where the device
+// has it: RGB888 at the depth image's size where offered, depth registered to colour by the device where it
+// can (IMAGE_REGISTRATION_DEPTH_TO_COLOR), else reprojected (color_registration.h); each depth frame takes
+// the colour frame nearest in time (within half a frame period; else none).
 Expected<std::unique_ptr<DepthSource>> open_openni_device(const std::string& uri, const OpenParams& params = {});
-// OpenNI2: an .oni recording, stepped manually frame by frame (no frame lost, never seek()).
+// OpenNI2: an .oni recording, stepped manually frame by frame (no frame lost, never seek()); its colour
+// stream, where it has one, paired with depth by timestamp as for a device.
 Expected<std::unique_ptr<DepthSource>> open_oni_file(const std::string& path, const OpenParams& params = {});
 
 struct DeviceEntry {
@@ -110,6 +126,7 @@ struct RecordParams {
 struct RecordResult {
   int64_t frames_seen = 0;       // frames the sensor delivered while recording (by its frame numbers)
   int64_t frames_in_file = 0;    // frames the finished .oni holds (the recorder is asynchronous: N-1 .. N+1)
+  bool color = false;            // the finished .oni holds a colour stream too
   int64_t index_gaps = 0;        // frames this loop did not read itself (OpenNI keeps only the newest unread
                                  // frame); the recorder has its own callback and still gets them
   double seconds = 0;
@@ -121,7 +138,9 @@ struct RecordResult {
   // it sent before are kept, in a closed .oni that plays back; callers report this as the take's error.
   std::string interruption;
 };
-// Records the depth stream of an OpenNI device (live or virtual) to an .oni file through openni::Recorder.
+// Records the depth stream of an OpenNI device (live or virtual) to an .oni file through openni::Recorder,
+// and its colour stream where it has one (depth lossless; colour JPEG, the recorder's lossy option, which
+// keeps a take ~10x smaller).
 Expected<RecordResult> record_oni(const std::string& uri, const std::string& out_path, const RecordParams& params = {});
 
 }  // namespace meshreel::capture

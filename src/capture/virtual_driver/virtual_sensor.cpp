@@ -113,6 +113,12 @@ Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, c
         return Error{where + "seed: '" + val + "' is not a whole number from 0 to 2^53"};
       s.seed = static_cast<uint64_t>(d);
     }
+    else if (key == "color") {
+      if (val == "auto") s.color = VirtualSensorSpec::Color::Auto;
+      else if (val == "true" || val == "1" || val == "on") s.color = VirtualSensorSpec::Color::On;
+      else if (val == "false" || val == "0" || val == "off") s.color = VirtualSensorSpec::Color::Off;
+      else return Error{where + "color: expected auto, on or off, got '" + val + "'"};
+    }
     else if (key == "noise") {
       if (val == "true" || val == "1" || val == "on") s.noise = true;
       else if (val == "false" || val == "0" || val == "off") s.noise = false;
@@ -163,7 +169,8 @@ std::string format_virtual_sensor_spec(const VirtualSensorSpec& s) {
     << "\nbackground_mm = " << s.background_mm << "\nwidth = " << s.intrinsics.width
     << "\nheight = " << s.intrinsics.height << "\nfx = " << s.intrinsics.fx << "\nfy = " << s.intrinsics.fy
     << "\ncx = " << s.intrinsics.cx << "\ncy = " << s.intrinsics.cy << "\nfps = " << s.fps
-    << "\nnoise = " << (s.noise ? "true" : "false") << "\nseed = " << s.seed << "\n";
+    << "\nnoise = " << (s.noise ? "true" : "false") << "\nseed = " << s.seed << "\ncolor = "
+    << (s.color == VirtualSensorSpec::Color::Auto ? "auto" : s.color == VirtualSensorSpec::Color::On ? "on" : "off") << "\n";
   return o.str();
 }
 
@@ -193,6 +200,18 @@ Expected<VirtualSensor> VirtualSensor::load(const VirtualSensorSpec& spec) {
   if (m->mesh.F.rows() == 0) return Error{spec.mesh + ": has no faces; the virtual sensor renders surfaces"};
   vs.mesh_ = std::move(m->mesh);
   vs.subject_vertices_ = vs.mesh_.V.rows();
+  if (spec.color != VirtualSensorSpec::Color::Off) {
+    auto albedo = load_albedo(vs.mesh_);
+    if (!albedo && spec.color == VirtualSensorSpec::Color::On) return Error{spec.spec_path + ": color = on: " + albedo.error().message};
+    const bool has_albedo = albedo && (!albedo->texture.empty() || vs.mesh_.has_colors());
+    if (spec.color == VirtualSensorSpec::Color::On && !has_albedo)
+      return Error{spec.spec_path + ": color = on, but " + spec.mesh + " has no texture and no vertex colours to render"};
+    if (has_albedo) {
+      vs.color_ = true;
+      vs.albedo_ = std::move(albedo.value());
+      vs.subject_ = vs.mesh_;
+    }
+  }
   const double scale = mm_per_unit(m->file_unit);
   const Eigen::Index nv = vs.mesh_.V.rows();
   for (const std::string& k : spec.keyframes) {
@@ -279,7 +298,7 @@ VirtualDepthCameraParams VirtualSensor::camera(int64_t i) const {
   return p;
 }
 
-Expected<DepthFrame> VirtualSensor::frame(int64_t i) const {
+Expected<DepthFrame> VirtualSensor::frame(int64_t i, bool with_color) const {
   if (!image_files_.empty()) {
     const std::string& path = image_files_[static_cast<size_t>(i % static_cast<int64_t>(image_files_.size()))];
     auto f = read_depth_image(path, spec_.intrinsics, spec_.depth_scale);
@@ -294,8 +313,18 @@ Expected<DepthFrame> VirtualSensor::frame(int64_t i) const {
     f->timestamp_s = static_cast<double>(i) / spec_.fps;
     return f;
   }
-  VirtualDepthResult r = render_depth(pose(i), mesh_.F, T_camera_model_, camera(i));
+  const MatrixX3f V = pose(i);
+  VirtualDepthResult r = render_depth(V, mesh_.F, T_camera_model_, camera(i));
   r.frame.timestamp_s = static_cast<double>(i) / spec_.fps;
+  if (color_ && with_color) {
+    // The same pinhole and pose: registered to the depth image. The wall behind is left out of the colour
+    // render; it shows as the colour camera's background.
+    VirtualColorCameraParams cp;
+    cp.intrinsics = spec_.intrinsics;
+    cp.seed = spec_.seed + static_cast<uint64_t>(i);
+    if (!spec_.noise) cp.noise_sigma = 0;
+    r.frame.color = render_color(subject_, albedo_, V.topRows(subject_vertices_), T_camera_model_, cp).image;
+  }
   return std::move(r.frame);
 }
 

@@ -16,6 +16,9 @@
 //   depth_scale = 1000              the images' units per metre (TUM: 5000)
 //   width = 640, height = 480, fx = 525, fy = 525, cx = 319.5, cy = 239.5, fps = 30
 //   noise = true, seed = 1
+//   color = auto                    a colour stream too: auto (when the mesh has a texture or vertex colours), on, off;
+//                                   rendered by the virtual colour camera from the depth camera's pinhole, so it is
+//                                   registered to the depth image pixel for pixel
 //   frames = 0                      frames in one loop (0: hold + keys, or the image count; a still mesh: endless)
 #pragma once
 
@@ -26,6 +29,7 @@
 #include "meshreel/depth_frame.h"
 #include "meshreel/mesh.h"
 #include "meshreel/status.h"
+#include "meshreel/virtual_color_camera.h"
 #include "meshreel/virtual_depth_camera.h"
 
 namespace meshreel::capture {
@@ -42,6 +46,7 @@ struct VirtualSensorSpec {
   double fps = 30;
   bool noise = true;
   uint64_t seed = 1;
+  enum class Color { Auto, On, Off } color = Color::Auto;
 };
 
 Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, const std::string& spec_path);
@@ -62,8 +67,11 @@ class VirtualSensor {
   const VirtualSensorSpec& spec() const { return spec_; }
   // Frames in one loop; 0 for a still mesh (every frame differs only by its noise).
   int loop_length() const { return loop_; }
-  // Frame i (0-based, wraps around the loop) in millimetres (1000 units per metre).
-  Expected<DepthFrame> frame(int64_t i) const;
+  // True when the sensor serves colour (a mesh sensor whose spec asks for it, or auto and the mesh has albedo).
+  bool has_color() const { return color_; }
+  // Frame i (0-based, wraps around the loop) in millimetres (1000 units per metre), with its registered
+  // colour image when has_color() and with_color.
+  Expected<DepthFrame> frame(int64_t i, bool with_color = true) const;
   // The exact depth of frame i (no noise, float mm, 0 = nothing), for tests.
   std::vector<float> true_depth_mm(int64_t i) const;
   // The true vertex positions and visibility of frame i; empty for an image-folder sensor.
@@ -73,6 +81,9 @@ class VirtualSensor {
   MatrixX3f pose(int64_t i) const;
   VirtualDepthCameraParams camera(int64_t i) const;
   VirtualSensorSpec spec_;
+  bool color_ = false;
+  Mesh subject_;        // the mesh as read (mm), without the wall: what the colour camera renders
+  AlbedoSource albedo_;
   Mesh mesh_;                          // mm, triangles; the wall's 4 corners appended when background_mm > 0
   Eigen::Index subject_vertices_ = 0;  // the mesh's own vertices (before the wall's)
   std::vector<MatrixX3f> keys_;        // mm
