@@ -8,6 +8,7 @@ find_library(STB_LIBRARY stb REQUIRED)
 add_library(meshreel_render STATIC
   camera.cpp
   colormap.cpp
+  crop_gizmo.cpp
   gpu_animation.cpp
   gpu_mesh.cpp
   renderer.cpp

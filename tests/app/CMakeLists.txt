@@ -4,7 +4,7 @@
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
 
-add_executable(meshreel_app_tests camera_test.cpp commands_test.cpp gpu_animation_test.cpp jobs_test.cpp
+add_executable(meshreel_app_tests camera_test.cpp commands_test.cpp crop_gizmo_test.cpp gpu_animation_test.cpp jobs_test.cpp
   options_test.cpp project_session_test.cpp workspace_test.cpp)
 target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_render GTest::gtest_main)
 # synthetic.h: the registration tests' shapes (the bent strip the Track job tests follow).

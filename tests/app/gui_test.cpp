@@ -251,6 +251,31 @@ TEST(StudioGui, TexturedMeshShowsItsTexture) {
   EXPECT_GT(blue, 10000u) << "blue checker cells";
 }
 
+// The Import tab's crop step draws its region in the view with drag handles (yellow), and only while the
+// Import tab shows it: a box set through the tab's field, then the default sphere; none on the Play tab.
+TEST(StudioGui, ImportTabDrawsTheCropRegionWithHandles) {
+  REQUIRE_DISPLAY();
+  const std::string quad = "--open '" + std::string(MESHREEL_APP_TEST_DATA_DIR) + "/checker_quad.obj'";
+  auto yellow = [](const Image& img) {
+    size_t n = 0;
+    const Region view;
+    for (int y = view.y0; y < view.y1; ++y)
+      for (int x = view.x0; x < view.x1; ++x) {
+        const unsigned char* p = img.at(x, y);
+        n += p[0] > 200 && p[1] > 150 && p[1] < 235 && p[2] < 120;
+      }
+    return n;
+  };
+  const Image box = load_png(shot("crop_box.png", quad + " --tab import --set import.crop_box=-40,-40,-40:40,40,40"));
+  const Image sphere = load_png(shot("crop_sphere.png", quad + " --tab import"));
+  const Image play = load_png(shot("crop_play.png", quad + " --tab play"));
+  ASSERT_EQ(box.w, kWidth);
+  std::printf("crop outline pixels: box %zu, sphere %zu, play tab %zu\n", yellow(box), yellow(sphere), yellow(play));
+  EXPECT_GT(yellow(box), 400u);
+  EXPECT_GT(yellow(sphere), 400u);
+  EXPECT_LT(yellow(play), 20u);
+}
+
 TEST(StudioGui, ScalarMeshShowsTheColormapAndLegend) {
   REQUIRE_DISPLAY();
   const Image img =
@@ -411,6 +436,19 @@ TEST(StudioGui, CaptureSourceShowsTheLiveDepthView) {
   std::printf("capture tab differs in %.1f%% of its column and %.1f%% of the view\n", 100 * image, 100 * cloud);
   EXPECT_GT(image, 0.15);
   EXPECT_GT(cloud, 0.02);
+  // The recording has colour (the bundled sensor renders the face's albedo): the colour image beside the
+  // depth image (the right half of the column's image row) shows skin, red above green above blue.
+  auto skin = [](const Image& img) {
+    size_t n = 0;
+    for (int y = 175; y < 300; ++y)
+      for (int x = 190; x < 360; ++x) {
+        const unsigned char* p = img.at(x, y);
+        n += p[0] > 120 && p[0] > p[1] + 15 && p[1] > p[2] + 5;
+      }
+    return n;
+  };
+  EXPECT_GT(skin(with), 1500u) << "no skin-coloured pixels where the colour image shows";
+  EXPECT_LT(skin(without), 50u);
 }
 
 // ---- Capture tab actions (--capture-action) ---------------------------------------------------------------

@@ -232,6 +232,18 @@ void ImportPanel::draw_prepare(PanelContext& ctx, const Asset& a) {
     ImGui::TreePop();
   }
   if (ImGui::TreeNodeEx("3 crop", ImGuiTreeNodeFlags_DefaultOpen)) {
+    // A handle dragged in the view last frame: its values come back into the fields.
+    if (ctx.view.crop && ctx.view.crop_dragged) {
+      const render::CropGizmo& g = *ctx.view.crop;
+      if (crop_box && g.shape == render::CropGizmo::Shape::Box && box_set) {
+        box_min_mm = Eigen::Vector3d(g.box_min.x, g.box_min.y, g.box_min.z);
+        box_max_mm = Eigen::Vector3d(g.box_max.x, g.box_max.y, g.box_max.z);
+      } else if (!crop_box && g.shape == render::CropGizmo::Shape::Sphere) {
+        crop_centre = Eigen::Vector3d(g.centre.x, g.centre.y, g.centre.z);
+        crop_radius_mm = g.radius;
+      }
+    }
+    ctx.view.crop_dragged = false;
     ImGui::Checkbox("box", &crop_box);
     tip("a box (min and max corners, mm) instead of a sphere around a picked point");
     if (crop_box) {
@@ -253,6 +265,21 @@ void ImportPanel::draw_prepare(PanelContext& ctx, const Asset& a) {
       ImGui::InputDouble("radius mm", &crop_radius_mm, 0, 0, "%.1f");
     }
     if (ImGui::Button("Crop")) start_step(ctx, PrepareStepKind::Crop);
+    ImGui::SameLine();
+    ImGui::TextDisabled("(or drag its handles in the view)");
+    // The region in the view, with its handles, this frame.
+    render::CropGizmo g;
+    if (crop_box) {
+      g.shape = render::CropGizmo::Shape::Box;
+      g.box_min = glm::dvec3(box_min_mm.x(), box_min_mm.y(), box_min_mm.z());
+      g.box_max = glm::dvec3(box_max_mm.x(), box_max_mm.y(), box_max_mm.z());
+    } else {
+      const Eigen::Vector3d c = crop_centre ? *crop_centre : bounding_box(m.V).center().cast<double>();
+      g.centre = glm::dvec3(c.x(), c.y(), c.z());
+      g.radius = crop_radius_mm;
+    }
+    ctx.view.crop = g;
+    ctx.view.crop_frame = ImGui::GetFrameCount();
     ImGui::TreePop();
   }
   if (ImGui::TreeNodeEx("4 clean", ImGuiTreeNodeFlags_DefaultOpen)) {

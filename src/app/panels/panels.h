@@ -21,6 +21,7 @@
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/depth_fusion.h"
 #include "meshreel/render/camera.h"
+#include "meshreel/render/crop_gizmo.h"
 #include "meshreel/render/renderer.h"
 #include "meshreel/render/texture.h"
 
@@ -80,6 +81,13 @@ struct ViewState {
   std::optional<uint64_t> pick_asset;
   std::vector<Pick> picks;
   std::vector<std::pair<Eigen::Vector3f, int>> markers;
+  // The Import tab's crop region, drawn with drag handles in the frame whose number `crop_frame` holds (the
+  // tab sets both each frame its crop step shows, so the gizmo goes when the tab or the step closes).
+  // A drag moves it and sets `crop_dragged`, and the tab takes the values back into its fields.
+  std::optional<render::CropGizmo> crop;
+  int crop_frame = -1;
+  bool crop_dragged = false;
+  int crop_handle = -1;  // the handle being dragged, -1 none
 };
 
 struct PanelContext {

@@ -29,7 +29,20 @@ void draw_mouse_input(PanelContext& ctx) {
                          ImGuiButtonFlags_MouseButtonLeft | ImGuiButtonFlags_MouseButtonMiddle |
                              ImGuiButtonFlags_MouseButtonRight);
   const bool hovered = ImGui::IsItemHovered();
-  if (ImGui::IsItemActive()) {
+  // A press on a crop handle drags the handle instead of the camera, until the button is let go.
+  const bool gizmo_on = v.crop && v.crop_frame == ImGui::GetFrameCount();
+  if (gizmo_on && ImGui::IsItemActivated() && io.MouseDown[ImGuiMouseButton_Left] && !io.KeyShift)
+    v.crop_handle = render::gizmo_hit(*v.crop, v.camera, v.rect.w, v.rect.h,
+                                      glm::vec2(io.MousePos.x - v.rect.x, io.MousePos.y - v.rect.y));
+  const bool on_handle = v.crop_handle >= 0;
+  if (!ImGui::IsItemActive() || !gizmo_on) v.crop_handle = -1;
+  if (ImGui::IsItemActive() && v.crop_handle >= 0) {
+    const glm::vec2 to(io.MousePos.x - v.rect.x, io.MousePos.y - v.rect.y), from = to - glm::vec2(io.MouseDelta.x, io.MouseDelta.y);
+    if (from != to) {
+      render::gizmo_drag(*v.crop, v.crop_handle, v.camera, v.rect.w, v.rect.h, from, to);
+      v.crop_dragged = true;
+    }
+  } else if (ImGui::IsItemActive()) {
     const ImVec2 d = io.MouseDelta;
     const bool pan = io.MouseDown[ImGuiMouseButton_Middle] || io.MouseDown[ImGuiMouseButton_Right] ||
                      (io.MouseDown[ImGuiMouseButton_Left] && io.KeyShift);
@@ -42,7 +55,7 @@ void draw_mouse_input(PanelContext& ctx) {
     }
   }
   // A click without a drag while picking: ray-cast the picked asset under the cursor.
-  if (v.pick_asset && hovered && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !io.KeyShift &&
+  if (v.pick_asset && hovered && !on_handle && ImGui::IsMouseReleased(ImGuiMouseButton_Left) && !io.KeyShift &&
       io.MouseDragMaxDistanceSqr[ImGuiMouseButton_Left] < 9.0f) {
     if (const Asset* a = ctx.workspace.find(*v.pick_asset)) {
       const float nx = 2.0f * (io.MousePos.x - v.rect.x) / v.rect.w - 1.0f;
@@ -148,6 +161,32 @@ void draw_markers(PanelContext& ctx, ImDrawList* dl) {
   }
 }
 
+// The Import tab's crop region: its outline, and its handles as squares (the one under the cursor or being
+// dragged highlighted).
+void draw_crop(PanelContext& ctx, ImDrawList* dl) {
+  const ViewState& v = ctx.view;
+  if (!v.crop || v.crop_frame != ImGui::GetFrameCount() || v.rect.w <= 0 || v.rect.h <= 0) return;
+  const ImVec2 o(v.rect.x, v.rect.y);
+  for (const auto& [a, b] : render::gizmo_lines(*v.crop, v.camera)) {
+    glm::vec2 pa, pb;
+    if (!render::project_to_pixel(v.camera, v.rect.w, v.rect.h, a, pa) || !render::project_to_pixel(v.camera, v.rect.w, v.rect.h, b, pb))
+      continue;
+    dl->AddLine(ImVec2(o.x + pa.x, o.y + pa.y), ImVec2(o.x + pb.x, o.y + pb.y), IM_COL32(250, 210, 60, 170), 1.5f);
+  }
+  const ImVec2 mouse = ImGui::GetIO().MousePos;
+  const int hot = v.crop_handle >= 0 ? v.crop_handle
+                                     : render::gizmo_hit(*v.crop, v.camera, v.rect.w, v.rect.h, glm::vec2(mouse.x - o.x, mouse.y - o.y));
+  const std::vector<glm::vec3> hs = render::gizmo_handles(*v.crop, v.camera);
+  for (size_t i = 0; i < hs.size(); ++i) {
+    glm::vec2 p;
+    if (!render::project_to_pixel(v.camera, v.rect.w, v.rect.h, hs[i], p)) continue;
+    const ImVec2 c(o.x + p.x, o.y + p.y);
+    const ImU32 fill = int(i) == hot ? IM_COL32(255, 240, 120, 255) : IM_COL32(250, 210, 60, 220);
+    dl->AddRectFilled(ImVec2(c.x - 5, c.y - 5), ImVec2(c.x + 5, c.y + 5), fill);
+    dl->AddRect(ImVec2(c.x - 5, c.y - 5), ImVec2(c.x + 5, c.y + 5), IM_COL32(0, 0, 0, 255));
+  }
+}
+
 // World axes in the bottom-left corner, turning with the camera, so the user always knows which way is up.
 void draw_axes(PanelContext& ctx, ImDrawList* dl) {
   const Rect& r = ctx.view.rect;
@@ -235,6 +274,7 @@ void ViewportPanel::Draw(PanelContext& ctx) {
     draw_colour_bar(ctx, dl);
     draw_axes(ctx, dl);
     draw_markers(ctx, dl);
+    draw_crop(ctx, dl);
     if (ctx.workspace.empty() && ctx.jobs.idle()) {
       const char* hint = "Drop a mesh here, or open one in the Import tab";
       const ImVec2 size = ImGui::CalcTextSize(hint);
