@@ -11,7 +11,9 @@
 // Robust to lighting: the render is the albedo under the lighting the observation shows (second-order
 // spherical harmonics of the normal, fitted to the observed grey, as Face2Face estimates its light), and both
 // images are then locally normalised (grey minus its local mean, over its local standard deviation), which
-// removes what the fit left of smooth shading and gain.
+// removes what the fit left of smooth shading and gain. Outside the rendered face (not its eye and mouth
+// holes) the render shows the observation itself, so that the flow near the face's border matches like with
+// like (fill_outside).
 // Each kept pixel is weighted by the render's structure tensor: blank skin constrains nothing, an edge
 // constrains across itself, a corner both ways (the aperture problem, stated as a 2 x 2 weight).
 // A pixel is kept when the flow passes a forward-backward check, the render sees a surface there that is not
@@ -31,13 +33,16 @@
 
 namespace meshreel {
 
+struct TextureTermResult;
+
 struct TextureTermParams {
   // Weight beside the point and plane terms (0: off). With perfect correspondences (the oracle below) 1 is
-  // best; with DIS flow on the bundled face's procedural albedo, whose cheeks and forehead carry little
-  // texture, flow errors there cost the still parts of the face more as the weight grows: on the sliding take
-  // (24 frames) 1 gave 1.79 mm mean visible RMS, 0.1 gave 1.20, 0.05 gave 1.19 and 0.03 gave 1.24, against
-  // 1.78 for depth alone (docs/registration.md).
-  double w_texture = 0.05;
+  // best; with DIS flow the flow's noise on the bundled face's little-textured skin costs the still parts more
+  // as the weight grows. Before fill_outside the neck's border bias capped it at 0.05 (24 frames of the sliding
+  // take: 1 gave 1.79 mm mean visible RMS, 0.1 1.20, 0.05 1.19, 0.03 1.24, depth alone 1.78); with it and
+  // full-resolution flow 0.1 gave 0.983 mm; 0.2 (half-resolution flow) 1.040 but eyes and brows 0.50 mm
+  // against 0.28 depth alone (docs/registration.md).
+  double w_texture = 0.1;
   double forward_backward_px = 0.75;     // a pixel whose flow does not come back within this is dropped
   double depth_edge_mm = 8.0;            // rendered depth jump to a neighbour that makes a pixel an edge
   double normalise_sigma_px = 6.0;       // local mean / deviation window (Gaussian sigma) of the normalisation
@@ -48,6 +53,15 @@ struct TextureTermParams {
   int stride_px = 2;                     // every stride-th pixel in x and y becomes a constraint
   int margin_px = 12;                    // crop around the rendered face (the flow runs on the crop only)
   double max_flow_px = 40.0;             // longer flows are taken for mismatches
+  // Around the face the render shows nothing where the observation shows neck, shoulders and background:
+  // every DIS patch across that border matched the render's blank against them, and the flow on the neck of
+  // the sliding take was off by (-0.30, +1.15) px median 1.17 px where it truly moved 0.7 px, costing the
+  // still parts 1.15 mm against 0.37 depth alone. The observation pasted into the render there (it is what
+  // the render would show) brought it to (-0.03, +0.11) px, median 0.18 (tracking_bench --flow-diag).
+  bool fill_outside = true;
+  // DIS's finest pyramid level (0: full resolution; OpenCV's medium preset stops at 1, half). On the sliding
+  // take (24 frames, w_texture 0.1) 0 gave 0.983 mm mean against 1.056 at 1, at 1.9 s a frame against 1.2.
+  int flow_finest_scale = 0;
   // The flow's own error where nothing moved (px): the deformation graph's evidence test weighs the rigid
   // answer's texture misfit against it, as it weighs the depth misfit against the depth noise.
   double flow_sigma_px = 0.5;
@@ -56,6 +70,9 @@ struct TextureTermParams {
   // observed image (nothing: occluded). With the structure-tensor weights kept, it measures the ceiling of
   // the term: what perfect flow would reach, given what the texture can constrain.
   std::function<std::optional<Eigen::Vector2d>(int32_t triangle, const Eigen::Vector2f& bary)> oracle;
+  // Diagnostics (benchmarks only): when set, called with every result before it is returned (tracking_bench
+  // --flow-diag compares each constraint's target with the oracle's truth).
+  std::function<void(const TextureTermResult&)> inspect;
 };
 
 // One kept pixel: the surface point it saw (a rest-shape point of triangle `triangle` at barycentric `bary`,
@@ -66,6 +83,8 @@ struct TextureConstraint {
   int32_t triangle = -1;
   Eigen::Vector2f bary = Eigen::Vector2f::Zero();  // corners 1 and 2 (corner 0: 1 - both)
   Eigen::Vector2d target_px = Eigen::Vector2d::Zero();
+  Eigen::Vector2d source_px = Eigen::Vector2d::Zero();  // the render's pixel it came from (target - flow)
+  float border_px = 0;  // its distance to the nearest pixel the render does not cover
   Eigen::Matrix2d weight = Eigen::Matrix2d::Zero();
 };
 

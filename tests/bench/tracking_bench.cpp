@@ -16,6 +16,7 @@
 // virtual colour camera renders each frame too and the graph's texture term is on.
 // --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
 // stderr one line per frame.
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -325,6 +326,9 @@ struct Knobs {
   bool color = false;
   double light_swing_deg = 10.0;
   bool oracle = false;  // the texture term's aperture oracle: true correspondences, tensor-weighted
+  // --flow-diag FILE: every texture constraint the graph makes, its target beside the oracle's truth (CSV),
+  // and FILE.vertices: the graph's per-vertex visible RMS over the take.
+  std::string flow_diag;
   VirtualColorCameraParams color_camera;  // its light, specular, blur and noise (intrinsics: the depth camera's)
   TrackParams track;
   TargetParams target;
@@ -364,12 +368,16 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.texture_inset_px", [&] { g.texture.inset_px = int(v); }},
       {"graph.texture_floor", [&] { g.texture.normalise_floor = v; }},
       {"graph.texture_stride_px", [&] { g.texture.stride_px = int(v); }},
+      {"graph.texture_fill_outside", [&] { g.texture.fill_outside = v != 0; }},
+      {"graph.texture_flow_finest_scale", [&] { g.texture.flow_finest_scale = int(v); }},
       {"color", [&] { k.color = v != 0; }},
       {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
       {"color.oracle", [&] { k.oracle = v != 0; }},
       {"color.specular", [&] { k.color_camera.specular = v; }},
       {"color.noise", [&] { k.color_camera.noise_sigma = v; }},
       {"color.blur_px", [&] { k.color_camera.blur_sigma_px = v; }},
+      {"color.ambient", [&] { k.color_camera.ambient = v; }},
+      {"color.light", [&] { k.color_camera.light_intensity = v; }},
       {"graph.adaptive_sigma", [&] { g.correspondence.adaptive_rejection_sigma = v; }},
       {"graph.max_dist_mm", [&] { g.correspondence.max_correspondence_dist_mm = v; }},
       {"graph.max_angle_deg", [&] { g.correspondence.max_normal_angle_deg = v; }},
@@ -507,25 +515,45 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     MatrixX3f truth;
     std::vector<float> z_buffer;
     CameraIntrinsics K;
+    int frame = 0, call = 0;
   };
   auto oracle_frame = std::make_shared<OracleFrame>();
+  const MatrixX3i Fs = source.F;
+  const auto truth_at = [oracle_frame, Fs](int32_t f, const Eigen::Vector2f& b) -> std::optional<Eigen::Vector2d> {
+    const OracleFrame& o = *oracle_frame;
+    const Eigen::Vector3d p = double(1 - b.x() - b.y()) * o.truth.row(Fs(f, 0)).cast<double>().transpose() +
+                              double(b.x()) * o.truth.row(Fs(f, 1)).cast<double>().transpose() +
+                              double(b.y()) * o.truth.row(Fs(f, 2)).cast<double>().transpose();
+    const double u = o.K.fx * p.x() / p.z() + o.K.cx, v = o.K.fy * p.y() / p.z() + o.K.cy;
+    const int ui = int(std::lround(u)), vi = int(std::lround(v));
+    if (ui < 0 || vi < 0 || ui >= o.K.width || vi >= o.K.height) return std::nullopt;
+    const float z = o.z_buffer[size_t(vi) * size_t(o.K.width) + size_t(ui)];
+    if (!(z > 0) || p.z() > z + 3.0) return std::nullopt;  // occluded where it truly is
+    return Eigen::Vector2d(u, v);
+  };
+  std::shared_ptr<FILE> diag;
+  if (!knobs.flow_diag.empty()) {
+    diag.reset(std::fopen(knobs.flow_diag.c_str(), "w"), [](FILE* f) { if (f) std::fclose(f); });
+    if (diag) std::fprintf(diag.get(), "frame,call,vertex,region,w_trace,w_min,u,v,tu,tv,ou,ov,border\n");
+  }
   std::vector<Tracker> trackers;
   for (const MethodRun& r : runs) {
     TrackParams tp = knobs.track;
     tp.plan.method = r.method;
-    if (knobs.oracle) {
-      const MatrixX3i Fs = source.F;
-      tp.plan.graph.texture.oracle = [oracle_frame, Fs](int32_t f, const Eigen::Vector2f& b) -> std::optional<Eigen::Vector2d> {
-        const OracleFrame& o = *oracle_frame;
-        const Eigen::Vector3d p = double(1 - b.x() - b.y()) * o.truth.row(Fs(f, 0)).cast<double>().transpose() +
-                                  double(b.x()) * o.truth.row(Fs(f, 1)).cast<double>().transpose() +
-                                  double(b.y()) * o.truth.row(Fs(f, 2)).cast<double>().transpose();
-        const double u = o.K.fx * p.x() / p.z() + o.K.cx, v = o.K.fy * p.y() / p.z() + o.K.cy;
-        const int ui = int(std::lround(u)), vi = int(std::lround(v));
-        if (ui < 0 || vi < 0 || ui >= o.K.width || vi >= o.K.height) return std::nullopt;
-        const float z = o.z_buffer[size_t(vi) * size_t(o.K.width) + size_t(ui)];
-        if (!(z > 0) || p.z() > z + 3.0) return std::nullopt;  // occluded where it truly is
-        return Eigen::Vector2d(u, v);
+    if (knobs.oracle) tp.plan.graph.texture.oracle = truth_at;
+    if (diag && r.method == RegisterMethod::Graph) {
+      const double w = std::max(1e-12, tp.plan.graph.texture.w_texture);
+      tp.plan.graph.texture.inspect = [oracle_frame, truth_at, diag, region, w](const TextureTermResult& tr) {
+        OracleFrame& o = *oracle_frame;
+        for (const TextureConstraint& c : tr.constraints) {
+          const auto t = truth_at(c.triangle, c.bary);
+          const Eigen::Matrix2d Wn = c.weight / w;
+          const double wmin = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(Wn).eigenvalues()(0);
+          std::fprintf(diag.get(), "%d,%d,%d,%d,%.4f,%.4f,%.2f,%.2f,%.3f,%.3f,%.3f,%.3f,%.1f\n", o.frame, o.call, c.vertex,
+                       region[size_t(c.vertex)], Wn.trace(), wmin, c.source_px.x(), c.source_px.y(), c.target_px.x(),
+                       c.target_px.y(), t ? t->x() : std::nan(""), t ? t->y() : std::nan(""), c.border_px);
+        }
+        ++o.call;
       };
     }
     trackers.emplace_back(source, tp);
@@ -567,6 +595,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     oracle_frame->truth = truth;
     oracle_frame->z_buffer = scan.true_depth_mm;
     oracle_frame->K = cp.intrinsics;
+    oracle_frame->frame = f;
+    oracle_frame->call = 0;
     truth_frames.push_back(truth);
     truth_model_frames.push_back(X.topRows(nv));
     truth_poses.push_back(T_cam_model);
@@ -658,6 +688,23 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   };
   region_row(best);
   for (const MethodRun& r : runs) region_row(r);
+  if (!knobs.flow_diag.empty()) {
+    for (const MethodRun& r : runs) {
+      if (r.method != RegisterMethod::Graph) continue;
+      FILE* vf = std::fopen((knobs.flow_diag + ".vertices").c_str(), "w");
+      if (!vf) break;
+      std::fprintf(vf, "vertex,region,rms,n,x,y,z\n");
+      for (int i = 0; i < nv; ++i) {
+        double s2 = 0;
+        int n = 0;
+        for (int f = 0; f < frames; ++f)
+          if (visible_frames[size_t(f)][size_t(i)]) s2 += (r.V[size_t(f)].row(i) - truth_frames[size_t(f)].row(i)).squaredNorm(), ++n;
+        std::fprintf(vf, "%d,%d,%.4f,%d,%.2f,%.2f,%.2f\n", i, region[size_t(i)], n ? std::sqrt(s2 / n) : 0.0, n,
+                     source.V(i, 0), source.V(i, 1), source.V(i, 2));
+      }
+      std::fclose(vf);
+    }
+  }
   // Head stabilisation (head_stabilization.h) of each method's frames: the recovered head pose against the
   // true one, and the stabilised frames against the true expression in the model's frame, beside the
   // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
@@ -796,6 +843,7 @@ int main(int argc, char** argv) {
     else if (a == "--frames") frames = std::atoi(value().c_str());
     else if (a == "--stride") stride = std::max(1, std::atoi(value().c_str()));
     else if (a == "--data") data = value();
+    else if (a == "--flow-diag") knobs.flow_diag = value();
     else if (a == "--methods") {
       methods.clear();
       std::string list = value();

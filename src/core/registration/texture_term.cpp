@@ -150,12 +150,32 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   }
   for (size_t i = 0; i < basis.size(); ++i)
     R.at<float>(where[i].second, where[i].first) = float(albedo_grey[i] * l.dot(basis[i]));
-  const cv::Mat Rn = normalise(R, Rmask, params.normalise_sigma_px, params.normalise_floor),
+  // Around the face the render shows nothing where the observation shows the neck, shoulders, background;
+  // the observation itself is what the render would show there, so it is pasted in (fill_outside). The
+  // face's own holes (eyes, mouth) stay empty: what shows through them moved with the face. Both images are
+  // then normalised over the same pixels, so their local means and deviations agree up to the border.
+  cv::Mat Rf = R.clone(), Rfmask = Rmask.clone();
+  if (params.fill_outside) {
+    cv::Mat empty8 = Rmask <= 0, labels;
+    cv::connectedComponents(empty8, labels, 4, CV_32S);
+    std::vector<uint8_t> outer(size_t(cw) * size_t(ch) + 1, 0);
+    for (int x = 0; x < cw; ++x)
+      for (const int y : {0, ch - 1}) outer[size_t(labels.at<int32_t>(y, x))] = 1;
+    for (int y = 0; y < ch; ++y)
+      for (const int x : {0, cw - 1}) outer[size_t(labels.at<int32_t>(y, x))] = 1;
+    for (int y = 0; y < ch; ++y)
+      for (int x = 0; x < cw; ++x) {
+        const int32_t lab = labels.at<int32_t>(y, x);
+        if (lab > 0 && outer[size_t(lab)]) Rf.at<float>(y, x) = O.at<float>(y, x), Rfmask.at<float>(y, x) = 1;
+      }
+  }
+  const cv::Mat Rn = normalise(Rf, Rfmask, params.normalise_sigma_px, params.normalise_floor),
                 On = normalise(O, cv::Mat(ch, cw, CV_32F, cv::Scalar(1)), params.normalise_sigma_px, params.normalise_floor);
   const cv::Mat R8 = to8(Rn), O8 = to8(On);
   cv::Mat fw, bw;
   if (!params.oracle) {
     cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+    dis->setFinestScale(std::max(0, params.flow_finest_scale));
     dis->calc(R8, O8, fw);
     dis->calc(O8, R8, bw);
   }
@@ -180,6 +200,12 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   cv::Mat inside;
   cv::erode(Rmask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * params.inset_px + 1, 2 * params.inset_px + 1)));
 
+  cv::Mat border;  // diagnostics only
+  if (params.inspect) {
+    cv::Mat mask8;
+    Rmask.convertTo(mask8, CV_8U);
+    cv::distanceTransform(mask8, border, cv::DIST_L2, 3);
+  }
   std::vector<double> flows;
   const int stride = std::max(1, params.stride_px);
   for (int y = 1; y + 1 < ch; y += stride) {
@@ -223,6 +249,8 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
       const int corner = b0 >= c.bary.x() && b0 >= c.bary.y() ? 0 : c.bary.x() >= c.bary.y() ? 1 : 2;
       c.vertex = mesh.F(f, corner);
       c.target_px = Eigen::Vector2d(double(u0) + xt, double(v0) + yt);
+      c.source_px = Eigen::Vector2d(double(u), double(v));
+      if (!border.empty()) c.border_px = border.at<float>(y, x);
       c.weight = params.w_texture * T * (T + eps * Eigen::Matrix2d::Identity()).inverse();
       c.weight = 0.5 * (c.weight + c.weight.transpose());  // symmetric in exact arithmetic
       out.constraints.push_back(c);
@@ -235,6 +263,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
     out.median_flow_px = flows[flows.size() / 2];
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (params.inspect) params.inspect(out);
   return out;
 }
 

@@ -6,6 +6,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
@@ -73,16 +75,22 @@ struct SlideResult {
   int64_t constraints = 0;
 };
 
+// The camera both tests see the plane with, and its depth image of the plane (Kinect noise, seed 3).
+const CameraIntrinsics kPlaneCamera{320, 240, 262.5, 262.5, 159.5, 119.5};
+VirtualDepthResult plane_depth(const Mesh& plane) {
+  VirtualDepthCameraParams dp;
+  dp.intrinsics = kPlaneCamera;
+  dp.min_range_mm = 100;
+  dp.seed = 3;
+  return render_depth(plane.V, plane.F, Eigen::Isometry3d::Identity(), dp);
+}
+
 SlideResult register_slid(double slide_mm, double w_texture, bool evidence_test = false) {
   const Mesh plane = textured_plane(blob_texture());
   auto albedo = load_albedo(plane);
   EXPECT_TRUE(albedo.ok());
-  const CameraIntrinsics K{320, 240, 262.5, 262.5, 159.5, 119.5};
-  VirtualDepthCameraParams dp;
-  dp.intrinsics = K;
-  dp.min_range_mm = 100;
-  dp.seed = 3;
-  const VirtualDepthResult depth = render_depth(plane.V, plane.F, Eigen::Isometry3d::Identity(), dp);
+  const CameraIntrinsics& K = kPlaneCamera;
+  const VirtualDepthResult depth = plane_depth(plane);
   // The skin slid: the same surface, its texture moved slide_mm along x, seen under a light from the side.
   MatrixX3f slid = plane.V;
   slid.col(0).array() += float(slide_mm);
@@ -153,6 +161,74 @@ TEST(TextureTerm, EvidenceTestCountsTheTextureMisfit) {
               still.mean_motion.x(), still.mean_motion.y(), still.mean_motion.z());
   EXPECT_NEAR(slid.mean_motion.x(), 6.0, 1.0);
   EXPECT_LT(still.mean_motion.norm(), 0.2);
+}
+
+// The render covers only the base model; the observation goes on past its border (a face's neck into the
+// shoulders). Nothing moved, so the flow must be zero up to the border: with the render blank outside, DIS
+// matched that blank against what the observation shows there (the sliding take's neck: 1.2 px off).
+struct BorderFlow {
+  double near_border_px = 0, inside_px = 0;  // median |flow| within 10 px of the border, and further in
+  int64_t near_border = 0;
+};
+
+BorderFlow still_border_flow(bool fill_outside) {
+  const Mesh plane = textured_plane(blob_texture());
+  auto albedo = load_albedo(plane);
+  EXPECT_TRUE(albedo.ok());
+  // The base model: the plane's middle (|x|, |y| < 60 mm), the same UVs.
+  Mesh part = plane;
+  std::vector<Eigen::Vector3i> faces;
+  for (Eigen::Index f = 0; f < plane.F.rows(); ++f) {
+    bool in = true;
+    for (int k = 0; k < 3; ++k)
+      in = in && std::abs(plane.V(plane.F(f, k), 0)) <= 60.01f && std::abs(plane.V(plane.F(f, k), 1)) <= 60.01f;
+    if (in) faces.push_back(plane.F.row(f).transpose());
+  }
+  part.F.resize(Eigen::Index(faces.size()), 3);
+  for (size_t i = 0; i < faces.size(); ++i) part.F.row(Eigen::Index(i)) = faces[i].transpose();
+  part.FUV = part.F;
+  const CameraIntrinsics& K = kPlaneCamera;
+  const VirtualDepthResult depth = plane_depth(plane);
+  VirtualColorCameraParams cp;
+  cp.intrinsics = K;
+  cp.light_direction_camera = Eigen::Vector3d(0.5, -0.3, -0.8).normalized();
+  const VirtualColorResult color = render_color(plane, *albedo, plane.V, Eigen::Isometry3d::Identity(), cp);
+  auto target = make_target(back_project(depth.frame));
+  EXPECT_TRUE(target.ok());
+  TextureTermParams tp;
+  tp.w_texture = 1.0;
+  tp.fill_outside = fill_outside;
+  const TextureTermResult r =
+      texture_constraints(part, *albedo, part.V.cast<double>(), color.image, target->point_at_pixel, K, tp);
+  // The part spans +-60 mm at 600 mm: +-26.25 px about the principal point.
+  const double half = 60.0 * K.fx / kDepth;
+  std::vector<double> near, inside;
+  for (const TextureConstraint& c : r.constraints) {
+    const double to_border = half - std::max(std::abs(c.source_px.x() - K.cx), std::abs(c.source_px.y() - K.cy));
+    (to_border < 10 ? near : inside).push_back((c.target_px - c.source_px).norm());
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  BorderFlow out;
+  out.near_border_px = median(near);
+  out.inside_px = median(inside);
+  out.near_border = int64_t(near.size());
+  return out;
+}
+
+TEST(TextureTerm, StillSurfaceFlowsZeroUpToTheRenderBorder) {
+  const BorderFlow filled = still_border_flow(true), blank = still_border_flow(false);
+  std::printf("median |flow| within 10 px of the render's border: %.3f px pasted, %.3f px blank (%lld pixels); "
+              "inside %.3f / %.3f px\n",
+              filled.near_border_px, blank.near_border_px, static_cast<long long>(filled.near_border), filled.inside_px,
+              blank.inside_px);
+  EXPECT_GT(filled.near_border, 100);
+  // Measured: 0.043 px pasted, 0.124 px blank, 0.025 inside either way.
+  EXPECT_LT(filled.near_border_px, 0.08);
+  EXPECT_LT(filled.inside_px, 0.08);
 }
 
 }  // namespace
