@@ -54,8 +54,10 @@ struct FaceOrientParams {
   int symmetry_iterations = 15;     // mirror ICP refinements of the best candidate plane
   double trim_fraction = 0.2;       // the worst mirrored matches ignored per refinement (unmatched hair, crop)
   double face_radius_fraction = 0.3; // without a face profile: the face around the nose tip that decides up
-  bool largest_part_only = true;     // orient by the connected part with the most surface (the head), not by
-                                     // floaters or a piece of floor (orient runs before crop and clean)
+  bool largest_part_only = true;     // orient by one connected part (the head), not by floaters or a piece of
+                                     // floor (orient runs before crop and clean): of the parts with a fifth of
+                                     // the largest's surface or more (4 at most), the one whose face profile is
+                                     // found with the highest forward confidence, else the largest
   // "The size" below is the surface's largest extent along its principal axes (about 340 mm for a head with
   // its neck, more with shoulders).
   double nose_radius_fraction = 0.045;  // the nose tip's protrusion is measured beyond 2/3, 1 and 4/3 of this
@@ -63,6 +65,8 @@ struct FaceOrientParams {
   double plane_band_fraction = 0.02;    // how far from the symmetry plane the nose tip may lie, as a share of it
   double pocket_fraction = 0.003;       // a pocket under the profile's hull shallower than this share is none
   double dip_fraction = 0.01;           // nor does a shallower dip decide up (the subnasale's is 0.02-0.03)
+  double surface_smoothing_fraction = 0.02;   // each profile point is first moved onto the plane fitted to the
+                                              // surface within this share of the size (scanner noise)
   double profile_smoothing_fraction = 0.003;  // the profile is smoothed along its length by a Gaussian this wide
   double chin_reach = 2.5;              // the chin is sought within this many tip-to-nasion distances of the
                                         // tip (1.7 on both real heads; a bust's chest is 5 away)
@@ -74,7 +78,8 @@ struct FaceOrientParams {
 //     pattern search narrows the best two, mirror ICP refines the winner.
 //  2. The nose tip: the point on the plane that stands out furthest, along some direction in the plane,
 //     from the surface more than a radius away from it (radii about 15 mm on a head and neck).
-//  3. The profile, the surface cut by the plane: the nasion is the deepest point under the convex hull's edge
+//  3. The profile, the surface cut by the plane (each point moved onto the surface's local plane fit, so that
+//     scanner noise and the triangle density do not matter): the nasion is the deepest point under the convex hull's edge
 //     from the tip towards the forehead, the chin the point that the line from the tip down to it (the
 //     E-line) touches. The nasion's side is the one whose first dip from the tip is farther (the nasion is
 //     40-50 mm from it, the subnasale below it 15-25 mm).

@@ -20,8 +20,10 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -314,6 +316,8 @@ std::vector<Polyline> plane_section(const Mesh& mesh, const Eigen::Vector3d& n, 
 
   std::unordered_map<uint64_t, int32_t> node_of_edge;
   std::vector<Eigen::Vector3d> pos;
+  // Each section segment (one per cut face) joins two nodes; adj holds, per node, its segments' numbers.
+  std::vector<std::array<int32_t, 2>> seg;
   std::vector<std::vector<int32_t>> adj;
   auto node = [&](int32_t a, int32_t b) {
     a = canon[size_t(a)];
@@ -338,36 +342,60 @@ std::vector<Polyline> plane_section(const Mesh& mesh, const Eigen::Vector3d& n, 
         cut[count++] = node(a, b);
     }
     if (count == 2 && cut[0] != cut[1]) {
-      adj[size_t(cut[0])].push_back(cut[1]);
-      adj[size_t(cut[1])].push_back(cut[0]);
+      adj[size_t(cut[0])].push_back(int32_t(seg.size()));
+      adj[size_t(cut[1])].push_back(int32_t(seg.size()));
+      seg.push_back({cut[0], cut[1]});
     }
   }
-  std::vector<char> used(pos.size(), 0);
+  // The chains follow segments, not nodes: a node on a non-manifold edge (a pinch that decimation leaves,
+  // where 4 faces share an edge) has 4 segments, and the section passes through it twice. Each walk goes on
+  // along the segment that turns least; a walk that stopped at such a node instead cut the profile there (a
+  // 30k-vertex decimation of the bench's head lost its nasion so, and was turned upside down).
+  std::vector<char> used(seg.size(), 0);
+  std::vector<int32_t> unused_count(pos.size());
+  for (size_t i = 0; i < pos.size(); ++i) unused_count[i] = int32_t(adj[i].size());
   std::vector<Polyline> out;
   auto walk = [&](int32_t start) {
     Polyline pl;
     int32_t cur = start;
-    while (cur >= 0) {
-      used[size_t(cur)] = 1;
-      pl.p.push_back(pos[size_t(cur)]);
-      int32_t next = -1;
-      for (int32_t q : adj[size_t(cur)]) {
-        if (!used[size_t(q)]) {
-          next = q;
-          break;
+    pl.p.push_back(pos[size_t(start)]);
+    for (;;) {
+      int32_t best = -1;
+      double straightest = -std::numeric_limits<double>::infinity();
+      const Eigen::Vector3d in =
+          pl.p.size() >= 2 ? Eigen::Vector3d(pl.p.back() - pl.p[pl.p.size() - 2]) : Eigen::Vector3d::Zero();
+      for (int32_t e : adj[size_t(cur)]) {
+        if (used[size_t(e)]) continue;
+        const int32_t q = seg[size_t(e)][0] == cur ? seg[size_t(e)][1] : seg[size_t(e)][0];
+        const Eigen::Vector3d step = pos[size_t(q)] - pos[size_t(cur)];
+        const double norms = in.norm() * step.norm();
+        const double straight = norms > 0 ? in.dot(step) / norms : -1.0;
+        if (best < 0 || straight > straightest) {
+          straightest = straight;
+          best = e;
         }
-        if (q == start && pl.p.size() > 2) pl.closed = true;
       }
+      if (best < 0) break;
+      used[size_t(best)] = 1;
+      const int32_t next = seg[size_t(best)][0] == cur ? seg[size_t(best)][1] : seg[size_t(best)][0];
+      --unused_count[size_t(cur)];
+      --unused_count[size_t(next)];
       cur = next;
+      if (cur == start && pl.p.size() > 2) {
+        pl.closed = true;
+        break;
+      }
+      pl.p.push_back(pos[size_t(cur)]);
     }
-    out.push_back(std::move(pl));
+    if (pl.p.size() > 1 || pl.closed) out.push_back(std::move(pl));
   };
-  // Open chains from their ends first, so that each comes out whole; what is left are loops.
+  // Open chains from their ends (nodes with an odd number of segments) first, so that each comes out whole;
+  // what is left are loops.
   for (size_t i = 0; i < pos.size(); ++i) {
-    if (!used[i] && adj[i].size() == 1) walk(int32_t(i));
+    while (unused_count[i] > 0 && unused_count[i] % 2 == 1) walk(int32_t(i));
   }
   for (size_t i = 0; i < pos.size(); ++i) {
-    if (!used[i]) walk(int32_t(i));
+    while (unused_count[i] > 0) walk(int32_t(i));
   }
   return out;
 }
@@ -400,6 +428,42 @@ void smooth_along(Polyline& pl, double sigma) {
     out[i] = sum / wsum;
   }
   pl.p = std::move(out);
+}
+
+// Moves each section point onto the plane fitted to the surface within `radius` of it (area-weighted, so
+// the same for any triangle density: a moving-least-squares projection), then back into the symmetry plane.
+// Scanner noise is per vertex and across the plane as much as along it, which smoothing along the profile
+// alone does not average out where the profile has a point per edge or two.
+void denoise_section(std::vector<Polyline>& chains, const Mesh& mesh, const KdTree& tree, const std::vector<double>& w,
+                     const Eigen::Vector3d& n, const Eigen::Vector3d& c, double radius) {
+  if (!(radius > 0)) return;
+  std::vector<Neighbor> near;
+  for (Polyline& pl : chains) {
+    for (Eigen::Vector3d& p : pl.p) {
+      tree.radius(p.cast<float>(), float(radius), near, false);
+      if (near.size() < 6) continue;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      double sw = 0;
+      for (const Neighbor& nb : near) {
+        const double wi = w[size_t(nb.index)];
+        mean += wi * mesh.V.row(nb.index).cast<double>().transpose();
+        sw += wi;
+      }
+      if (!(sw > 0)) continue;
+      mean /= sw;
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (const Neighbor& nb : near) {
+        const Eigen::Vector3d d = mesh.V.row(nb.index).cast<double>().transpose() - mean;
+        cov += w[size_t(nb.index)] * d * d.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(cov / sw);
+      const Eigen::Vector3d normal = eig.eigenvectors().col(0);
+      Eigen::Vector3d q = p - (p - mean).dot(normal) * normal;
+      q -= (q - c).dot(n) * n;
+      p = q;
+    }
+  }
 }
 
 // ---- Landmarks on the profile: the nasion above the nose and the chin below it ----
@@ -518,6 +582,7 @@ double first_dip_distance(const std::vector<Eigen::Vector2d>& Q, const Pocket& p
 struct ProfileLandmarks {
   bool found = false;
   Eigen::Vector3d nasion = Eigen::Vector3d::Zero(), chin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();  // the profile's most forward point
   double up_contrast = 0.0;  // 1 - (distance to the subnasale) / (distance to the nasion), from the tip
 };
 
@@ -527,12 +592,12 @@ struct ProfileLandmarks {
 // first dip is farther from the tip (the nasion, not the subnasale). The chin is where Ricketts' E-line, from
 // the tip, touches it.
 ProfileLandmarks face_profile(const std::vector<Polyline>& chains, const Polyline& chain,
-                              const Eigen::Vector3d& tip, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                              const Eigen::Vector3d& tip_sample, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
                               double extent, const FaceOrientParams& params) {
   ProfileLandmarks out;
   std::vector<Eigen::Vector2d> Q(chain.p.size());
   for (size_t i = 0; i < Q.size(); ++i) {
-    Q[i] = Eigen::Vector2d((chain.p[i] - tip).dot(u), (chain.p[i] - tip).dot(v));
+    Q[i] = Eigen::Vector2d((chain.p[i] - tip_sample).dot(u), (chain.p[i] - tip_sample).dot(v));
   }
   const double eps = params.pocket_fraction * extent;
   const std::vector<int32_t> H = convex_hull(Q);
@@ -541,6 +606,12 @@ ProfileLandmarks face_profile(const std::vector<Polyline>& chains, const Polylin
   for (size_t k = 1; k < H.size(); ++k) {
     if (Q[size_t(H[k])].x() > Q[size_t(H[t])].x()) t = k;
   }
+  // The tip from here on is that corner of the denoised profile, not the sample that stood out most (on a
+  // noisy scan, that is the noise's largest outlier near the tip, 3-4 mm from it at 0.8 mm of noise).
+  const Eigen::Vector2d o = Q[size_t(H[t])];
+  for (Eigen::Vector2d& q : Q) q -= o;
+  const Eigen::Vector3d tip = tip_sample + o.x() * u + o.y() * v;
+  out.tip = tip;
   const Pocket side[2] = {first_pocket(Q, H, t, 1, chain.closed, eps),
                           first_pocket(Q, H, t, -1, chain.closed, eps)};
   if (!side[0].found || !side[1].found) return out;
@@ -711,8 +782,12 @@ Expected<OrientResult> orient_automatically(const Mesh& mesh, const FaceOrientPa
   if (mesh.F.rows() < 3) return Error{"orient: automatic orientation needs a surface (at least 3 triangles)"};
   if (params.largest_part_only) {
     // A raw scan still has its floaters and a piece of floor when it is oriented (orient runs before crop and
-    // clean): they break the mirror symmetry and hide the profile (a 2M-triangle head with a floor patch was
-    // turned 90 degrees). The head is the connected part with the most surface.
+    // clean): they break the mirror symmetry and hide the profile. The head is a connected part with much
+    // surface, but not always the one with the most: the bench's 2M-triangle head (52,000 mm2) stands on a
+    // 240 mm square of floor (58,000 mm2), which was oriented instead (turned 104 degrees, no profile). So
+    // each part with at least a fifth of the largest one's area (a few at most, largest first) is oriented,
+    // and the one whose face profile is found with the most protruding nose wins; with no profile anywhere,
+    // the largest part's whole-surface estimate.
     int64_t parts = 0;
     const std::vector<int32_t> part = face_parts(mesh.F, mesh.V.rows(), &parts);
     if (parts > 1) {
@@ -721,12 +796,29 @@ Expected<OrientResult> orient_automatically(const Mesh& mesh, const FaceOrientPa
         const Eigen::Vector3f a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
         part_area[size_t(part[size_t(f)])] += 0.5 * double((b - a).cross(c - a).norm());
       }
-      const int32_t head = int32_t(std::max_element(part_area.begin(), part_area.end()) - part_area.begin());
-      std::vector<char> keep(size_t(mesh.F.rows()));
-      for (size_t f = 0; f < keep.size(); ++f) keep[f] = part[f] == head;
-      Mesh largest = mesh;  // the kept part keeps its coordinates, so its orientation is the whole mesh's
-      keep_faces(largest, keep);
-      if (largest.F.rows() >= 3) return orient_surface(largest, params);
+      std::vector<int32_t> order(static_cast<size_t>(parts));
+      for (size_t k = 0; k < order.size(); ++k) order[k] = int32_t(k);
+      std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+        return part_area[size_t(a)] > part_area[size_t(b)] || (part_area[size_t(a)] == part_area[size_t(b)] && a < b);
+      });
+      constexpr size_t kMaxCandidates = 4;
+      constexpr double kMinAreaShare = 0.2;
+      std::optional<OrientResult> chosen, largest;
+      for (size_t k = 0; k < std::min(order.size(), kMaxCandidates); ++k) {
+        const int32_t candidate = order[k];
+        if (k > 0 && part_area[size_t(candidate)] < kMinAreaShare * part_area[size_t(order[0])]) break;
+        std::vector<char> keep(size_t(mesh.F.rows()));
+        for (size_t f = 0; f < keep.size(); ++f) keep[f] = part[f] == candidate;
+        Mesh piece = mesh;  // the kept part keeps its coordinates, so its orientation is the whole mesh's
+        keep_faces(piece, keep);
+        if (piece.F.rows() < 3) continue;
+        Expected<OrientResult> r = orient_surface(piece, params);
+        if (!r) continue;
+        if (!largest) largest = *r;
+        if (r->face_profile_found && (!chosen || r->forward_confidence > chosen->forward_confidence)) chosen = *r;
+      }
+      if (chosen) return *chosen;
+      if (largest) return *largest;
     }
   }
   return orient_surface(mesh, params);
@@ -797,6 +889,7 @@ Expected<OrientResult> orient_surface(const Mesh& mesh, const FaceOrientParams& 
     r.nose_tip_mm = nose.p;
     r.forward_confidence = nose.contrast;
     std::vector<Polyline> chains = plane_section(mesh, n, c);
+    denoise_section(chains, mesh, tree, w, n, c, params.surface_smoothing_fraction * extent);
     for (Polyline& pl : chains) smooth_along(pl, params.profile_smoothing_fraction * extent);
     const Polyline* profile = nullptr;
     // The profile is the piece of the section that passes by the tip (which may lie off the plane by the band).
@@ -816,6 +909,7 @@ Expected<OrientResult> orient_surface(const Mesh& mesh, const FaceOrientParams& 
     // soft-tissue facial angle, Frankfurt plane to N'-Pog', is close to 90 degrees); forward is its
     // in-plane normal on the nose's side.
     r.face_profile_found = true;
+    r.nose_tip_mm = face.tip;
     r.nasion_mm = face.nasion;
     r.chin_mm = face.chin;
     r.up_confidence = face.up_contrast;

@@ -4,11 +4,16 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <filesystem>
+#include <map>
+#include <random>
 #include <vector>
 
 #include "../registration/synthetic.h"
 #include "../repair/test_shapes.h"
+#include "meshreel/boundary_loops.h"
 #include "meshreel/clean_mesh.h"
 #include "meshreel/crop_mesh.h"
 #include "meshreel/decimate_mesh.h"
@@ -89,6 +94,12 @@ Eigen::Vector2d texel_position(const Eigen::Vector2f& uv) {
 }
 
 Eigen::Vector3d row3(const Mesh& m, Eigen::Index i) { return m.V.row(i).cast<double>().transpose(); }
+
+std::string fmt(const Eigen::Vector3d& v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%.1f, %.1f, %.1f)", v.x(), v.y(), v.z());
+  return buf;
+}
 
 }  // namespace
 
@@ -254,6 +265,142 @@ TEST(PrepareOrient, AutomaticFindsTheBustFrameDespiteTheShoulders) {
   box.box_max_mm = Eigen::Vector3d(100, 100, 100);
   ASSERT_TRUE(crop_mesh(cut, box).ok());
   expect_frame_recovered(cut, R_ref, {{0, 0, 0}, {-60, 45, 170}}, 3.0, "cut bust");
+}
+
+namespace {
+
+// The bench's big input in small (tests/bench/prepare_bench.cpp): every face split 1-to-4 `levels` times,
+// each new vertex at Phong tessellation's edge midpoint (the midpoint projected on both end vertices'
+// tangent planes, averaged, blended by 3/4), then Gaussian noise of noise_mm along the vertex normals.
+Mesh phong_refined(const Mesh& in, int levels, double noise_mm, unsigned seed = 12) {
+  std::vector<Eigen::Vector3f> V(size_t(in.V.rows())), N(V.size(), Eigen::Vector3f::Zero());
+  for (Eigen::Index i = 0; i < in.V.rows(); ++i) V[size_t(i)] = in.V.row(i).transpose();
+  std::vector<std::array<int32_t, 3>> F(size_t(in.F.rows()));
+  for (Eigen::Index f = 0; f < in.F.rows(); ++f) F[size_t(f)] = {in.F(f, 0), in.F(f, 1), in.F(f, 2)};
+  for (const auto& t : F) {
+    const Eigen::Vector3f n = (V[size_t(t[1])] - V[size_t(t[0])]).cross(V[size_t(t[2])] - V[size_t(t[0])]);
+    for (int32_t v : t) N[size_t(v)] += n;
+  }
+  for (Eigen::Vector3f& n : N) n = n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : Eigen::Vector3f(0, 0, 1);
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int32_t, int32_t>, int32_t> mid;
+    auto midpoint = [&](int32_t a, int32_t b) {
+      const auto key = std::minmax(a, b);
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      const Eigen::Vector3f m = 0.5f * (V[size_t(a)] + V[size_t(b)]);
+      const Eigen::Vector3f qa = m - (m - V[size_t(a)]).dot(N[size_t(a)]) * N[size_t(a)];
+      const Eigen::Vector3f qb = m - (m - V[size_t(b)]).dot(N[size_t(b)]) * N[size_t(b)];
+      const Eigen::Vector3f n = N[size_t(a)] + N[size_t(b)];
+      V.push_back(0.25f * m + 0.375f * (qa + qb));
+      N.push_back(n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : N[size_t(a)]);
+      return mid[key] = int32_t(V.size()) - 1;
+    };
+    std::vector<std::array<int32_t, 3>> next;
+    next.reserve(4 * F.size());
+    for (const auto& t : F) {
+      const int32_t a = midpoint(t[0], t[1]), b = midpoint(t[1], t[2]), c = midpoint(t[2], t[0]);
+      next.push_back({t[0], a, c});
+      next.push_back({a, t[1], b});
+      next.push_back({c, b, t[2]});
+      next.push_back({a, b, c});
+    }
+    F = std::move(next);
+  }
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> noise(0.0f, float(noise_mm));
+  if (noise_mm > 0) {
+    for (size_t i = 0; i < V.size(); ++i) V[i] += noise(rng) * N[i];
+  }
+  Mesh out;
+  out.V.resize(Eigen::Index(V.size()), 3);
+  for (size_t i = 0; i < V.size(); ++i) out.V.row(Eigen::Index(i)) = V[i].transpose();
+  out.F.resize(Eigen::Index(F.size()), 3);
+  for (size_t f = 0; f < F.size(); ++f) out.F.row(Eigen::Index(f)) << F[f][0], F[f][1], F[f][2];
+  return out;
+}
+
+// Lee Perry-Smith as the bench reads it: welded, scaled to 160 mm across.
+Mesh bench_head() {
+  const std::string path = std::string(MESHREEL_SHARED_DATA_DIR) + "/photogrammetry/LeePerrySmith.glb";
+  auto imported = read_mesh(path, {});
+  if (!imported.ok()) return {};
+  Mesh head = std::move(imported->mesh);
+  head.V *= 160.0f / bounding_box(head.V).size().x();
+  clean_mesh(head);
+  return head;
+}
+
+// The bench's piece of floor: a 240 mm square of 100 x 100 cells, 15 mm below the mesh, a little uneven;
+// more surface than the Lee Perry-Smith bust at 160 mm across (58,000 against 51,000 mm2).
+void add_floor(Mesh& m) {
+  const AlignedBox3 b = bounding_box(m.V);
+  const Eigen::Vector3f centre = 0.5f * (b.min + b.max);
+  const int n = 100;
+  const float size = 240.0f, y = b.min.y() - 15.0f;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> bump(-0.3f, 0.3f);
+  const Eigen::Index base = m.V.rows(), fb = m.F.rows();
+  m.V.conservativeResize(base + (n + 1) * (n + 1), 3);
+  m.F.conservativeResize(fb + 2 * n * n, 3);
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j <= n; ++j) {
+      m.V.row(base + i * (n + 1) + j) << centre.x() - 0.5f * size + size * float(j) / n, y + bump(rng),
+          centre.z() - 0.5f * size + size * float(i) / n;
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const int32_t a = int32_t(base) + i * (n + 1) + j, c = a + n + 1;
+      m.F.row(fb + 2 * (i * n + j)) << a, c, c + 1;
+      m.F.row(fb + 2 * (i * n + j) + 1) << a, c + 1, a + 1;
+    }
+  }
+}
+
+}  // namespace
+
+// Issue 12: the bench's input (tests/bench/prepare_bench.cpp: this head refined three times and split once
+// more at the front, 2M triangles, on a piece of floor, with floaters) was turned 104 degrees: its floor has
+// more surface than the head, and the head alone was never looked at. Its 30k-vertex decimation came out
+// upside down (180 degrees): decimation leaves pinches (4 faces on an edge) and one on the nasal bridge cut
+// the profile below the nasion. Smaller versions of both, and a noisier scan: each within 2 degrees of the
+// unrefined head's frame. Measured: 0.3 (floor), 0.8 (decimated), 0.9 (0.8 mm noise); before: 139, 180, 2.5.
+TEST(PrepareOrient, AutomaticIgnoresTheFloorRefinementNoiseAndDecimation) {
+  const std::string path = std::string(MESHREEL_SHARED_DATA_DIR) + "/photogrammetry/LeePerrySmith.glb";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent (../shared/data)";
+  const Mesh head = bench_head();
+  ASSERT_GT(head.F.rows(), 0);
+  auto base = orient_automatically(head);
+  ASSERT_TRUE(base.ok()) << base.error().message;
+  ASSERT_TRUE(base->face_profile_found);
+  const Eigen::Matrix3d R0 = base->T_out_in.topLeftCorner<3, 3>();
+  auto expect_like_base = [&](const Mesh& m, const std::string& what) {
+    auto r = orient_automatically(m);
+    ASSERT_TRUE(r.ok()) << what << ": " << r.error().message;
+    const Eigen::Matrix3d R = r->T_out_in.topLeftCorner<3, 3>();
+    EXPECT_TRUE(r->face_profile_found) << what;
+    EXPECT_LT(Eigen::AngleAxisd(R * R0.transpose()).angle() * 180.0 / M_PI, 2.0)
+        << what << ": tip " << fmt(r->nose_tip_mm) << ", nasion " << fmt(r->nasion_mm) << ", chin " << fmt(r->chin_mm)
+        << " (unrefined: " << fmt(base->nose_tip_mm) << ", " << fmt(base->nasion_mm) << ", " << fmt(base->chin_mm) << ")";
+    EXPECT_LT((r->nose_tip_mm - base->nose_tip_mm).norm(), 2.0) << what << ": tip " << fmt(r->nose_tip_mm);
+    EXPECT_GT(r->forward_confidence, 0.3) << what;
+    EXPECT_GT(r->up_confidence, 0.3) << what;
+  };
+
+  Mesh on_floor = phong_refined(head, 1, 0.02);  // 70,736 triangles
+  add_floor(on_floor);
+  expect_like_base(on_floor, "refined once, on the floor");
+
+  Mesh decimated = phong_refined(head, 2, 0.02);  // 282,944 triangles
+  DecimateParams dp;
+  dp.target_vertices = 30000;
+  ASSERT_TRUE(decimate_mesh(decimated, dp).ok());
+  ASSERT_GT(count_nonmanifold_edges(decimated.F), 0);  // the pinches this is about
+  expect_like_base(decimated, "refined twice, decimated to 30k vertices");
+
+  // Noise of 0.8 mm along the normals, more than the refined edges are long: the section is crumpled.
+  expect_like_base(phong_refined(head, 1, 0.8), "refined once, 0.8 mm noise");
 }
 
 TEST(PrepareOrient, AutomaticWithoutAFaceFallsBackToTheWholeSurface) {
