@@ -59,9 +59,12 @@ struct TextureTermParams {
   // still parts 1.15 mm against 0.37 depth alone. The observation pasted into the render there (it is what
   // the render would show) brought it to (-0.03, +0.11) px, median 0.18 (tracking_bench --flow-diag).
   bool fill_outside = true;
-  // DIS's finest pyramid level (0: full resolution; OpenCV's medium preset stops at 1, half). On the sliding
-  // take (24 frames, w_texture 0.1) 0 gave 0.983 mm mean against 1.056 at 1, at 1.9 s a frame against 1.2.
-  int flow_finest_scale = 0;
+  // DIS's finest pyramid level (0: full resolution; 1, half, OpenCV's medium preset). On the sliding take's
+  // lossless colour at 640 x 480 full resolution is a little better (64 frames: 0.866 mm mean against 0.931
+  // at half, but 1.27 s a frame against 1.04); on the bundled recording, whose colour the OpenNI recorder
+  // stored as JPEG at 320 x 240, it matched the codec's 8 x 8 blocks, and the demo's mean truth error was
+  // 4.15 mm against 3.15 at half (5.06 depth only). Half: robust to compressed colour, and faster.
+  int flow_finest_scale = 1;
   // The flow's own error where nothing moved (px): the deformation graph's evidence test weighs the rigid
   // answer's texture misfit against it, as it weighs the depth misfit against the depth noise.
   double flow_sigma_px = 0.5;

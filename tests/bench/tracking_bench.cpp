@@ -13,7 +13,8 @@
 // because it alone takes about as long as all of them together (5-10 minutes, the graph at ~1 s a frame), so
 // it runs only when named.
 // `sliding` (issue 11): strong expressions one after another, each rising and falling; with --set color=1 the
-// virtual colour camera renders each frame too and the graph's texture term is on.
+// virtual colour camera renders each frame too and the graph's texture term is on; with --set single=1 every
+// frame is registered on its own from the neutral model (a fresh Tracker each frame) instead of tracked.
 // --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
 // stderr one line per frame.
 #include <Eigen/Eigenvalues>
@@ -326,6 +327,9 @@ struct Knobs {
   bool color = false;
   double light_swing_deg = 10.0;
   bool oracle = false;  // the texture term's aperture oracle: true correspondences, tensor-weighted
+  // Each frame registered on its own from the neutral model (a fresh Tracker per frame: its first-frame path,
+  // the start orientation search, rigid ICP, the graph's full schedule), as `meshreel register` does a scan.
+  bool single = false;
   // --flow-diag FILE: every texture constraint the graph makes, its target beside the oracle's truth (CSV),
   // and FILE.vertices: the graph's per-vertex visible RMS over the take.
   std::string flow_diag;
@@ -344,6 +348,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
   DeformationGraphParams& g = k.track.plan.graph;
   RigidIcpParams& r = k.track.plan.rigid;
   const std::map<std::string, std::function<void()>> knobs = {
+      {"single", [&] { k.single = v != 0; }},
       {"graph.node_spacing_mm", [&] { g.node_spacing_mm = v; }},
       {"graph.w_fit", [&] { g.w_fit = v; }},
       {"graph.w_point", [&] { g.w_point = v; }},
@@ -537,6 +542,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     if (diag) std::fprintf(diag.get(), "frame,call,vertex,region,w_trace,w_min,u,v,tu,tv,ou,ov,border\n");
   }
   std::vector<Tracker> trackers;
+  std::vector<TrackParams> track_params;
   for (const MethodRun& r : runs) {
     TrackParams tp = knobs.track;
     tp.plan.method = r.method;
@@ -557,6 +563,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       };
     }
     trackers.emplace_back(source, tp);
+    track_params.push_back(tp);
   }
   std::vector<MatrixX3f> truth_frames, truth_model_frames;
   std::vector<Eigen::Matrix4d> truth_poses;
@@ -620,6 +627,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     std::fprintf(stderr, "%s frame %3d: %6lld pts, best rigid %.3f", take.name.c_str(), f, (long long)target->size(),
                  best.err.back().vis_rms);
     for (size_t m = 0; m < runs.size(); ++m) {
+      if (knobs.single && f > 0) trackers[m] = Tracker(source, track_params[m]);
       const std::clock_t c0 = std::clock();
       const TrackFrameResult r = trackers[m].track(*target);
       runs[m].cpu.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
