@@ -116,7 +116,7 @@ void run_step(const std::vector<std::string>& argv) {
 }
 
 // COLMAP's sparse pipeline on the CPU (option names of COLMAP 3.x), then the first model as text into
-// `out`. Not run by the tests: COLMAP is not installed where they run.
+// `out`. Tested where Debian's colmap is installed (CliPhotos.RunPosesRenderedPhotosOfTheHeadWithColmap).
 void run_colmap(const std::string& images, const std::string& out) {
   const std::string colmap = find_on_path("colmap");
   if (colmap.empty())

@@ -2,11 +2,18 @@
 // with its report, a failing shoot (exit 0, printed clearly; 2 with --strict), unreadable input (exit 1).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <random>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "../core/prepare/photo_set_synthetic.h"
+#include "meshreel/depth_frame.h"
+#include "meshreel/io/mesh_io.h"
+#include "meshreel/virtual_color_camera.h"
 #include "cli_support.h"
 
 namespace fs = std::filesystem;
@@ -117,4 +124,112 @@ TEST(CliPhotos, RunSaysWhenColmapIsMissing) {
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.out.find("colmap is not installed"), std::string::npos) << r.out;
   expect_cli("photos --run " + d.string(), 1, "needs --out");
+}
+
+// `photos --run` end to end where Debian's colmap is installed: 12 photos of the real scanned head
+// (LeePerrySmith with its photographic colour map) rendered by the virtual colour camera on the level ring,
+// 15 deg apart round the front, in a room with a patterned backdrop (bare skin alone gave SIFT 100-300
+// features a photo and COLMAP no initial pair; scanning studios put up such backdrops for the same reason).
+// COLMAP's CPU pipeline poses them, and the check reads its model back: the level ring found, the rest of the
+// circle a gap (a FAIL of the gaps check and of the missing rings).
+TEST(CliPhotos, RunPosesRenderedPhotosOfTheHeadWithColmap) {
+  if (meshreel::cli_test::run_shell("command -v colmap").exit_code != 0)
+    GTEST_SKIP() << "colmap is not installed (Debian: apt install colmap); photos --run is not exercised";
+  const fs::path glb = fs::path(MESHREEL_SHARED_DATA_DIR) / "photogrammetry" / "LeePerrySmith.glb";
+  if (!fs::exists(glb)) GTEST_SKIP() << glb << " is not there";
+  auto read = meshreel::read_mesh(glb.string());
+  ASSERT_TRUE(read.ok()) << read.error().message;
+  meshreel::Mesh& scene = read->mesh;
+  // The scan's colour map ships beside the .glb (the file references no image), stored for a loader that
+  // flips images (three.js's default, where the model comes from): flipped here for glTF's top-left origin.
+  scene.material.texture_path = (glb.parent_path() / "Map-COL.jpg").string();
+  auto albedo = meshreel::load_albedo(scene);
+  ASSERT_TRUE(albedo.ok() && !albedo->texture.empty()) << "Map-COL.jpg did not load";
+  meshreel::ColorImage& t = albedo->texture;
+  const int W = t.width, H = t.height;
+  const size_t row = size_t(W) * 3;
+  for (int y = 0; y < H / 2; ++y)
+    std::swap_ranges(t.rgb.begin() + ptrdiff_t(size_t(y) * row), t.rgb.begin() + ptrdiff_t(size_t(y + 1) * row),
+                     t.rgb.begin() + ptrdiff_t(size_t(H - 1 - y) * row));
+  const meshreel::AlignedBox3 box = meshreel::bounding_box(scene.V);
+  const Eigen::Vector3d c = box.center().cast<double>();
+  const double size = (box.max - box.min).cast<double>().norm();
+  // One texture for head and backdrop: the head's map on top of an atlas, random discs below; the backdrop a
+  // sphere 6 sizes across around the head, seen from inside.
+  t.rgb.resize(size_t(W) * size_t(2 * H) * 3);
+  uint8_t* pattern = t.rgb.data() + size_t(W) * size_t(H) * 3;
+  std::fill(pattern, pattern + size_t(W) * size_t(H) * 3, uint8_t(128));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int k = 0; k < 6000; ++k) {
+    const int cx = int(U(rng) * W), cy = int(U(rng) * H), r = 2 + int(U(rng) * U(rng) * 40);
+    const uint8_t col[3] = {uint8_t(U(rng) * 255), uint8_t(U(rng) * 255), uint8_t(U(rng) * 255)};
+    for (int y = std::max(0, cy - r); y < std::min(H, cy + r + 1); ++y)
+      for (int x = std::max(0, cx - r); x < std::min(W, cx + r + 1); ++x)
+        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) std::copy(col, col + 3, pattern + (size_t(y) * size_t(W) + size_t(x)) * 3);
+  }
+  t.height = 2 * H;
+  for (Eigen::Index i = 0; i < scene.UV.rows(); ++i) scene.UV(i, 1) = 0.5f + 0.5f * scene.UV(i, 1);
+  const int nu = 48, nv = 24;
+  const Eigen::Index v0 = scene.V.rows(), t0 = scene.UV.rows(), f0 = scene.F.rows();
+  scene.V.conservativeResize(v0 + (nu + 1) * (nv + 1), 3);
+  scene.UV.conservativeResize(t0 + (nu + 1) * (nv + 1), 2);
+  for (int i = 0; i <= nv; ++i)
+    for (int j = 0; j <= nu; ++j) {
+      const double th = M_PI * (0.02 + 0.96 * i / nv), ph = 2 * M_PI * j / nu;
+      const Eigen::Index k = Eigen::Index(i * (nu + 1) + j);
+      scene.V.row(v0 + k) = (c + 3.0 * size * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph)))
+                                .cast<float>().transpose();
+      scene.UV.row(t0 + k) << float(j) / nu, 0.5f * float(nv - i) / nv;
+    }
+  scene.F.conservativeResize(f0 + 2 * nu * nv, 3);
+  scene.FUV.conservativeResize(f0 + 2 * nu * nv, 3);
+  Eigen::Index f = f0;
+  for (int i = 0; i < nv; ++i)
+    for (int j = 0; j < nu; ++j) {
+      const int a = i * (nu + 1) + j, b = a + 1, e = a + nu + 1, g = e + 1;
+      scene.F.row(f) << int32_t(v0 + a), int32_t(v0 + e), int32_t(v0 + b);
+      scene.FUV.row(f++) << int32_t(t0 + a), int32_t(t0 + e), int32_t(t0 + b);
+      scene.F.row(f) << int32_t(v0 + b), int32_t(v0 + e), int32_t(v0 + g);
+      scene.FUV.row(f++) << int32_t(t0 + b), int32_t(t0 + e), int32_t(t0 + g);
+    }
+
+  const fs::path d = temp_dir("colmap_run");
+  const fs::path images = d / "images";
+  fs::create_directories(images);
+  meshreel::VirtualColorCameraParams cp;
+  cp.intrinsics = meshreel::CameraIntrinsics{640, 480, 640.0, 640.0, 319.5, 239.5};
+  cp.light_direction_camera = Eigen::Vector3d(0.2, -0.4, -1.0).normalized();  // a flash beside the lens
+  cp.ambient = 0.45;
+  const double distance = 0.95 * size;  // the head fills most of the frame
+  constexpr int kPhotos = 12;
+  for (int k = 0; k < kPhotos; ++k) {
+    const double ph = (-82.5 + 15.0 * k) * M_PI / 180;  // the level ring, round the front
+    const Eigen::Vector3d eye = c + distance * Eigen::Vector3d(std::sin(ph), 0.0, std::cos(ph));
+    const Eigen::Vector3d forward = (c - eye).normalized();
+    const Eigen::Vector3d right = forward.cross(Eigen::Vector3d::UnitY()).normalized(), down = forward.cross(right);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear().row(0) = right.transpose();
+    T.linear().row(1) = down.transpose();
+    T.linear().row(2) = forward.transpose();
+    T.translation() = -(T.linear() * eye);
+    cp.seed = uint64_t(k + 1);
+    char name[32];
+    std::snprintf(name, sizeof name, "photo_%02d.png", k + 1);
+    ASSERT_TRUE(meshreel::write_color_image((images / name).string(), meshreel::render_color(scene, *albedo, {}, T, cp).image).ok());
+  }
+  const fs::path model = d / "model", report = d / "report.json";
+  const CliRun r = meshreel::cli_test::run_shell(std::string(MESHREEL_CLI_EXE) + " photos --run " + images.string() +
+                                                 " --out " + model.string() + " --report " + report.string() + " 2>&1");
+  ASSERT_EQ(r.exit_code, 0) << r.out.substr(r.out.size() > 4000 ? r.out.size() - 4000 : 0);
+  const nlohmann::json j = read_json(report);
+  std::printf("COLMAP posed %d of %d photos\n", j["photos"].get<int>(), kPhotos);
+  EXPECT_GE(j["photos"].get<int>(), kPhotos - 2) << "COLMAP posed too few of the photos";
+  // The ring found is the level one, the circle's back its gap (195 deg: 165 deg covered of 360).
+  ASSERT_EQ(j["rings"].size(), 1u) << j.dump(2);
+  EXPECT_EQ(j["rings"][0]["expected_polar_deg"], 90.0);
+  EXPECT_GE(j["rings"][0]["photos"].get<int>(), kPhotos - 2);
+  EXPECT_NEAR(j["rings"][0]["largest_gap_deg"].get<double>(), 195.0, 10.0);
+  EXPECT_EQ(j["missing_rings_deg"], nlohmann::json::array({45.0, 135.0})) << j.dump(2);
+  EXPECT_NE(r.out.find("FAIL  rings"), std::string::npos) << r.out.substr(r.out.size() > 3000 ? r.out.size() - 3000 : 0);
 }
