@@ -1,9 +1,11 @@
 // meshreel capture: a static scan (frames combined into one point cloud or mesh) or a dynamic recording
 // (an .oni through OpenNI2's recorder, or a take folder of depth and colour images) from any depth source.
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include "args.h"
 #include "commands.h"
@@ -33,6 +35,9 @@ Options:
                              colour, intrinsics.json; docs/formats.md)
   --frames N                 frames to combine or record (default 30; dynamic 0: until Ctrl-C)
   --intrinsics fx,fy,cx,cy   pixels; overrides what an OpenNI2 source derives from its field of view
+  --color-offset-mm X,Y,Z    an OpenNI2 device without depth-to-colour registration: where its colour camera
+                             sits in the depth camera's frame (mm; e.g. 25,0,0), so colour is reprojected
+                             with the parallax (default: at the depth camera, and the source says so)
   --depth-scale U            depth units per metre of images (default 1000 = mm; TUM: 5000)
   --min-depth-mm A, --max-depth-mm B   keep readings in [A, B]
   --mesh none|grid|poisson   static output: points with normals, organized grid mesh (default), Poisson
@@ -43,6 +48,21 @@ Options:
   --timeout-ms T             give up when no frame arrives for T ms (default 2000)
   --list-devices             print the OpenNI2 devices found and exit
 )";
+
+// --color-offset-mm X,Y,Z: the colour camera's centre in the depth camera's frame; the pose maps depth-frame
+// points into the colour camera's frame (the cameras' axes taken as parallel, as on Kinect-class sensors).
+std::optional<Eigen::Isometry3d> color_offset(const Args& args) {
+  const auto v = args.get("color-offset-mm");
+  if (!v) return std::nullopt;
+  double x = 0, y = 0, z = 0;
+  char tail = 0;
+  if (std::sscanf(v->c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) ||
+      !std::isfinite(z) || std::abs(x) > 1000 || std::abs(y) > 1000 || std::abs(z) > 1000)
+    throw UsageError("--color-offset-mm: expected X,Y,Z in mm (each within 1 m), got '" + *v + "'");
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = -Eigen::Vector3d(x, y, z);
+  return T;
+}
 
 std::atomic<bool> g_stop{false};
 void on_sigint(int) { g_stop = true; }
@@ -55,6 +75,7 @@ int record_take_folder(const capture::SourceSpec& spec, const std::string& out, 
   if (frames < 0) throw UsageError("--frames must be 0 (until the source ends or Ctrl-C) or more");
   capture::OpenParams op;
   op.timeout_ms = timeout_ms;
+  op.color_from_depth_mm = color_offset(args);
   auto src = capture::open_depth_source(spec, op);
   if (!src) throw UsageError(src.error().message);
   const capture::SourceInfo& info = (*src)->info();
@@ -99,7 +120,7 @@ int record_take_folder(const capture::SourceSpec& spec, const std::string& out, 
 
 int cmd_capture(const Argv& argv) {
   Args args(argv,
-            {"source", "intrinsics", "depth-scale", "mode", "frames", "min-depth-mm", "max-depth-mm", "mesh", "poisson-depth", "out",
+            {"source", "intrinsics", "color-offset-mm", "depth-scale", "mode", "frames", "min-depth-mm", "max-depth-mm", "mesh", "poisson-depth", "out",
              "combine", "min-samples", "timeout-ms"},
             {"help", "smooth", "list-devices"});
   if (args.flag("help")) {
@@ -203,6 +224,7 @@ int cmd_capture(const Argv& argv) {
 
   capture::OpenParams op;
   op.timeout_ms = timeout_ms;
+  op.color_from_depth_mm = color_offset(args);
   auto source = capture::open_depth_source(*spec, op);
   if (!source) throw UsageError(source.error().message);
   const capture::SourceInfo info = (*source)->info();

@@ -75,6 +75,10 @@ TEST(CaptureCli, CorruptRecordingAndEightBitImagesAndMissingIntrinsics) {
   r = run("capture --source images:" + eight.string() + " --intrinsics 50,50 --out " + (temp_dir() / "e.ply").string());
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.out.find("expected 4 numbers"), std::string::npos) << r.out;
+  r = run("capture --source images:" + eight.string() + " --intrinsics 50,50,20,15 --color-offset-mm 25,0 --out " +
+          (temp_dir() / "e.ply").string());
+  EXPECT_EQ(r.rc, 1);
+  EXPECT_NE(r.out.find("--color-offset-mm: expected X,Y,Z"), std::string::npos) << r.out;
 }
 
 TEST(CaptureCli, StaticScanMeshedByPoissonFromTheBundledRecording) {
