@@ -245,6 +245,11 @@ class OpenNISourceBase : public DepthSource {
           Pending out = std::move(pending_.front());
           pending_.pop_front();
           attach_color(out);
+          // A live reader that fell behind (OpenNI2 keeps only each stream's newest frame) can hold a stale
+          // depth frame whose colour was already replaced by the next one: when a newer depth frame is ready,
+          // that one is the frame to give, with its colour, and the stale one goes (a live view wants the
+          // newest frame anyway; recordings step frame by frame and never get here).
+          if (out.frame.color.empty() && live() && color_.isValid() && pending_.empty() && take_ready_depth()) continue;
           if (frame_index) *frame_index = out.index;
           return std::optional<DepthFrame>(std::move(out.frame));
         }
@@ -300,6 +305,23 @@ class OpenNISourceBase : public DepthSource {
   // Recordings know how many frames each stream holds; a device never ends.
   virtual bool depth_ended() const { return false; }
   virtual bool color_ended() const { return false; }
+  virtual bool live() const { return true; }
+
+  // Reads the depth frame that is ready now, if any, into pending_ (no wait).
+  bool take_ready_depth() {
+    openni::VideoStream* streams[1] = {&depth_};
+    int ready = -1;
+    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, 0) != openni::STATUS_OK || ready != 0) return false;
+    openni::VideoFrameRef f;
+    if (depth_.readFrame(&f) != openni::STATUS_OK || !f.isValid()) return false;
+    ++depth_read_;
+    Pending p;
+    p.frame = to_depth_frame(f, info_.intrinsics, info_.depth_units_per_metre);
+    p.timestamp_us = static_cast<int64_t>(f.getTimestamp());
+    p.index = f.getFrameIndex();
+    pending_.push_back(std::move(p));
+    return true;
+  }
 
   struct Pending {
     DepthFrame frame;
@@ -414,6 +436,7 @@ class OniFileSource final : public OpenNISourceBase {
  private:
   // Repeat is on (see above): a stream has ended once its frames were all read, whatever the player does next.
   bool depth_ended() const override { return depth_read_ >= *info_.frame_count; }
+  bool live() const override { return false; }
   bool color_ended() const override { return color_read_ >= color_count_; }
   int64_t returned_ = 0;
   int64_t color_count_ = 0;

@@ -225,11 +225,14 @@ TEST(CliPhotos, RunPosesRenderedPhotosOfTheHeadWithColmap) {
   const nlohmann::json j = read_json(report);
   std::printf("COLMAP posed %d of %d photos\n", j["photos"].get<int>(), kPhotos);
   EXPECT_GE(j["photos"].get<int>(), kPhotos - 2) << "COLMAP posed too few of the photos";
-  // The ring found is the level one, the circle's back its gap (195 deg: 165 deg covered of 360).
+  EXPECT_NE(r.out.find("FAIL  gaps"), std::string::npos) << r.out.substr(r.out.size() > 3000 ? r.out.size() - 3000 : 0);
+  // The ring found is the level one, the circle's back its gap (195 deg: 165 deg covered of 360). COLMAP is not
+  // deterministic (threaded RANSAC): in 1 of 4 runs it posed 11 photos with one of them off the ring, and the
+  // largest gap came out 118 deg; so the gap is only required to be far beyond the rule's 10 deg steps.
   ASSERT_EQ(j["rings"].size(), 1u) << j.dump(2);
   EXPECT_EQ(j["rings"][0]["expected_polar_deg"], 90.0);
-  EXPECT_GE(j["rings"][0]["photos"].get<int>(), kPhotos - 2);
-  EXPECT_NEAR(j["rings"][0]["largest_gap_deg"].get<double>(), 195.0, 10.0);
+  EXPECT_GE(j["rings"][0]["photos"].get<int>(), kPhotos - 3);
+  EXPECT_GT(j["rings"][0]["largest_gap_deg"].get<double>(), 90.0);
   EXPECT_EQ(j["missing_rings_deg"], nlohmann::json::array({45.0, 135.0})) << j.dump(2);
   EXPECT_NE(r.out.find("FAIL  rings"), std::string::npos) << r.out.substr(r.out.size() > 3000 ? r.out.size() - 3000 : 0);
 }
