@@ -268,12 +268,10 @@ class OpenNISourceBase : public DepthSource {
         }
         return Error{what_ + ": no depth frame within " + std::to_string(timeout_ms) + " ms (the sensor stopped sending?)"};
       }
-      openni::VideoStream* streams[2] = {&depth_, &color_};
-      const bool want_depth = !depth_ended(), want_color = color_.isValid() && !color_ended();
       openni::VideoStream* wait[2];
       int n = 0;
-      if (want_depth) wait[n++] = streams[0];
-      if (want_color) wait[n++] = streams[1];
+      if (!depth_ended()) wait[n++] = &depth_;
+      if (color_.isValid() && !color_ended()) wait[n++] = &color_;
       if (n == 0) continue;  // both ended: the pending frames go out above
       int ready = -1;
       const openni::Status st = openni::OpenNI::waitForAnyStream(wait, n, &ready, left);
@@ -283,12 +281,7 @@ class OpenNISourceBase : public DepthSource {
       if (wait[ready]->readFrame(&f) != openni::STATUS_OK || !f.isValid())
         return Error{what_ + ": cannot read a " + std::string(wait[ready] == &depth_ ? "depth" : "colour") + " frame: " + oni_error()};
       if (wait[ready] == &depth_) {
-        ++depth_read_;
-        Pending p;
-        p.frame = to_depth_frame(f, info_.intrinsics, info_.depth_units_per_metre);
-        p.timestamp_us = static_cast<int64_t>(f.getTimestamp());
-        p.index = f.getFrameIndex();
-        pending_.push_back(std::move(p));
+        push_depth(f);
       } else {
         ++color_read_;
         ColorFrame c;
@@ -314,13 +307,18 @@ class OpenNISourceBase : public DepthSource {
     if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, 0) != openni::STATUS_OK || ready != 0) return false;
     openni::VideoFrameRef f;
     if (depth_.readFrame(&f) != openni::STATUS_OK || !f.isValid()) return false;
+    push_depth(f);
+    return true;
+  }
+
+  // A depth frame read: it waits in pending_ for its colour.
+  void push_depth(const openni::VideoFrameRef& f) {
     ++depth_read_;
     Pending p;
     p.frame = to_depth_frame(f, info_.intrinsics, info_.depth_units_per_metre);
     p.timestamp_us = static_cast<int64_t>(f.getTimestamp());
     p.index = f.getFrameIndex();
     pending_.push_back(std::move(p));
-    return true;
   }
 
   struct Pending {

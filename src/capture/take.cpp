@@ -11,6 +11,7 @@
 #include "meshreel/animation_io.h"
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/capture/rgbd_folder.h"
+#include "meshreel/depth_target.h"
 #include "meshreel/io/mesh_io.h"
 
 namespace meshreel::capture {
@@ -52,9 +53,8 @@ Expected<RegistrationTarget> depth_target(const DepthFrame& f, const TakeParams&
   BackProjectParams bp;
   bp.min_depth_mm = std::max(p.min_depth_mm, 1.0);
   bp.max_depth_mm = p.max_depth_mm;
-  auto t = make_target(back_project(f, bp), p.target);
+  auto t = make_depth_target(f, bp, p.target);
   if (!t) return Error{what + ": " + t.error().message};
-  t->color = f.color;  // registered colour, for the deformation graph's texture term
   return t;
 }
 

@@ -18,6 +18,7 @@
 #include "meshreel/capture/depth_scan.h"
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/codec_v1.h"
+#include "meshreel/depth_target.h"
 #include "meshreel/gltf_export.h"
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
@@ -364,9 +365,9 @@ int cmd_demo(const Argv& argv) {
     FrameRow& row = rows[k];
     row.name = std::to_string(k);
     // Back-projected into the camera frame (the truth's frame too); MLS denoising by TargetParams' default.
-    auto target = make_target(back_project(recorded[k], bp));
+    // The recording's registered colour comes with it: the graph's texture term.
+    auto target = make_depth_target(recorded[k], bp);
     if (!target) throw UsageError(recording + ": frame " + row.name + ": " + target.error().message);
-    target->color = recorded[k].color;  // the recording's registered colour: the graph's texture term
     row.result = tracker.track(*target, progress_for(k + 1, "track: frame " + row.name));
     if (!row.result.ok) ++failed;
     // A failed frame keeps the last good shape in the animation (the tracker goes on from it too).

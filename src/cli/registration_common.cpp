@@ -11,6 +11,7 @@
 
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/depth_frame.h"
+#include "meshreel/depth_target.h"
 #include "meshreel/io/atomic_file.h"
 
 namespace meshreel::cli {
@@ -71,9 +72,8 @@ LoadedTarget load_target(const std::string& path, const Args& args) {
                          " (colour must be registered to depth: same size and intrinsics)");
       frame->color = std::move(*color);
     }
-    auto t = make_target(back_project(*frame), target_params(args));
+    auto t = make_depth_target(*frame, {}, target_params(args));
     if (!t) throw UsageError(path + ": " + t.error().message);
-    t->color = frame->color;
     lt.target = std::move(*t);
     lt.depth_camera_frame = true;
     return lt;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "meshreel/depth_target.h"
 #include "meshreel/normal_estimation.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
@@ -392,4 +393,11 @@ std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& 
 }
 
 }  // namespace detail
+Expected<RegistrationTarget> make_depth_target(const DepthFrame& frame, const BackProjectParams& back_projection,
+                                               const TargetParams& params) {
+  auto t = make_target(back_project(frame, back_projection), params);
+  if (t) t->color = frame.color;
+  return t;
+}
+
 }  // namespace meshreel
