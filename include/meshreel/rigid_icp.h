@@ -97,6 +97,11 @@ struct AutoOrientParams {
   int source_points = 1500;        // subsample for the trial registrations
   int target_points = 1500;        // subsample for scoring
   int iterations_per_start = 25;   // short point-to-plane ICP from each start
+  // Successive halving: every start gets screen_iterations first, only the keep_after_screen best by score go
+  // on to iterations_per_start (0: every start runs them all). A start 90 degrees off has not found the face
+  // after a few steps, and a right one has; the search was a third of a single frame's registration time.
+  int screen_iterations = 6;
+  int keep_after_screen = 4;
   double inlier_dist_mm = 0.0;     // scoring distance; 0: 2% of the target's largest extent
   uint64_t seed = 7;
 };
@@ -110,7 +115,7 @@ struct AutoOrientResult {
 };
 
 // Tries every axis-aligned start orientation (each after centroid alignment), runs a short ICP on subsampled
-// points and keeps the one whose result best covers the target: the score is, over target points, the mean of
+// points (all starts briefly, the best few to the end) and keeps the one whose result best covers the target: the score is, over target points, the mean of
 // min(d^2, tau^2) / tau^2 to the nearest moved source point, counting a pair with normals over 60 deg apart
 // as a miss.
 AutoOrientResult find_initial_orientation(const RegistrationTarget& target, const PointCloud& source,

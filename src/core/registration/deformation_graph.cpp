@@ -52,6 +52,11 @@ struct DeformationGraphSolver::Impl {
   std::vector<std::vector<int32_t>> edges;       // node -> neighbour nodes
   std::vector<std::vector<Influence>> influence; // vertex -> nodes
   std::vector<uint8_t> source_boundary;          // vertex on an open edge (or unused): no reverse pairs land here
+  // The last step's nearest points, forward (per source vertex) and reverse (per scan point): the vertices
+  // move a little each step, so the last answer bounds the next search from the start (the pairs do not
+  // depend on it, ties aside). Perf on the sliding take: the reverse search was 30% of a frame's CPU.
+  std::vector<int32_t> forward_hints;
+  mutable std::vector<int32_t> reverse_hints;
   Eigen::VectorXd x;                             // 12 per node: A column-major, then t
   // E_temporal: reference maps and the per-node weights of the current Gauss-Newton step (iteratively
   // reweighted: fixed within a step, so the step's energy is a quadratic's).
@@ -149,10 +154,16 @@ void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const 
   const bool use_boundary = target->boundary.size() == static_cast<size_t>(TP.rows());
   const bool have_normals = Nd.rows() == Vd.rows() && p.correspondence.max_normal_angle_deg < 180.0;
   const double cos_max = std::cos(p.correspondence.max_normal_angle_deg * M_PI / 180.0);
+  // Only pairs within the cap are kept, so the search stops there (a scan point beyond the model's extent
+  // then costs a few nodes instead of a descent to the model's far side).
+  const float cap = std::sqrt(cap2) * (1.0f + 1e-6f);
+  if (reverse_hints.size() != static_cast<size_t>(TP.rows())) reverse_hints.assign(static_cast<size_t>(TP.rows()), -1);
   for (Eigen::Index k = 0; k < TP.rows(); ++k) {
     if (use_boundary && target->boundary[static_cast<size_t>(k)]) continue;
     float d2 = 0;
-    const int32_t i = vindex.nearest(TP.row(k).data(), &d2);
+    int32_t& hint = reverse_hints[static_cast<size_t>(k)];
+    const int32_t i = vindex.nearest_within(TP.row(k).data(), cap, hint, &d2);
+    hint = i;
     if (i < 0 || d2 > cap2 || source_boundary[static_cast<size_t>(i)]) continue;
     if (have_normals && Nd.row(i).dot(TN.row(k).cast<double>()) < cos_max) continue;
     pairs.push_back({i, static_cast<int32_t>(k), d2});
@@ -826,7 +837,7 @@ bool DeformationGraphSolver::step() {
     for (int k = 0; k < s.p.max_fit_vertices; ++k)
       subset.push_back(std::min<int32_t>(static_cast<int32_t>(Vd.rows() - 1), static_cast<int32_t>(shift + k * stride)));
   }
-  auto pairs = detail::find_pairs(*s.target, Vd, Nd, subset, s.p.correspondence);
+  auto pairs = detail::find_pairs(*s.target, Vd, Nd, subset, s.p.correspondence, nullptr, &s.forward_hints);
   const size_t forward_pairs = pairs.size();
   if (s.p.w_reverse > 0 && !pairs.empty()) s.add_reverse_pairs(Vd, Nd, pairs);
   ++s.result.iterations;

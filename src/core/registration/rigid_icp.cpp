@@ -348,10 +348,7 @@ AutoOrientResult find_initial_orientation(const RegistrationTarget& target, cons
   const std::vector<Eigen::Matrix3d> starts = axis_aligned_rotations();
   out.best_score = std::numeric_limits<double>::infinity();
   const double cos60 = 0.5;
-  for (size_t s = 0; s < starts.size(); ++s) {
-    const Eigen::Matrix4d T0 = centroid_alignment(target.cloud.P, src.P, starts[s]);
-    const RigidIcpResult r = align_rigid(target, src, T0, ip);
-    const Eigen::Matrix4d T = r.T_target_source;
+  auto score_of = [&](const Eigen::Matrix4d& T) {
     MatrixX3f moved(src.P.rows(), 3), moved_n;
     if (src.has_normals()) moved_n.resize(src.P.rows(), 3);
     for (Eigen::Index i = 0; i < src.P.rows(); ++i) {
@@ -373,15 +370,46 @@ AutoOrientResult find_initial_orientation(const RegistrationTarget& target, cons
       }
       score += c;
     }
-    score /= double(tsub.size());
-    out.scores.push_back(score);
-    if (score < out.best_score) {
-      out.best_score = score;
-      out.best_start = static_cast<int>(s);
-      out.T_target_source = T;
-    }
-    if (!report(progress, double(s + 1) / double(starts.size()), "orientation search")) break;
+    return score / double(tsub.size());
+  };
+  const int total = std::max(1, params.iterations_per_start);
+  const bool screen = params.keep_after_screen > 0 && params.screen_iterations > 0 && params.screen_iterations < total &&
+                      size_t(params.keep_after_screen) < starts.size();
+  std::vector<Eigen::Matrix4d> T(starts.size());
+  // Progress: the screening counts for the share of the iterations it runs.
+  const double screen_share =
+      screen ? double(starts.size() * size_t(params.screen_iterations)) /
+                   double(starts.size() * size_t(params.screen_iterations) +
+                          size_t(params.keep_after_screen) * size_t(total - params.screen_iterations))
+             : 1.0;
+  ip.max_iterations = screen ? params.screen_iterations : total;
+  for (size_t s = 0; s < starts.size(); ++s) {
+    T[s] = align_rigid(target, src, centroid_alignment(target.cloud.P, src.P, starts[s]), ip).T_target_source;
+    out.scores.push_back(score_of(T[s]));
+    if (!report(progress, screen_share * double(s + 1) / double(starts.size()), "orientation search")) return out;
   }
+  std::vector<size_t> order(starts.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  if (screen) {
+    // Stable: on equal scores the earlier start (identity first) goes on.
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return out.scores[a] < out.scores[b]; });
+    order.resize(size_t(params.keep_after_screen));
+    ip.max_iterations = total - params.screen_iterations;
+    for (size_t k = 0; k < order.size(); ++k) {
+      const size_t s = order[k];
+      T[s] = align_rigid(target, src, T[s], ip).T_target_source;
+      out.scores[s] = score_of(T[s]);
+      if (!report(progress, screen_share + (1 - screen_share) * double(k + 1) / double(order.size()), "orientation search"))
+        return out;
+    }
+    std::sort(order.begin(), order.end());  // ties keep the earlier start
+  }
+  for (const size_t s : order)
+    if (out.scores[s] < out.best_score) {
+      out.best_score = out.scores[s];
+      out.best_start = static_cast<int>(s);
+      out.T_target_source = T[s];
+    }
   out.seconds = seconds_since(t0);
   return out;
 }
