@@ -60,11 +60,20 @@ struct TextureTermParams {
   // the render would show) brought it to (-0.03, +0.11) px, median 0.18 (tracking_bench --flow-diag).
   bool fill_outside = true;
   // DIS's finest pyramid level (0: full resolution; 1, half, OpenCV's medium preset). On the sliding take's
-  // lossless colour at 640 x 480 full resolution is a little better (64 frames: 0.866 mm mean against 0.931
-  // at half, but 1.27 s a frame against 1.04); on the bundled recording, whose colour the OpenNI recorder
-  // stored as JPEG at 320 x 240, it matched the codec's 8 x 8 blocks, and the demo's mean truth error was
-  // 4.15 mm against 3.15 at half (5.06 depth only). Half: robust to compressed colour, and faster.
-  int flow_finest_scale = 1;
+  // lossless colour at 640 x 480 full resolution is better (64 tracked frames: 0.866 mm mean against 0.931
+  // at half; 32 single frames from neutral: 0.933 against 1.017); on the bundled recording, whose colour the
+  // OpenNI recorder stored as JPEG at 320 x 240, it matched the codec's 8 x 8 blocks, and the demo's mean
+  // truth error was 4.15 mm against 3.15 at half (5.06 depth only): hence block_artifact_ratio below.
+  int flow_finest_scale = 0;
+  // In the deformation graph's stiffer stages (before its final stiffness) the finest level is at least this:
+  // there the flow only has to say where the skin went, and half resolution costs a quarter.
+  int flow_finest_scale_stiff = 1;
+  // Colour stored as JPEG shows the codec's 8 x 8 blocks, and full-resolution DIS matches them. Where the
+  // observed image's steps across block borders stand this many times above its steps elsewhere (the
+  // blockiness of Wang, Bovik, Evans 2000), the finest level is at least 1 (0: never). Measured over the
+  // frame: 0.99-1.01 on the virtual camera's lossless colour, 1.73-1.74 on the bundled recording, 1.67 on a
+  // textured plane through OpenCV's JPEG at quality 90.
+  double block_artifact_ratio = 1.2;
   // The flow's own error where nothing moved (px): the deformation graph's evidence test weighs the rigid
   // answer's texture misfit against it, as it weighs the depth misfit against the depth noise.
   double flow_sigma_px = 0.5;
@@ -97,6 +106,8 @@ struct TextureTermResult {
   int64_t pixels_checked = 0;    // of those, sampled (stride)
   int64_t pixels_kept = 0;       // passed every check
   double median_flow_px = 0.0;   // of the kept pixels
+  double block_ratio = 0.0;      // the observation's blockiness (1: none; see block_artifact_ratio)
+  int finest_scale = 0;          // the flow's finest pyramid level, as used
   double seconds = 0.0;
 };
 
@@ -105,6 +116,13 @@ struct TextureTermResult {
 TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albedo, const MatrixX3d& V,
                                       const ColorImage& observed, const std::vector<int32_t>& observed_point_at_pixel,
                                       const CameraIntrinsics& intrinsics, const TextureTermParams& params = {});
+
+// Blockiness of a grey image whose pixel (0, 0) is at (u0, v0) of a frame coded in 8 x 8 blocks from its
+// origin: the mean absolute step between neighbours (each clipped at 5 grey levels, so that the image's
+// own edges do not decide it) across block borders over the mean step elsewhere, both directions (after
+// Wang, Bovik, Evans, "Blind measurement of blocking artifacts in images", ICIP 2000). About 1 for an
+// uncompressed image; 0 when the image is too small to tell.
+double block_artifact_ratio(const float* grey, int width, int height, int u0, int v0);
 
 // A constraint's 2D residual in mm at the point's depth, and its Jacobian with respect to the point (camera
 // frame): e = (z / fx) (project(p) - target), J = d e / d p.

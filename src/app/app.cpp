@@ -232,6 +232,10 @@ nlohmann::json App::settings_json() const {
       {"play.take", view_.playback.show_take ? "on" : "off"},
       {"play.head_motion", view_.playback.head_motion ? "on" : "off"}};
   if (capture_.max_depth_mm > 0) set["capture.max_depth_mm"] = num(capture_.max_depth_mm);
+  set["capture.color_offset_mm"] = capture_.color_offset_on ? num(capture_.color_offset_mm[0]) + "," +
+                                                                  num(capture_.color_offset_mm[1]) + "," +
+                                                                  num(capture_.color_offset_mm[2])
+                                                            : "off";
   if (compress_.bound == CompressPanel::Bound::Components) set["compress.components"] = std::to_string(compress_.components);
   else set["compress.max_error_mm"] = num(compress_.max_error_mm);
   auto points = [](const std::vector<Eigen::Vector3f>& v) {
@@ -1044,6 +1048,20 @@ bool App::apply_set(const AutomationStep& step) {
   }
   if (key == "capture.source") {
     capture_.open_spec(ctx, v);
+  } else if (key == "capture.color_offset_mm") {
+    // Before capture.source (which opens at once): "X,Y,Z", or "off".
+    if (v == "off") {
+      capture_.color_offset_on = false;
+    } else {
+      auto T = capture::parse_color_offset(v);
+      if (!T) {
+        log_.error(key + ": " + T.error().message);
+        return false;
+      }
+      const Eigen::Vector3d c = -T->translation();
+      for (int i = 0; i < 3; ++i) capture_.color_offset_mm[i] = static_cast<float>(c[i]);
+      capture_.color_offset_on = true;
+    }
   } else if (key == "capture.frames") {
     if (!number(x, 1)) return false;
     capture_.scan_frames = capture_.record_frames = capture_.generate_max_frames = static_cast<int>(x);

@@ -17,7 +17,7 @@ bool parse_int(std::string_view text, int& out) {
 
 const std::vector<std::string>& known_set_fields() {
   static const std::vector<std::string> fields = {
-      "capture.source",      "capture.frames",        "capture.record_to",   "capture.min_depth_mm",
+      "capture.source",      "capture.color_offset_mm", "capture.frames",        "capture.record_to",   "capture.min_depth_mm",
       "capture.max_depth_mm",   "register.source",
       "register.target",     "register.take",         "register.method",     "register.units",
       "register.start",      "register.node_spacing_mm", "register.evidence_z", "register.max_rms_mm", "register.denoise_mm",

@@ -6,6 +6,7 @@ namespace meshreel::capture {
 Expected<std::unique_ptr<DepthSource>> open_depth_source(const SourceSpec& spec, const OpenParams& given) {
   OpenParams params = given;
   if (spec.intrinsics) params.intrinsics = spec.intrinsics;
+  if (spec.color_from_depth_mm) params.color_from_depth_mm = spec.color_from_depth_mm;
   Expected<std::unique_ptr<DepthSource>> src = Error{""};
   switch (spec.kind) {
     case SourceKind::Images:

@@ -54,14 +54,9 @@ Options:
 std::optional<Eigen::Isometry3d> color_offset(const Args& args) {
   const auto v = args.get("color-offset-mm");
   if (!v) return std::nullopt;
-  double x = 0, y = 0, z = 0;
-  char tail = 0;
-  if (std::sscanf(v->c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) ||
-      !std::isfinite(z) || std::abs(x) > 1000 || std::abs(y) > 1000 || std::abs(z) > 1000)
-    throw UsageError("--color-offset-mm: expected X,Y,Z in mm (each within 1 m), got '" + *v + "'");
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = -Eigen::Vector3d(x, y, z);
-  return T;
+  auto T = capture::parse_color_offset(*v);
+  if (!T) throw UsageError("--color-offset-mm: " + T.error().message);
+  return *T;
 }
 
 std::atomic<bool> g_stop{false};

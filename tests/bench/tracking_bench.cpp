@@ -375,6 +375,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.texture_stride_px", [&] { g.texture.stride_px = int(v); }},
       {"graph.texture_fill_outside", [&] { g.texture.fill_outside = v != 0; }},
       {"graph.texture_flow_finest_scale", [&] { g.texture.flow_finest_scale = int(v); }},
+      {"graph.texture_flow_finest_scale_stiff", [&] { g.texture.flow_finest_scale_stiff = int(v); }},
       {"color", [&] { k.color = v != 0; }},
       {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
       {"color.oracle", [&] { k.oracle = v != 0; }},

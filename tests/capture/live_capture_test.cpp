@@ -95,7 +95,7 @@ TEST(LiveCapture, PlaysTheBundledRecordingFromTheStartAgainAtItsEnd) {
   }
   ASSERT_GE(ref.size(), 3u);
 
-  LiveCapture live(SourceSpec{SourceKind::OniFile, kBundledOni, {}, {}});
+  LiveCapture live(SourceSpec{SourceKind::OniFile, kBundledOni, {}, {}, {}});
   uint64_t seen = 0;
   auto first = live.wait_newer(seen, kHangGuardMs);
   ASSERT_TRUE(first.has_value()) << "no frame; failed: " << live.failed();
@@ -147,7 +147,7 @@ TEST(LiveCapture, PlaysTheBundledRecordingFromTheStartAgainAtItsEnd) {
 TEST(LiveCapture, AScanCombinesTheFramesTheViewShows) {
   // The virtual sensor the suite's main() set up: a sphere in front of a wall, through OpenNI2.
   ASSERT_TRUE(virtual_driver_available());
-  auto live = std::make_shared<LiveCapture>(SourceSpec{SourceKind::Device, kVirtualSensorUri, {}, {}});
+  auto live = std::make_shared<LiveCapture>(SourceSpec{SourceKind::Device, kVirtualSensorUri, {}, {}, {}});
   uint64_t seen = 0;
   ASSERT_TRUE(live->wait_newer(seen, kHangGuardMs).has_value()) << "no frame; failed: " << live->failed();
   LiveFrames frames(live);
@@ -168,7 +168,7 @@ TEST(LiveCapture, AScanCombinesTheFramesTheViewShows) {
 
 TEST(LiveCapture, AMissingRecordingFailsWithItsName) {
   const std::string missing = (fs::path(test::temp_dir()) / "no_such_take.oni").string();
-  LiveCapture live(SourceSpec{SourceKind::OniFile, missing, {}, {}});
+  LiveCapture live(SourceSpec{SourceKind::OniFile, missing, {}, {}, {}});
   uint64_t seen = 0;
   // Returns as soon as the reader fails; the deadline only guards against a hang.
   EXPECT_FALSE(live.wait_newer(seen, kHangGuardMs).has_value());
@@ -179,7 +179,7 @@ TEST(LiveCapture, AMissingRecordingFailsWithItsName) {
   ASSERT_EQ(messages.size(), 1u);
   EXPECT_TRUE(messages[0].error);
   EXPECT_NE(messages[0].text.find("no_such_take.oni"), std::string::npos) << messages[0].text;
-  LiveFrames frames(std::make_shared<LiveCapture>(SourceSpec{SourceKind::OniFile, missing, {}, {}}));
+  LiveFrames frames(std::make_shared<LiveCapture>(SourceSpec{SourceKind::OniFile, missing, {}, {}, {}}));
   EXPECT_FALSE(frames.next_frame(kHangGuardMs).ok());
 }
 

@@ -78,7 +78,7 @@ TEST(CaptureCli, CorruptRecordingAndEightBitImagesAndMissingIntrinsics) {
   r = run("capture --source images:" + eight.string() + " --intrinsics 50,50,20,15 --color-offset-mm 25,0 --out " +
           (temp_dir() / "e.ply").string());
   EXPECT_EQ(r.rc, 1);
-  EXPECT_NE(r.out.find("--color-offset-mm: expected X,Y,Z"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--color-offset-mm: colour camera offset: expected X,Y,Z"), std::string::npos) << r.out;
 }
 
 TEST(CaptureCli, StaticScanMeshedByPoissonFromTheBundledRecording) {

@@ -27,9 +27,17 @@ struct SourceSpec {
   std::string location;                      // URI (empty: the first device), file or folder
   std::optional<CameraIntrinsics> intrinsics;  // overrides what the source reports (required for images)
   std::optional<double> depth_units_per_metre;  // images: default 1000 (mm); OpenNI sources know theirs
+  // OpenNI sources: replaces OpenParams::color_from_depth_mm (below) when set; part of the spec so that it
+  // travels with the source through live capture, recording playback and per-frame mesh generation.
+  std::optional<Eigen::Isometry3d> color_from_depth_mm;
 };
 
 Expected<SourceSpec> parse_source_spec(const std::string& text);
+// The depth-to-colour pose of a colour camera whose centre sits at centre_mm in the depth camera's frame,
+// the two cameras' axes parallel (as on Kinect-class sensors): points move by -centre_mm.
+Eigen::Isometry3d color_pose_from_offset(const Eigen::Vector3d& centre_mm);
+// "X,Y,Z" in mm, each within 1 m (`meshreel capture --color-offset-mm`, the Capture tab's field).
+Expected<Eigen::Isometry3d> parse_color_offset(const std::string& text);
 // "fx,fy,cx,cy" (width and height come from the frames).
 Expected<CameraIntrinsics> parse_intrinsics(const std::string& text);
 

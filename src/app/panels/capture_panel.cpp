@@ -114,6 +114,12 @@ bool CapturePanel::opening() const {
   return (live && !live->failed() && seen_frame == 0) || !pending_actions.empty();
 }
 
+void CapturePanel::apply_color_offset(capture::SourceSpec& spec) const {
+  if (!color_offset_on || (spec.kind != capture::SourceKind::Device && spec.kind != capture::SourceKind::OniFile)) return;
+  spec.color_from_depth_mm =
+      capture::color_pose_from_offset(Eigen::Vector3d(color_offset_mm[0], color_offset_mm[1], color_offset_mm[2]));
+}
+
 void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
   close(ctx);
   auto spec = capture::parse_source_spec(text);
@@ -122,6 +128,7 @@ void CapturePanel::open_spec(PanelContext& ctx, const std::string& text) {
     return;
   }
   if (!spec->intrinsics) set_image_intrinsics(intrinsics, units_per_metre, *spec);
+  apply_color_offset(*spec);
   // The picker follows what was opened (--capture-source too).
   switch (spec->kind) {
     case capture::SourceKind::Device: source_kind = spec->kind; break;
@@ -327,6 +334,7 @@ void CapturePanel::start_generate(PanelContext& ctx) {
     ctx.log.error("capture: " + spec.error().message);
   } else {
     set_image_intrinsics(intrinsics, units_per_metre, *spec);
+    apply_color_offset(*spec);
     TakeGeneration gen;
     gen.source = *spec;
     gen.mesh = scan_mesh;
@@ -397,6 +405,21 @@ void CapturePanel::Draw(PanelContext& ctx) {
         if (ImGui::SmallButton("bundled sensor")) virtual_spec = repo_data("ict_face_sensor.vsensor");
         spec = "virtual:" + virtual_spec;
         break;
+    }
+    if (source_kind == capture::SourceKind::Device || source_kind == capture::SourceKind::OniFile) {
+      // Only for sensors whose driver cannot register depth to colour itself (the source's description says
+      // which it does); the offset is the colour camera's centre in the depth camera's frame.
+      ImGui::Checkbox("colour camera offset", &color_offset_on);
+      if (ImGui::IsItemHovered())
+        ImGui::SetTooltip("A sensor without depth-to-colour registration: where its colour camera sits beside the\n"
+                          "depth camera (mm, depth camera frame: x right, y down, z forward), from its calibration.\n"
+                          "Applies when the source is opened and to meshes generated from a recording.");
+      if (color_offset_on) {
+        ImGui::SameLine();
+        ImGui::SetNextItemWidth(180);
+        ImGui::InputFloat3("mm##coloffset", color_offset_mm, "%.1f");
+        for (float& c : color_offset_mm) c = std::clamp(c, -1000.0f, 1000.0f);
+      }
     }
     ImGui::BeginDisabled(spec.empty() || spec.back() == ':');
     if (ImGui::Button("Open")) open_spec(ctx, spec);

@@ -114,6 +114,12 @@ struct CapturePanel {
   std::string oni_path, image_dir, virtual_spec;
   float intrinsics[4] = {525.0f, 525.0f, 319.5f, 239.5f};  // fx, fy, cx, cy
   float units_per_metre = 1000.0f;
+  // A device (or its recording) without depth-to-colour registration: where its colour camera sits in the
+  // depth camera's frame (mm), so that colour is reprojected with the parallax. Off: at the depth camera.
+  bool color_offset_on = false;
+  float color_offset_mm[3] = {25.0f, 0.0f, 0.0f};
+  // Sets the offset on an OpenNI spec (device or .oni) when it is on.
+  void apply_color_offset(capture::SourceSpec& spec) const;
   std::string source_text;           // the spec being shown (device:URI, oni:FILE, ...)
   std::shared_ptr<capture::LiveCapture> live;
   uint64_t seen_frame = 0;

@@ -875,8 +875,13 @@ bool DeformationGraphSolver::step() {
   s.tex.clear();
   s.tex_rest.clear();
   if (s.texture_on()) {
+    // Full-resolution flow where it pays: at the final stiffness. The stiffer stages before it only need
+    // where the skin went, not to a quarter pixel.
+    TextureTermParams tp = s.p.texture;
+    if (!(s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end))
+      tp.flow_finest_scale = std::max(tp.flow_finest_scale, tp.flow_finest_scale_stiff);
     TextureTermResult tr = texture_constraints(s.textured, s.albedo, Vd, s.target->color, s.target->point_at_pixel,
-                                               s.target->intrinsics, s.p.texture);
+                                               s.target->intrinsics, tp);
     s.result.texture_seconds += tr.seconds;
     s.result.texture_constraints = tr.pixels_kept;
     s.result.texture_median_flow_px = tr.median_flow_px;

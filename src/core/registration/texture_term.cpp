@@ -63,6 +63,33 @@ Eigen::Vector2f bilinear_flow(const cv::Mat& flow, float x, float y) {
 
 }  // namespace
 
+double block_artifact_ratio(const float* g, int w, int h, int u0, int v0) {
+  if (w < 17 || h < 17) return 0.0;
+  double across = 0, within = 0;
+  int64_t n_across = 0, n_within = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float c = g[size_t(y) * size_t(w) + size_t(x)];
+      // The step to the right neighbour and to the one below; a step between pixels 8k - 1 and 8k of the
+      // frame crosses a block border.
+      // Each step clipped at 5 grey levels: the codec's steps are a level or two, and a few strong edges of
+      // the image (the face's outline) would otherwise decide the ratio by where they happen to fall.
+      constexpr double kClip = 5.0 / 255.0;
+      if (x + 1 < w) {
+        const double d = std::min(kClip, double(std::abs(g[size_t(y) * size_t(w) + size_t(x + 1)] - c)));
+        if ((u0 + x + 1) % 8 == 0) across += d, ++n_across;
+        else within += d, ++n_within;
+      }
+      if (y + 1 < h) {
+        const double d = std::min(kClip, double(std::abs(g[size_t(y + 1) * size_t(w) + size_t(x)] - c)));
+        if ((v0 + y + 1) % 8 == 0) across += d, ++n_across;
+        else within += d, ++n_within;
+      }
+    }
+  if (n_across == 0 || n_within == 0 || !(within > 0)) return 0.0;
+  return (across / double(n_across)) / (within / double(n_within));
+}
+
 void texture_residual(const Eigen::Vector3d& p, const Eigen::Vector2d& t, const CameraIntrinsics& K, Eigen::Vector2d& e,
                       Eigen::Matrix<double, 2, 3>& J) {
   // (z / fx) (project(p) - t) = (x + (cx - tu) z / fx, (fy / fx) y + (cy - tv) z / fx): linear in p, so
@@ -173,9 +200,21 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
                 On = normalise(O, cv::Mat(ch, cw, CV_32F, cv::Scalar(1)), params.normalise_sigma_px, params.normalise_floor);
   const cv::Mat R8 = to8(Rn), O8 = to8(On);
   cv::Mat fw, bw;
+  out.finest_scale = std::max(0, params.flow_finest_scale);
+  if (params.block_artifact_ratio > 0 && out.finest_scale < 1) {
+    // Over the whole frame: the codec's blocks are everywhere, the face's texture only in the crop, where
+    // on the test plane it hid them (ratio 1.05 in the crop, 1.67 over the frame, JPEG quality 90).
+    std::vector<float> g(size_t(W) * size_t(H));
+    for (size_t i = 0; i < g.size(); ++i) {
+      const uint8_t* c = observed.rgb.data() + 3 * i;
+      g[i] = grey(c[0], c[1], c[2]) / 255.0f;
+    }
+    out.block_ratio = block_artifact_ratio(g.data(), W, H, 0, 0);
+    if (out.block_ratio > params.block_artifact_ratio) out.finest_scale = 1;
+  }
   if (!params.oracle) {
     cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
-    dis->setFinestScale(std::max(0, params.flow_finest_scale));
+    dis->setFinestScale(out.finest_scale);
     dis->calc(R8, O8, fw);
     dis->calc(O8, R8, bw);
   }

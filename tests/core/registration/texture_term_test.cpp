@@ -16,6 +16,9 @@
 #include "meshreel/virtual_color_camera.h"
 #include "meshreel/virtual_depth_camera.h"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 namespace meshreel {
 namespace {
 
@@ -229,6 +232,54 @@ TEST(TextureTerm, StillSurfaceFlowsZeroUpToTheRenderBorder) {
   // Measured: 0.043 px pasted, 0.124 px blank, 0.025 inside either way.
   EXPECT_LT(filled.near_border_px, 0.08);
   EXPECT_LT(filled.inside_px, 0.08);
+}
+
+
+// JPEG's 8 x 8 blocks are seen, and the flow then stays at half resolution (full resolution matched the
+// blocks of the bundled recording); lossless colour keeps full resolution.
+TEST(TextureTerm, JpegBlocksKeepTheFlowAtHalfResolution) {
+  const Mesh plane = textured_plane(blob_texture());
+  auto albedo = load_albedo(plane);
+  ASSERT_TRUE(albedo.ok());
+  const VirtualDepthResult depth = plane_depth(plane);
+  VirtualColorCameraParams cp;
+  cp.intrinsics = kPlaneCamera;
+  const ColorImage lossless = render_color(plane, *albedo, plane.V, Eigen::Isometry3d::Identity(), cp).image;
+  // Through the codec: OpenCV's JPEG at quality 90 (RGB in, RGB out).
+  cv::Mat rgb(lossless.height, lossless.width, CV_8UC3, const_cast<uint8_t*>(lossless.rgb.data())), bgr, back;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uint8_t> bytes;
+  ASSERT_TRUE(cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, 90}));
+  cv::cvtColor(cv::imdecode(bytes, cv::IMREAD_COLOR), back, cv::COLOR_BGR2RGB);
+  ColorImage jpeg = lossless;
+  std::copy(back.data, back.data + jpeg.rgb.size(), jpeg.rgb.begin());
+
+  auto grey_of = [](const ColorImage& c) {
+    std::vector<float> g(size_t(c.width) * size_t(c.height));
+    for (size_t i = 0; i < g.size(); ++i) g[i] = (0.299f * c.rgb[3 * i] + 0.587f * c.rgb[3 * i + 1] + 0.114f * c.rgb[3 * i + 2]) / 255;
+    return g;
+  };
+  const TextureTermParams tp;
+  const double r_lossless = block_artifact_ratio(grey_of(lossless).data(), lossless.width, lossless.height, 0, 0);
+  const double r_jpeg = block_artifact_ratio(grey_of(jpeg).data(), jpeg.width, jpeg.height, 0, 0);
+  EXPECT_LT(r_lossless, tp.block_artifact_ratio);
+  EXPECT_GT(r_jpeg, tp.block_artifact_ratio);
+  std::printf("blockiness: lossless %.3f, JPEG quality 90 %.3f\n", r_lossless, r_jpeg);
+  // Shifted off the block grid the same image shows no blocks.
+  EXPECT_LT(block_artifact_ratio(grey_of(jpeg).data(), jpeg.width, jpeg.height, 4, 4), tp.block_artifact_ratio);
+  EXPECT_EQ(block_artifact_ratio(grey_of(jpeg).data(), 8, 8, 0, 0), 0.0);  // too small to tell
+
+  ASSERT_EQ(tp.flow_finest_scale, 0);
+  auto target = make_target(back_project(depth.frame));
+  ASSERT_TRUE(target.ok());
+  for (const auto& [image, finest] : {std::pair<const ColorImage*, int>{&lossless, 0}, {&jpeg, 1}}) {
+    const TextureTermResult r = texture_constraints(plane, *albedo, plane.V.cast<double>(), *image,
+                                                    target->point_at_pixel, kPlaneCamera, tp);
+    EXPECT_EQ(r.finest_scale, finest) << "blockiness " << r.block_ratio;
+    std::printf("blockiness %.3f: finest flow level %d, %lld constraints\n", r.block_ratio, r.finest_scale,
+                static_cast<long long>(r.pixels_kept));
+    EXPECT_GT(r.pixels_kept, 100);
+  }
 }
 
 }  // namespace
