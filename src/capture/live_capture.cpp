@@ -98,6 +98,8 @@ void LiveCapture::loop() {
     info_ = source->info();
     opened_ = true;
     messages_.push_back({false, "capture: opened " + info_.description});
+    if (info_.has_color && !info_.color_registration.empty())
+      messages_.push_back({false, "capture: colour " + info_.color_registration});
   }
   const bool recording = spec_.kind == SourceKind::OniFile || spec_.kind == SourceKind::Images;
   const auto period = std::chrono::duration<double>(1.0 / std::max(1.0, info_.fps));

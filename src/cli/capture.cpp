@@ -105,6 +105,7 @@ int record_take_folder(const capture::SourceSpec& spec, const std::string& out, 
   if (Status st = writer->finish(); !st) throw UsageError(st.error().message);
   std::printf("recorded take folder %s\n  source   %s\n  frames   %lld%s\n", dir.c_str(), info.description.c_str(),
               static_cast<long long>(writer->frames()), with_color ? ", with colour" : ", depth only");
+  if (with_color && !info.color_registration.empty()) std::printf("  colour   %s\n", info.color_registration.c_str());
   if (!interruption.empty())
     throw UsageError(dir + ": the source stopped during the take (" + interruption + "); the " +
                      std::to_string(writer->frames()) + " frames it sent before are kept");

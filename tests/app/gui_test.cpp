@@ -451,6 +451,34 @@ TEST(StudioGui, CaptureSourceShowsTheLiveDepthView) {
   EXPECT_LT(skin(without), 50u);
 }
 
+// The Capture tab's *colour camera offset* reaches the source: a virtual sensor whose colour camera sits 25 mm
+// beside its depth camera (and so offers no registration) is reprojected with the given pose; without the
+// field the log says the colour camera is assumed at the depth camera. (The colour itself against the
+// registered truth: CaptureCli.ColourCameraOffsetReprojectsAnUnregisteredSensorsColour.)
+TEST(StudioGui, CaptureColourOffsetFieldReachesTheSource) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "colour_offset";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string spec = (dir / "beside.vsensor").string();
+  {
+    std::ofstream f(spec);
+    f << "mesh = " << MESHREEL_REPO_DIR << "/data/ict-face/ict_neutral.obj\nmesh_unit = cm\ndistance_mm = 650\n"
+      << "width = 160\nheight = 120\nfx = 131.25\nfy = 131.25\ncolor = on\ncolor_offset_mm = 25,0,0\n";
+  }
+  for (const bool given : {true, false}) {
+    const RunResult r = run_studio(std::string("--tab Capture ") + (given ? "--set capture.color_offset_mm=25,0,0 " : "") +
+                                   "--set 'capture.source=virtual:" + spec + "' --frames 20");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(given ? "capture: colour reprojected through the colour stream's field of view and the given depth-to-colour pose"
+                                  : "the colour camera assumed at the depth camera"),
+              std::string::npos)
+        << r.output;
+  }
+  const RunResult bad = run_studio("--tab Capture --set capture.color_offset_mm=25,0 --frames 2");
+  EXPECT_NE(bad.output.find("capture.color_offset_mm: colour camera offset: expected X,Y,Z"), std::string::npos) << bad.output;
+}
+
 // ---- Capture tab actions (--capture-action) ---------------------------------------------------------------
 
 namespace {

@@ -213,4 +213,58 @@ TEST(CaptureCli, VirtualMeshRecordedThenConverted) {
   EXPECT_NE(r.out.find("5 combined"), std::string::npos) << r.out;
 }
 
+// A sensor without depth-to-colour registration, its colour camera 25 mm to the side (the virtual sensor's
+// colour_offset_mm: it then offers no registration mode). Given the offset, `capture` reprojects colour onto
+// the depth image with the parallax and agrees with a colour camera at the depth camera's own pinhole (the
+// registered truth); without it, the colour is off by the parallax (about 10 px at 650 mm) and says so.
+TEST(CaptureCli, ColourCameraOffsetReprojectsAnUnregisteredSensorsColour) {
+  const std::string mesh = std::string(MESHREEL_SOURCE_DIR) + "/data/ict-face/ict_neutral.obj";
+  auto spec = [&](const std::string& name, const std::string& extra) {
+    const fs::path p = temp_dir() / name;
+    std::ofstream f(p);
+    f << "mesh = " << mesh << "\nmesh_unit = cm\ndistance_mm = 650\nwidth = 320\nheight = 240\nfx = 262.5\nfy = 262.5\n"
+      << "noise = false\ncolor = on\n" << extra;
+    return p.string();
+  };
+  const std::string beside = spec("beside.vsensor", "color_offset_mm = 25,0,0\n"), at = spec("at.vsensor", "");
+  auto take = [&](const std::string& sensor, const std::string& name, const std::string& flags) {
+    const fs::path out = temp_dir() / name;
+    const CliRun r = run("capture --source virtual:" + sensor + " --mode dynamic --frames 2 " + flags + " --out " +
+                             out.string() + "/",
+                         "");
+    EXPECT_EQ(r.rc, 0) << r.out;
+    // How colour was brought onto depth, as the run says it.
+    EXPECT_NE(r.out.find(flags.empty() ? (sensor == at ? "registration" : "assumed at the depth camera")
+                                       : "the given depth-to-colour pose"),
+              std::string::npos)
+        << r.out;
+    return std::pair{cv::imread((out / "color" / "000000.png").string(), cv::IMREAD_COLOR),
+                     cv::imread((out / "depth" / "000000.png").string(), cv::IMREAD_UNCHANGED)};
+  };
+  const auto [truth, depth] = take(at, "at", "");
+  const auto [given, d1] = take(beside, "given", "--color-offset-mm 25,0,0");
+  const auto [ignored, d2] = take(beside, "ignored", "");
+  ASSERT_FALSE(truth.empty());
+  ASSERT_FALSE(given.empty());
+  ASSERT_FALSE(ignored.empty());
+  // Over the face's pixels: the share whose colour is within 12 levels of the truth's in every channel.
+  auto agree = [&](const cv::Mat& c) {
+    int64_t n = 0, ok = 0;
+    for (int y = 0; y < depth.rows; ++y)
+      for (int x = 0; x < depth.cols; ++x) {
+        const uint16_t z = depth.at<uint16_t>(y, x);
+        if (z == 0 || z > 900) continue;
+        ++n;
+        const cv::Vec3b a = c.at<cv::Vec3b>(y, x), b = truth.at<cv::Vec3b>(y, x);
+        ok += std::abs(a[0] - b[0]) <= 12 && std::abs(a[1] - b[1]) <= 12 && std::abs(a[2] - b[2]) <= 12;
+      }
+    EXPECT_GT(n, 5000);
+    return double(ok) / double(std::max<int64_t>(1, n));
+  };
+  const double a_given = agree(given), a_ignored = agree(ignored);
+  std::printf("colour within 12 levels of the registered truth: offset given %.3f, ignored %.3f\n", a_given, a_ignored);
+  EXPECT_GT(a_given, 0.95);
+  EXPECT_LT(a_ignored, 0.6);
+}
+
 }  // namespace

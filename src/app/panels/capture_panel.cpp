@@ -115,7 +115,8 @@ bool CapturePanel::opening() const {
 }
 
 void CapturePanel::apply_color_offset(capture::SourceSpec& spec) const {
-  if (!color_offset_on || (spec.kind != capture::SourceKind::Device && spec.kind != capture::SourceKind::OniFile)) return;
+  // Every OpenNI source: a device, its recording, or the virtual sensor standing in for one.
+  if (!color_offset_on || spec.kind == capture::SourceKind::Images) return;
   spec.color_from_depth_mm =
       capture::color_pose_from_offset(Eigen::Vector3d(color_offset_mm[0], color_offset_mm[1], color_offset_mm[2]));
 }
@@ -406,7 +407,7 @@ void CapturePanel::Draw(PanelContext& ctx) {
         spec = "virtual:" + virtual_spec;
         break;
     }
-    if (source_kind == capture::SourceKind::Device || source_kind == capture::SourceKind::OniFile) {
+    if (source_kind != capture::SourceKind::Images) {
       // Only for sensors whose driver cannot register depth to colour itself (the source's description says
       // which it does); the offset is the colour camera's centre in the depth camera's frame.
       ImGui::Checkbox("colour camera offset", &color_offset_on);

@@ -118,7 +118,7 @@ struct CapturePanel {
   // depth camera's frame (mm), so that colour is reprojected with the parallax. Off: at the depth camera.
   bool color_offset_on = false;
   float color_offset_mm[3] = {25.0f, 0.0f, 0.0f};
-  // Sets the offset on an OpenNI spec (device or .oni) when it is on.
+  // Sets the offset on an OpenNI spec (device, .oni, virtual) when it is on.
   void apply_color_offset(capture::SourceSpec& spec) const;
   std::string source_text;           // the spec being shown (device:URI, oni:FILE, ...)
   std::shared_ptr<capture::LiveCapture> live;

@@ -219,9 +219,12 @@ class VirtualDevice final : public oni::driver::DeviceBase {
     registration_ = m;
     return ONI_STATUS_OK;
   }
-  // Both modes give the same images: the colour camera is the depth camera's pinhole.
+  // Both modes give the same images when the colour camera is the depth camera's pinhole; a colour camera
+  // beside it (colour_offset_mm) stands for a device that cannot register.
   OniBool isImageRegistrationModeSupported(OniImageRegistrationMode mode) override {
-    return (mode == ONI_IMAGE_REGISTRATION_OFF || mode == ONI_IMAGE_REGISTRATION_DEPTH_TO_COLOR) ? TRUE : FALSE;
+    return (mode == ONI_IMAGE_REGISTRATION_OFF || (mode == ONI_IMAGE_REGISTRATION_DEPTH_TO_COLOR && sensor_->color_registered()))
+               ? TRUE
+               : FALSE;
   }
 
   // A stream started or stopped: the clock thread runs while any stream is started.

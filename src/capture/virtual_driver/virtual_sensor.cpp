@@ -119,6 +119,11 @@ Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, c
       else if (val == "false" || val == "0" || val == "off") s.color = VirtualSensorSpec::Color::Off;
       else return Error{where + "color: expected auto, on or off, got '" + val + "'"};
     }
+    else if (key == "color_offset_mm") {
+      auto T = parse_color_offset(val);
+      if (!T) return Error{where + "color_offset_mm: " + T.error().message};
+      s.color_offset_mm = -T->translation();
+    }
     else if (key == "noise") {
       if (val == "true" || val == "1" || val == "on") s.noise = true;
       else if (val == "false" || val == "0" || val == "off") s.noise = false;
@@ -171,6 +176,8 @@ std::string format_virtual_sensor_spec(const VirtualSensorSpec& s) {
     << "\ncx = " << s.intrinsics.cx << "\ncy = " << s.intrinsics.cy << "\nfps = " << s.fps
     << "\nnoise = " << (s.noise ? "true" : "false") << "\nseed = " << s.seed << "\ncolor = "
     << (s.color == VirtualSensorSpec::Color::Auto ? "auto" : s.color == VirtualSensorSpec::Color::On ? "on" : "off") << "\n";
+  if (!s.color_offset_mm.isZero())
+    o << "color_offset_mm = " << s.color_offset_mm.x() << "," << s.color_offset_mm.y() << "," << s.color_offset_mm.z() << "\n";
   return o.str();
 }
 
@@ -317,13 +324,15 @@ Expected<DepthFrame> VirtualSensor::frame(int64_t i, bool with_color) const {
   VirtualDepthResult r = render_depth(V, mesh_.F, T_camera_model_, camera(i));
   r.frame.timestamp_s = static_cast<double>(i) / spec_.fps;
   if (color_ && with_color) {
-    // The same pinhole and pose: registered to the depth image. The wall behind is left out of the colour
-    // render; it shows as the colour camera's background.
+    // The same pinhole, at the depth camera (registered to the depth image) or beside it (colour_offset_mm).
+    // The wall behind is left out of the colour render; it shows as the colour camera's background.
     VirtualColorCameraParams cp;
     cp.intrinsics = spec_.intrinsics;
     cp.seed = spec_.seed + static_cast<uint64_t>(i);
     if (!spec_.noise) cp.noise_sigma = 0;
-    r.frame.color = render_color(subject_, albedo_, V.topRows(subject_vertices_), T_camera_model_, cp).image;
+    Eigen::Isometry3d T_color_model = T_camera_model_;
+    T_color_model.pretranslate(-spec_.color_offset_mm);
+    r.frame.color = render_color(subject_, albedo_, V.topRows(subject_vertices_), T_color_model, cp).image;
   }
   return std::move(r.frame);
 }

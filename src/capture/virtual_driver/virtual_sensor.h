@@ -19,6 +19,8 @@
 //   color = auto                    a colour stream too: auto (when the mesh has a texture or vertex colours), on, off;
 //                                   rendered by the virtual colour camera from the depth camera's pinhole, so it is
 //                                   registered to the depth image pixel for pixel
+//   color_offset_mm = 0,0,0         the colour camera's centre in the depth camera's frame; not zero: colour is
+//                                   rendered from there and the device offers no depth-to-colour registration
 //   frames = 0                      frames in one loop (0: hold + keys, or the image count; a still mesh: endless)
 #pragma once
 
@@ -47,6 +49,11 @@ struct VirtualSensorSpec {
   bool noise = true;
   uint64_t seed = 1;
   enum class Color { Auto, On, Off } color = Color::Auto;
+  // Where the colour camera's centre sits in the depth camera's frame (mm; axes parallel). Zero: at the depth
+  // camera, so colour is registered to depth by construction and the device offers depth-to-colour
+  // registration. Otherwise colour is rendered from there, and the device offers no registration: a sensor
+  // whose colour the reader must reproject itself (OpenParams::color_from_depth_mm).
+  Eigen::Vector3d color_offset_mm = Eigen::Vector3d::Zero();
 };
 
 Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, const std::string& spec_path);
@@ -69,6 +76,8 @@ class VirtualSensor {
   int loop_length() const { return loop_; }
   // True when the sensor serves colour (a mesh sensor whose spec asks for it, or auto and the mesh has albedo).
   bool has_color() const { return color_; }
+  // True when colour comes from the depth camera's own pinhole (no colour_offset_mm).
+  bool color_registered() const { return spec_.color_offset_mm.isZero(); }
   // Frame i (0-based, wraps around the loop) in millimetres (1000 units per metre), with its registered
   // colour image when has_color() and with_color.
   Expected<DepthFrame> frame(int64_t i, bool with_color = true) const;
