@@ -49,7 +49,14 @@ struct TextureTermParams {
   double normalise_floor = 0.005;        // grey (0..1): local deviations under this are not amplified
   double tensor_sigma_px = 2.0;          // integration window of the structure tensor
   double gradient_noise = 0.02;          // grey (0..1) per pixel: gradients of this size weigh 1/2
-  int inset_px = 3;                      // kept pixels lie this far inside the rendered surface
+  // Kept pixels lie this far inside the rendered surface (mm at the face's median depth, at least 1 px).
+  // Near the face part's outer border the flow still errs a little despite fill_outside, most on the forehead
+  // and temples: on the sliding take (1.5 mm a pixel) 3 px gave eyes and brows 0.39 mm against 0.28 depth
+  // only; 5 px (7.5 mm) 0.35 and the mean 0.850 against 0.867; 7 px 0.32, but the lips lost their
+  // contour's constraints (1.96 against 1.85). Keeping pixels away from the eye and mouth holes alone did
+  // not help (0.40). In mm, because the bundled recording (2.5 mm a pixel) wanted 3 px: 5 px took its mean
+  // truth error from 3.08 to 4.30 mm.
+  double inset_mm = 7.5;
   int stride_px = 2;                     // every stride-th pixel in x and y becomes a constraint
   int margin_px = 12;                    // crop around the rendered face (the flow runs on the crop only)
   double max_flow_px = 40.0;             // longer flows are taken for mismatches
@@ -108,6 +115,7 @@ struct TextureTermResult {
   double median_flow_px = 0.0;   // of the kept pixels
   double block_ratio = 0.0;      // the observation's blockiness (1: none; see block_artifact_ratio)
   int finest_scale = 0;          // the flow's finest pyramid level, as used
+  int inset_px = 0;              // inset_mm in pixels, as used
   double seconds = 0.0;
 };
 

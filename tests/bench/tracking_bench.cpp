@@ -370,7 +370,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.texture_w", [&] { g.texture.w_texture = v; }},
       {"graph.texture_flow_sigma_px", [&] { g.texture.flow_sigma_px = v; }},
       {"graph.texture_gradient_noise", [&] { g.texture.gradient_noise = v; }},
-      {"graph.texture_inset_px", [&] { g.texture.inset_px = int(v); }},
+      {"graph.texture_inset_mm", [&] { g.texture.inset_mm = v; }},
       {"graph.texture_floor", [&] { g.texture.normalise_floor = v; }},
       {"graph.texture_stride_px", [&] { g.texture.stride_px = int(v); }},
       {"graph.texture_fill_outside", [&] { g.texture.fill_outside = v != 0; }},

@@ -237,7 +237,19 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   // Kept pixels are this far inside the rendered surface: at the face's holes (eyes, mouth) and its border
   // the render shows nothing where the observation shows eyeballs, teeth or hair.
   cv::Mat inside;
-  cv::erode(Rmask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * params.inset_px + 1, 2 * params.inset_px + 1)));
+  {
+    std::vector<float> z;
+    z.reserve(size_t(out.pixels_rendered));
+    for (int y = 0; y < ch; ++y)
+      for (int x = 0; x < cw; ++x) {
+        const size_t idx = size_t(v0 + y) * size_t(W) + size_t(u0 + x);
+        if (r.triangle[idx] >= 0) z.push_back(r.z_mm[idx]);
+      }
+    std::nth_element(z.begin(), z.begin() + std::ptrdiff_t(z.size() / 2), z.end());
+    const double z_mid = std::max(1.0, double(z[z.size() / 2]));
+    out.inset_px = std::clamp(int(std::lround(params.inset_mm * K.fx / z_mid)), 1, 64);
+  }
+  cv::erode(Rmask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * out.inset_px + 1, 2 * out.inset_px + 1)));
 
   cv::Mat border;  // diagnostics only
   if (params.inspect) {
