@@ -259,8 +259,12 @@ void DeformationGraphSolver::Impl::test_evidence() {
     // answer's texture misfit: sum e^T W e against its expectation under flow noise alone, sigma^2 tr(W)
     // (sigma: flow_sigma_px at the point's depth). Neighbouring pixels share one flow patch, so n counts
     // patches (8 x 8 pixels), not pixels.
+    // At the stiff stages' resolution: the test asks whether anything slid, not where to a quarter pixel, and
+    // flow_sigma_px was measured at half resolution.
+    TextureTermParams tp = p.texture;
+    tp.flow_finest_scale = std::max(tp.flow_finest_scale, tp.flow_finest_scale_stiff);
     const TextureTermResult tr = texture_constraints(textured, albedo, Vr, target->color, target->point_at_pixel,
-                                                     target->intrinsics, p.texture);
+                                                     target->intrinsics, tp);
     result.texture_seconds += tr.seconds;
     std::vector<double> tm(m, 0.0), tv(m, 0.0);
     std::vector<int64_t> tcount(m, 0);
