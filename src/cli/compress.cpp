@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "args.h"
 #include "commands.h"
 #include "meshreel/animation_io.h"
@@ -34,14 +36,6 @@ Compresses a vertex animation with trajectory PCA into a .3ba file.
 Prints bits per frame per vertex (bpfv), ratios against raw float32 frames (96 bpfv) and the legacy layout,
 and the KG, RMS and maximum errors.
 )";
-
-std::string json_floats(const std::vector<float>& v) {
-  std::ostringstream s;
-  s << "[";
-  for (size_t i = 0; i < v.size(); ++i) s << (i ? "," : "") << v[i];
-  s << "]";
-  return s.str();
-}
 
 }  // namespace
 
@@ -127,16 +121,28 @@ int cmd_compress(const Argv& argv) {
               met ? "" : "  (bound NOT met)");
   std::printf("  time      load %.2f s, encode %.2f s\n", t_load, t_encode);
   if (auto rp = args.get("report")) {
-    std::ostringstream j;
-    j << "{\"input\":\"" << *in << "\",\"output\":\"" << *out << "\",\"format\":\"" << format << "\",\"frames\":" << F
-      << ",\"vertices\":" << V << ",\"components\":" << components << ",\"bytes\":" << bytes << ",\"bpfv\":" << bpfv
-      << ",\"ratio_vs_raw_float32\":" << 96.0 / bpfv << ",\"legacy_bytes\":" << legacy
-      << ",\"ratio_vs_legacy\":" << double(legacy) / double(bytes) << ",\"kg_percent\":" << err.kg_percent
-      << ",\"rms_mm\":" << err.rms_mm << ",\"max_mm\":" << err.max_mm << ",\"bound_met\":" << (met ? "true" : "false")
-      << ",\"coefficient_step_mm\":" << step << ",\"encode_seconds\":" << t_encode << ",\"load_seconds\":" << t_load
-      << ",\"max_mm_per_frame\":" << json_floats(err.max_mm_per_frame)
-      << ",\"rms_mm_per_frame\":" << json_floats(err.rms_mm_per_frame) << "}\n";
-    const std::string text = j.str();
+    // nlohmann escapes the paths (a quote or backslash in a file name) and writes numbers exactly.
+    const nlohmann::ordered_json j = {{"input", *in},
+                                      {"output", *out},
+                                      {"format", format},
+                                      {"frames", F},
+                                      {"vertices", V},
+                                      {"components", components},
+                                      {"bytes", bytes},
+                                      {"bpfv", bpfv},
+                                      {"ratio_vs_raw_float32", 96.0 / bpfv},
+                                      {"legacy_bytes", legacy},
+                                      {"ratio_vs_legacy", double(legacy) / double(bytes)},
+                                      {"kg_percent", err.kg_percent},
+                                      {"rms_mm", err.rms_mm},
+                                      {"max_mm", err.max_mm},
+                                      {"bound_met", met},
+                                      {"coefficient_step_mm", step},
+                                      {"encode_seconds", t_encode},
+                                      {"load_seconds", t_load},
+                                      {"max_mm_per_frame", err.max_mm_per_frame},
+                                      {"rms_mm_per_frame", err.rms_mm_per_frame}};
+    const std::string text = j.dump(2) + "\n";
     if (Status st = write_file_atomically(*rp, [&](std::ostream& o) { o << text; return Status::Ok(); }, false); !st) {
       throw UsageError(st.error().message);
     }

@@ -5,7 +5,9 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "meshreel/animation_io.h"
@@ -59,7 +61,19 @@ TEST(CompressionCli, CompressInfoDecompressRoundTrip) {
   Ran r = run(exe() + " compress --in " + d.string() + " --units mm --out " + out.string() + " --max-error-mm 0.05 --report " + report.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("bpfv"), std::string::npos) << r.out;
-  EXPECT_TRUE(fs::exists(report));
+  ASSERT_TRUE(fs::exists(report));
+  {
+    // The report is JSON that says what the run printed.
+    std::ifstream rf(report);
+    const nlohmann::json j = nlohmann::json::parse(rf, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << "the report is not JSON";
+    EXPECT_EQ(j.at("frames").get<int>(), 12);
+    EXPECT_EQ(j.at("output").get<std::string>(), out.string());
+    EXPECT_TRUE(j.at("bound_met").get<bool>());
+    EXPECT_LE(j.at("max_mm").get<double>(), 0.05 + 1e-6);
+    EXPECT_EQ(j.at("max_mm_per_frame").size(), 12u);
+    EXPECT_EQ(double(j.at("bytes").get<uint64_t>()), double(fs::file_size(out)));
+  }
   Ran info = run(exe() + " info " + out.string());
   ASSERT_EQ(info.exit_code, 0) << info.out;
   EXPECT_NE(info.out.find("version 1"), std::string::npos) << info.out;
