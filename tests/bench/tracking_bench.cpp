@@ -334,6 +334,7 @@ struct Knobs {
   // and FILE.vertices: the graph's per-vertex visible RMS over the take.
   std::string flow_diag;
   VirtualColorCameraParams color_camera;  // its light, specular, blur and noise (intrinsics: the depth camera's)
+  StabilizeParams stabilize;              // the head stabilisation table's
   TrackParams track;
   TargetParams target;
   VirtualDepthCameraParams camera;
@@ -377,6 +378,8 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"graph.texture_flow_finest_scale", [&] { g.texture.flow_finest_scale = int(v); }},
       {"graph.texture_flow_finest_scale_stiff", [&] { g.texture.flow_finest_scale_stiff = int(v); }},
       {"color", [&] { k.color = v != 0; }},
+      {"stabilize.scale_mm", [&] { k.stabilize.scale_mm = v; }},
+      {"stabilize.iterations", [&] { k.stabilize.iterations = int(v); }},
       {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
       {"color.oracle", [&] { k.oracle = v != 0; }},
       {"color.specular", [&] { k.color_camera.specular = v; }},
@@ -721,7 +724,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS |\n|---|---|---|---|---|\n");
   std::vector<std::optional<StabilizeResult>> stabilised;  // per run, for the size table below
   for (const MethodRun& r : runs) {
-    auto st = stabilize_take(source.V, r.V);
+    auto st = stabilize_take(source.V, r.V, knobs.stabilize);
     stabilised.emplace_back();
     if (!st) {
       std::printf("| %s | %s | | | |\n", r.name.c_str(), st.error().message.c_str());
@@ -768,10 +771,11 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     const V1Size z = v1_size(source, V, poses, seen, take.fps);
     // The sections' shares on stderr: the header's includes the head track.
     std::fprintf(stderr, "%s v1 %s: %d components, %llu bytes (header+HPOS %llu, mean %llu, basis %llu, coefficients "
-                 "%llu, triangles %llu), max %.3f mm, %.1f s%s%s\n", take.name.c_str(), what.c_str(), z.components,
+                 "%llu, triangles %llu, UVs %llu, texture %llu), max %.3f mm, %.1f s%s%s\n", take.name.c_str(), what.c_str(), z.components,
                  (unsigned long long)z.bytes, (unsigned long long)z.sizes.header, (unsigned long long)z.sizes.mean,
                  (unsigned long long)z.sizes.basis, (unsigned long long)z.sizes.coefficients,
-                 (unsigned long long)z.sizes.topology, z.max_mm, z.seconds, z.error.empty() ? "" : ", ", z.error.c_str());
+                 (unsigned long long)z.sizes.topology, (unsigned long long)z.sizes.uvs,
+                 (unsigned long long)z.sizes.texture, z.max_mm, z.seconds, z.error.empty() ? "" : ", ", z.error.c_str());
     return z;
   };
   const V1Size truth_cam = measured("truth, camera frame", truth_frames, {}, truth_frames);
