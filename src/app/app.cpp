@@ -1053,13 +1053,12 @@ bool App::apply_set(const AutomationStep& step) {
     if (v == "off") {
       capture_.color_offset_on = false;
     } else {
-      auto T = capture::parse_color_offset(v);
-      if (!T) {
-        log_.error(key + ": " + T.error().message);
+      auto c = capture::parse_color_offset(v);
+      if (!c) {
+        log_.error(key + ": " + c.error().message);
         return false;
       }
-      const Eigen::Vector3d c = -T->translation();
-      for (int i = 0; i < 3; ++i) capture_.color_offset_mm[i] = static_cast<float>(c[i]);
+      for (int i = 0; i < 3; ++i) capture_.color_offset_mm[i] = static_cast<float>((*c)[i]);
       capture_.color_offset_on = true;
     }
   } else if (key == "capture.frames") {

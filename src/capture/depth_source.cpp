@@ -43,13 +43,13 @@ Eigen::Isometry3d color_pose_from_offset(const Eigen::Vector3d& centre_mm) {
   return T;
 }
 
-Expected<Eigen::Isometry3d> parse_color_offset(const std::string& text) {
+Expected<Eigen::Vector3d> parse_color_offset(const std::string& text) {
   double x = 0, y = 0, z = 0;
   char tail = 0;
   if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) ||
       !std::isfinite(z) || std::abs(x) > 1000 || std::abs(y) > 1000 || std::abs(z) > 1000)
     return Error{"colour camera offset: expected X,Y,Z in mm (each within 1 m), got '" + text + "'"};
-  return color_pose_from_offset(Eigen::Vector3d(x, y, z));
+  return Eigen::Vector3d(x, y, z);
 }
 
 Expected<SourceSpec> parse_source_spec(const std::string& text) {

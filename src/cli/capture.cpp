@@ -54,9 +54,9 @@ Options:
 std::optional<Eigen::Isometry3d> color_offset(const Args& args) {
   const auto v = args.get("color-offset-mm");
   if (!v) return std::nullopt;
-  auto T = capture::parse_color_offset(*v);
-  if (!T) throw UsageError("--color-offset-mm: " + T.error().message);
-  return *T;
+  auto c = capture::parse_color_offset(*v);
+  if (!c) throw UsageError("--color-offset-mm: " + c.error().message);
+  return capture::color_pose_from_offset(*c);
 }
 
 std::atomic<bool> g_stop{false};

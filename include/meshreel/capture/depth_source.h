@@ -36,8 +36,9 @@ Expected<SourceSpec> parse_source_spec(const std::string& text);
 // The depth-to-colour pose of a colour camera whose centre sits at centre_mm in the depth camera's frame,
 // the two cameras' axes parallel (as on Kinect-class sensors): points move by -centre_mm.
 Eigen::Isometry3d color_pose_from_offset(const Eigen::Vector3d& centre_mm);
-// "X,Y,Z" in mm, each within 1 m (`meshreel capture --color-offset-mm`, the Capture tab's field).
-Expected<Eigen::Isometry3d> parse_color_offset(const std::string& text);
+// The colour camera's centre from "X,Y,Z" in mm, each within 1 m (`meshreel capture --color-offset-mm`,
+// `--set capture.color_offset_mm`, the virtual sensor's `color_offset_mm`).
+Expected<Eigen::Vector3d> parse_color_offset(const std::string& text);
 // "fx,fy,cx,cy" (width and height come from the frames).
 Expected<CameraIntrinsics> parse_intrinsics(const std::string& text);
 

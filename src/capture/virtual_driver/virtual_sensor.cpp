@@ -120,9 +120,9 @@ Expected<VirtualSensorSpec> parse_virtual_sensor_spec(const std::string& text, c
       else return Error{where + "color: expected auto, on or off, got '" + val + "'"};
     }
     else if (key == "color_offset_mm") {
-      auto T = parse_color_offset(val);
-      if (!T) return Error{where + "color_offset_mm: " + T.error().message};
-      s.color_offset_mm = -T->translation();
+      auto c = parse_color_offset(val);
+      if (!c) return Error{where + "color_offset_mm: " + c.error().message};
+      s.color_offset_mm = *c;
     }
     else if (key == "noise") {
       if (val == "true" || val == "1" || val == "on") s.noise = true;
@@ -330,8 +330,7 @@ Expected<DepthFrame> VirtualSensor::frame(int64_t i, bool with_color) const {
     cp.intrinsics = spec_.intrinsics;
     cp.seed = spec_.seed + static_cast<uint64_t>(i);
     if (!spec_.noise) cp.noise_sigma = 0;
-    Eigen::Isometry3d T_color_model = T_camera_model_;
-    T_color_model.pretranslate(-spec_.color_offset_mm);
+    const Eigen::Isometry3d T_color_model = color_pose_from_offset(spec_.color_offset_mm) * T_camera_model_;
     r.frame.color = render_color(subject_, albedo_, V.topRows(subject_vertices_), T_color_model, cp).image;
   }
   return std::move(r.frame);

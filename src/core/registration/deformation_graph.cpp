@@ -73,6 +73,16 @@ struct DeformationGraphSolver::Impl {
   std::vector<TextureConstraint> tex;
   std::vector<Eigen::Vector3d> tex_rest;
   bool texture_on() const { return p.texture.w_texture > 0 && !albedo.texture.empty() && target && target->has_color(); }
+  // The stiffness schedule has reached its final stage.
+  bool at_floor() const { return w_rigid <= p.w_rigid_end && w_smooth <= p.w_smooth_end; }
+  // The texture parameters with the flow no finer than the stiff stages': those stages (and the evidence
+  // test, which asks whether anything slid, and whose flow_sigma_px was measured there) only need where the
+  // skin went, not where to a quarter pixel.
+  TextureTermParams stiff_texture() const {
+    TextureTermParams t = p.texture;
+    t.flow_finest_scale = std::max(t.flow_finest_scale, t.flow_finest_scale_stiff);
+    return t;
+  }
   // Where a constraint's pixel sees the surface of vertex positions V (its triangle at its barycentrics).
   Eigen::Vector3d surface_point(const MatrixX3d& V, const TextureConstraint& tc) const {
     const double b1 = tc.bary.x(), b2 = tc.bary.y();
@@ -259,12 +269,8 @@ void DeformationGraphSolver::Impl::test_evidence() {
     // answer's texture misfit: sum e^T W e against its expectation under flow noise alone, sigma^2 tr(W)
     // (sigma: flow_sigma_px at the point's depth). Neighbouring pixels share one flow patch, so n counts
     // patches (8 x 8 pixels), not pixels.
-    // At the stiff stages' resolution: the test asks whether anything slid, not where to a quarter pixel, and
-    // flow_sigma_px was measured at half resolution.
-    TextureTermParams tp = p.texture;
-    tp.flow_finest_scale = std::max(tp.flow_finest_scale, tp.flow_finest_scale_stiff);
     const TextureTermResult tr = texture_constraints(textured, albedo, Vr, target->color, target->point_at_pixel,
-                                                     target->intrinsics, tp);
+                                                     target->intrinsics, stiff_texture());
     result.texture_seconds += tr.seconds;
     std::vector<double> tm(m, 0.0), tv(m, 0.0);
     std::vector<int64_t> tcount(m, 0);
@@ -879,13 +885,9 @@ bool DeformationGraphSolver::step() {
   s.tex.clear();
   s.tex_rest.clear();
   if (s.texture_on()) {
-    // Full-resolution flow where it pays: at the final stiffness. The stiffer stages before it only need
-    // where the skin went, not to a quarter pixel.
-    TextureTermParams tp = s.p.texture;
-    if (!(s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end))
-      tp.flow_finest_scale = std::max(tp.flow_finest_scale, tp.flow_finest_scale_stiff);
+    // Full-resolution flow where it pays: at the final stiffness.
     TextureTermResult tr = texture_constraints(s.textured, s.albedo, Vd, s.target->color, s.target->point_at_pixel,
-                                               s.target->intrinsics, tp);
+                                               s.target->intrinsics, s.at_floor() ? s.p.texture : s.stiff_texture());
     s.result.texture_seconds += tr.seconds;
     s.result.texture_constraints = tr.pixels_kept;
     s.result.texture_median_flow_px = tr.median_flow_px;
@@ -894,7 +896,7 @@ bool DeformationGraphSolver::step() {
     for (const TextureConstraint& tc : s.tex) s.tex_rest.push_back(s.surface_point(s.V0, tc));
     if (!s.tex.empty()) tex_scale = s.p.w_fit * double(s.nn()) / double(s.tex.size());
   }
-  s.w_point = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end ? s.p.w_point_end : s.p.w_point;
+  s.w_point = s.at_floor() ? s.p.w_point_end : s.p.w_point;
   if (s.settling) s.reweight(s.temporal, s.x);
   else s.temporal.node_w.clear();
   Eigen::VectorXd g;
@@ -929,7 +931,7 @@ bool DeformationGraphSolver::step() {
   s.result.rms_mm = rms;
   const double rel = std::abs(s.prev_energy - energy) / std::max(1e-12, energy);
   s.prev_energy = energy;
-  const bool at_floor = s.w_rigid <= s.p.w_rigid_end && s.w_smooth <= s.p.w_smooth_end;
+  const bool at_floor = s.at_floor();
   const int stage_cap = std::max(1, s.p.iterations_per_stage) * (at_floor ? 2 : 1);
   if (s.settling) {
     if (--s.settle_left <= 0 || rel < s.p.energy_change_tolerance) {

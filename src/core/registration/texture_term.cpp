@@ -131,6 +131,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   std::vector<Eigen::Matrix<double, 9, 1>> basis;
   std::vector<float> albedo_grey, observed_grey;
   std::vector<std::pair<int, int>> where;
+  std::vector<float> rendered_z;  // for the inset's size in pixels
   for (int y = 0; y < ch; ++y)
     for (int x = 0; x < cw; ++x) {
       const size_t idx = size_t(v0 + y) * size_t(W) + size_t(u0 + x);
@@ -150,6 +151,7 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
       albedo_grey.push_back(grey(a.x(), a.y(), a.z()));
       observed_grey.push_back(O.at<float>(y, x));
       where.emplace_back(x, y);
+      rendered_z.push_back(r.z_mm[idx]);
       Rmask.at<float>(y, x) = 1;
     }
   // O ~ albedo * (l . Y(n)): linear in l. Twice: the second time without the pixels the first fit missed by
@@ -238,15 +240,9 @@ TextureTermResult texture_constraints(const Mesh& mesh, const AlbedoSource& albe
   // the render shows nothing where the observation shows eyeballs, teeth or hair.
   cv::Mat inside;
   {
-    std::vector<float> z;
-    z.reserve(size_t(out.pixels_rendered));
-    for (int y = 0; y < ch; ++y)
-      for (int x = 0; x < cw; ++x) {
-        const size_t idx = size_t(v0 + y) * size_t(W) + size_t(u0 + x);
-        if (r.triangle[idx] >= 0) z.push_back(r.z_mm[idx]);
-      }
-    std::nth_element(z.begin(), z.begin() + std::ptrdiff_t(z.size() / 2), z.end());
-    const double z_mid = std::max(1.0, double(z[z.size() / 2]));
+    auto mid = rendered_z.begin() + std::ptrdiff_t(rendered_z.size() / 2);
+    std::nth_element(rendered_z.begin(), mid, rendered_z.end());
+    const double z_mid = std::max(1.0, double(*mid));
     out.inset_px = std::clamp(int(std::lround(params.inset_mm * K.fx / z_mid)), 1, 64);
   }
   cv::erode(Rmask, inside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * out.inset_px + 1, 2 * out.inset_px + 1)));
