@@ -109,8 +109,10 @@ struct DeformationGraphResult {
   std::vector<double> node_share;
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;
   // The rigid motion (target frame, mm) that refined the rigid answer before the held nodes went back to it:
-  // the best rigid map of the rigid answer onto the free fit over the held parts (identity when off).
+  // rigid point-to-plane ICP of the rigid answer onto the scan over the held parts, each vertex weighted by
+  // 1 - its node's share (identity when the evidence test was off).
   Eigen::Matrix4d T_reference_correction = Eigen::Matrix4d::Identity();
+  bool pose_refit_on_scan = false;      // the correction came from the scan (else from the free fit, or none)
   // E_texture: the constraints of the last step, and the time spent making them (render, flow) in all.
   int64_t texture_constraints = 0;
   double texture_median_flow_px = 0.0;

@@ -53,8 +53,9 @@ struct RigidIcpResult {
 // Steppable ICP for the UI. The target must outlive the solver.
 class RigidIcpSolver {
  public:
-  // Errors: empty or non-finite source, a source point count below min_correspondences, projective search on
-  // an unorganized target.
+  // A source with confidence weighs each of its pairs by it (times the target point's confidence, if any),
+  // e.g. how sure a caller is that a part did not deform. Errors: empty or non-finite source, a source point
+  // count below min_correspondences, projective search on an unorganized target.
   Status init(const RegistrationTarget& target, const PointCloud& source, const Eigen::Matrix4d& T_target_source,
               const RigidIcpParams& params = {});
   // One iteration. Returns false once finished (then it does nothing).
@@ -65,6 +66,7 @@ class RigidIcpSolver {
  private:
   const RegistrationTarget* target_ = nullptr;
   RigidIcpParams params_;
+  Eigen::VectorXd W_;              // per used source point, its weight (source.confidence; empty: all 1)
   MatrixX3d P_, N_;                // the source points used (finite, subsampled) and their normals (N_ may be
                                    // empty), in Morton order (rigid_icp.cpp)
   MatrixX3d X_, XN_;               // P_ and N_ moved into the target frame; kept so no step allocates them

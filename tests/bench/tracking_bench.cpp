@@ -416,6 +416,7 @@ struct MethodRun {
   std::vector<FrameErrors> err;
   std::vector<MatrixX3f> V;
   std::vector<double> cpu;
+  std::vector<Eigen::Matrix4d> pose;  // per frame: the tracker's own rigid pose (TrackState::T_pose)
   int failed = 0;
 };
 
@@ -639,6 +640,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       const MatrixX3f V = r.V.rows() == nv ? r.V : best.V.back();
       runs[m].err.push_back(errors(V, truth, visible, region, nregions));
       runs[m].V.push_back(V);
+      runs[m].pose.push_back(r.state.T_pose);
       std::fprintf(stderr, " | %s %.3f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
                    runs[m].cpu.back(), r.ok ? "" : ", FAILED");
     }
@@ -721,25 +723,32 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   // true one, and the stabilised frames against the true expression in the model's frame, beside the
   // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
   std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
-  std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS |\n|---|---|---|---|---|\n");
+  std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS | tracker's own pose: deg / mm (mean / worst) | stabilised by it |\n|---|---|---|---|---|---|---|\n");
   std::vector<std::optional<StabilizeResult>> stabilised;  // per run, for the size table below
   for (const MethodRun& r : runs) {
     auto st = stabilize_take(source.V, r.V, knobs.stabilize);
     stabilised.emplace_back();
     if (!st) {
-      std::printf("| %s | %s | | | |\n", r.name.c_str(), st.error().message.c_str());
+      std::printf("| %s | %s | | | | | |\n", r.name.c_str(), st.error().message.c_str());
       continue;
     }
     double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0, unstab = 0;
+    double own_rot = 0, own_rot_max = 0, own_tr = 0, own_tr_max = 0, own_stab = 0;
     for (int f = 0; f < frames; ++f) {
+      const PoseError o = pose_error(r.pose[size_t(f)], truth_poses[size_t(f)], centre);
+      own_stab += errors(apply(r.pose[size_t(f)].inverse(), r.V[size_t(f)]), truth_model_frames[size_t(f)],
+                         visible_frames[size_t(f)], region, nregions).vis_rms;
+      own_rot += o.rotation_deg, own_tr += o.translation_mm;
+      own_rot_max = std::max(own_rot_max, o.rotation_deg), own_tr_max = std::max(own_tr_max, o.translation_mm);
       const PoseError e = pose_error(st->T_frame_model[size_t(f)], truth_poses[size_t(f)], centre);
       rot += e.rotation_deg, tr += e.translation_mm;
       rot_max = std::max(rot_max, e.rotation_deg), tr_max = std::max(tr_max, e.translation_mm);
       stab += errors(st->frames[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
       unstab += r.err[size_t(f)].vis_rms;
     }
-    std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f |\n", r.name.c_str(), rot / frames, rot_max, tr / frames,
-                tr_max, stab / frames, unstab / frames);
+    std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f | %.3f / %.3f, %.3f / %.3f | %.3f |\n", r.name.c_str(),
+                rot / frames, rot_max, tr / frames, tr_max, stab / frames, unstab / frames, own_rot / frames, own_rot_max,
+                own_tr / frames, own_tr_max, own_stab / frames);
     stabilised.back() = std::move(*st);
   }
   // The v1 file of the take at a 0.5 mm bound (issue 17): as seen (camera frame) and split into the head

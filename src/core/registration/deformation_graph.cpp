@@ -25,6 +25,7 @@
 
 #include "meshreel/deformation_graph.h"
 #include "meshreel/kabsch.h"
+#include "meshreel/rigid_icp.h"
 #include "meshreel/virtual_color_camera.h"
 #include "registration/correspondence.h"
 #include "registration/nn_index.h"
@@ -35,6 +36,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using SpMat = Eigen::SparseMatrix<double>;
+
+// The pose refit onto the scan (apply_shares) moves the held parts by a few tenths of a millimetre (RMS) on
+// every synthetic take; a larger move is the ICP sliding along a smooth held surface or pairing with parts
+// that moved (the demo's 320 x 240 recording with the whole head as base model: 1.3 to 39 mm), not the pose.
+constexpr double kMaxPoseRefitShiftMm = 1.0;
 
 struct Influence {
   int32_t node;
@@ -312,39 +318,68 @@ void DeformationGraphSolver::Impl::test_evidence() {
 void DeformationGraphSolver::Impl::apply_shares() {
   if (shared || share.size() != static_cast<size_t>(nn())) return;
   shared = true;
-  // The rigid answer itself is refined first: the rigid motion that best maps it onto the free fit over the
-  // held, seen parts (weights 1 - share). There the free fit is the scan's noise about the true pose, which
-  // averages out over thousands of vertices, while the rigid stage's pose was pulled by the expression
-  // elsewhere (the strong take: 0.3 deg mean head-pose error without this step). Only where something moved
-  // (a tenth of the seen nodes not held): on a still face the rigid stage's pose, fitted to the scan itself, is
-  // better than one fitted to a free fit of its noise (that added up to 0.1 mm on neutral frames).
-  int64_t seen_nodes = 0, moving_nodes = 0;
-  for (size_t j = 0; j < share.size(); ++j)
-    if (seen[j]) ++seen_nodes, moving_nodes += share[j] > 0;
-  if (moving_nodes >= 0.1 * double(seen_nodes)) {
-    const MatrixX3d Vref = deform(rigid_ref), Vfree = deform(x);
+  // The rigid answer itself is refined first: rigid point-to-plane ICP of the rigid answer onto the scan over
+  // the held, seen parts (weights 1 - share), where the rigid answer explains the scan up to its noise. The
+  // rigid stage's pose was fitted to the whole face and pulled by the expression (the strong take: 0.3 deg
+  // mean head-pose error without this step). Fitting the held parts onto the free fit instead (as before)
+  // inherited the free fit's pull from the moving parts through the smoothness term: the moderate take's head
+  // pose was 0.115 deg off on average that way, 0.044 deg this way; the recorded performance's 0.43 -> 0.18
+  // deg (tracking_bench). On a still face every node is held and this is the rigid stage's own fit again.
+  // Where the refit moves the held parts by more than kMaxPoseRefitShiftMm it is not trusted and the free-fit
+  // Kabsch is the fallback (every expression frame of the demo's recording, where the refit slid).
+  {
+    const MatrixX3f Vref = deform(rigid_ref).cast<float>();
+    MatrixX3f Nref;
+    if (F.rows() > 0) Nref = vertex_normals(Vref, F);
     std::vector<int32_t> idx;
-    std::vector<double> wv;
     for (Eigen::Index i = 0; i < V0.rows(); ++i) {
       const auto& inf = influence[static_cast<size_t>(i)];
-      if (inf.empty()) continue;
-      const auto j = static_cast<size_t>(inf.front().node);
-      if (!seen[j] || share[j] >= 1) continue;
-      idx.push_back(static_cast<int32_t>(i));
-      wv.push_back(1.0 - share[j]);
+      if (!inf.empty() && seen[static_cast<size_t>(inf.front().node)] && share[static_cast<size_t>(inf.front().node)] < 1.0)
+        idx.push_back(static_cast<int32_t>(i));
     }
     if (idx.size() >= 100) {
-      MatrixX3d S(static_cast<Eigen::Index>(idx.size()), 3), T(static_cast<Eigen::Index>(idx.size()), 3);
-      Eigen::VectorXd W(static_cast<Eigen::Index>(idx.size()));
-      for (size_t k = 0; k < idx.size(); ++k) {
-        S.row(static_cast<Eigen::Index>(k)) = Vref.row(idx[k]);
-        T.row(static_cast<Eigen::Index>(k)) = Vfree.row(idx[k]);
-        W(static_cast<Eigen::Index>(k)) = wv[k];
+      const auto n = static_cast<Eigen::Index>(idx.size());
+      PointCloud held;
+      held.P.resize(n, 3);
+      held.N.resize(Nref.rows() > 0 ? n : 0, 3);
+      held.confidence.resize(n);
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const int32_t i = idx[static_cast<size_t>(k)];
+        held.P.row(k) = Vref.row(i);
+        if (Nref.rows() > 0) held.N.row(k) = Nref.row(i);
+        held.confidence(k) = static_cast<float>(1.0 - share[static_cast<size_t>(influence[static_cast<size_t>(i)].front().node)]);
       }
-      const RigidFit fit = fit_rigid(S, T, W);
-      if (fit.T_target_source.allFinite()) {
-        result.T_reference_correction = fit.T_target_source;
-        rigid_ref = compose_rigid(fit.T_target_source, G, rigid_ref);
+      RigidIcpParams ip;
+      ip.correspondence = p.correspondence;
+      // Tighter than the fit's own cap (3): a held part fits the scan to its noise, and what lies beyond is a
+      // part that moved. The demo's mean truth error: 3.36 mm at 3, 2.76 at 1.5; the synthetic takes: the same.
+      ip.correspondence.adaptive_rejection_sigma = std::min(ip.correspondence.adaptive_rejection_sigma, 1.5);
+      ip.max_iterations = 10;  // from the rigid answer, a few tenths of a degree away: 20 changed nothing
+      const RigidIcpResult fit = align_rigid(*target, held, Eigen::Matrix4d::Identity(), ip);
+      double shift2 = 0;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        const Eigen::Vector3d q = held.P.row(k).cast<double>().transpose();
+        shift2 += (fit.T_target_source.topLeftCorner<3, 3>() * q + fit.T_target_source.topRightCorner<3, 1>() - q).squaredNorm();
+      }
+      const double shift = std::sqrt(shift2 / double(n));
+      Eigen::Matrix4d C = fit.T_target_source;
+      const bool scan_ok = fit.iterations > 0 && fit.num_inliers >= 100 && C.allFinite() && shift <= kMaxPoseRefitShiftMm;
+      if (!scan_ok) {
+        // The fallback: the rigid motion that best maps the held parts of the rigid answer onto the free fit
+        // (Kabsch, same weights); bounded by what the free fit did, which cannot slide along the surface.
+        const MatrixX3d Vfree = deform(x);
+        MatrixX3d S(n, 3), T(n, 3);
+        for (Eigen::Index k = 0; k < n; ++k) {
+          S.row(k) = held.P.row(k).cast<double>();
+          T.row(k) = Vfree.row(idx[static_cast<size_t>(k)]);
+        }
+        const RigidFit kf = fit_rigid(S, T, held.confidence.cast<double>());
+        C = kf.valid ? kf.T_target_source : Eigen::Matrix4d::Identity();
+      }
+      if (C.allFinite()) {
+        result.T_reference_correction = C;
+        result.pose_refit_on_scan = scan_ok;
+        rigid_ref = compose_rigid(C, G, rigid_ref);
       }
     }
   }

@@ -115,11 +115,14 @@ Status RigidIcpSolver::init(const RegistrationTarget& target, const PointCloud& 
   }
   spatial_order(source.P, rows);
   const bool with_normals = source.has_normals();
+  const bool with_weights = source.has_confidence();
   P_.resize(static_cast<Eigen::Index>(rows.size()), 3);
   N_.resize(with_normals ? P_.rows() : 0, 3);
+  W_.resize(with_weights ? P_.rows() : 0);
   for (size_t k = 0; k < rows.size(); ++k) {
     P_.row(static_cast<Eigen::Index>(k)) = source.P.row(rows[k]).cast<double>();
     if (with_normals) N_.row(static_cast<Eigen::Index>(k)) = source.N.row(rows[k]).cast<double>();
+    if (with_weights) W_(static_cast<Eigen::Index>(k)) = std::max(0.0f, source.confidence(rows[k]));
   }
   const Eigen::Matrix3d M = T_target_source.topLeftCorner<3, 3>();
   result_.scale = std::cbrt(std::abs(M.determinant()));
@@ -169,13 +172,17 @@ bool RigidIcpSolver::step() {
   for (const auto& pr : pairs) e += pr.dist2;
   const double rms = std::sqrt(e / double(pairs.size()));
   const bool use_conf = tg.cloud.has_confidence();
+  const bool use_weights = W_.size() == P_.rows();
+  const auto weight = [&](const detail::Pair& pr) {
+    return (use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0) * (use_weights ? W_(pr.source) : 1.0);
+  };
 
   Eigen::Matrix4d delta = Eigen::Matrix4d::Identity();
   if (params_.metric == IcpMetric::PointToPoint) {
     // The sums fit_rigid needs, straight from the pairs: centroids, then the moments about them.
     RigidMoments mo;
     for (const auto& pr : pairs) {
-      const double w = use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0;
+      const double w = weight(pr);
       mo.weight_sum += w;
       mo.source_centroid += w * X.row(pr.source).transpose();
       mo.target_centroid += w * tg.cloud.P.row(pr.target).cast<double>().transpose();
@@ -183,7 +190,7 @@ bool RigidIcpSolver::step() {
     mo.source_centroid /= mo.weight_sum;
     mo.target_centroid /= mo.weight_sum;
     for (const auto& pr : pairs) {
-      const double w = use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0;
+      const double w = weight(pr);
       const Eigen::Vector3d p = X.row(pr.source).transpose() - mo.source_centroid;
       const Eigen::Vector3d q = tg.cloud.P.row(pr.target).cast<double>().transpose() - mo.target_centroid;
       mo.cross_covariance.noalias() += (w * p) * q.transpose();
@@ -205,7 +212,7 @@ bool RigidIcpSolver::step() {
       const Eigen::Vector3d p = X.row(pr.source).transpose() - c;
       const Eigen::Vector3d q = tg.cloud.P.row(pr.target).cast<double>().transpose() - c;
       const Eigen::Vector3d n = tg.cloud.N.row(pr.target).cast<double>().transpose();
-      const double w = use_conf ? std::max(0.0f, tg.cloud.confidence(pr.target)) : 1.0;
+      const double w = weight(pr);
       Eigen::Matrix<double, 6, 1> J;
       J.head<3>() = p.cross(n);
       J.tail<3>() = n;

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "meshreel/depth_frame.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/ict_sequence.h"
 #include "meshreel/kabsch.h"
 #include "meshreel/register_pipeline.h"
@@ -146,16 +147,27 @@ TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
     w[size_t(k)] = std::string(name) == "jawOpen" ? 0.25 : 0.5;
   }
   const MatrixX3f X = f->model.pose(w).topRows(f->source.V.rows());
-  const Scan s = scan_of(*f, X, camera_pose(*f, 6, -4, {3, -2, 5}), 11, true);
+  const Eigen::Matrix4d T_true = camera_pose(*f, 6, -4, {3, -2, 5});
+  const Scan s = scan_of(*f, X, T_true, 11, true);
   RegisterPlan plan;
   std::optional<RegisterResult> rigid, graph;
   ASSERT_NO_FATAL_FAILURE(rigid_then_graph(*f, s, plan, rigid, graph));
   const double e_rigid = visible_rms(rigid->V, s), e_graph = visible_rms(graph->V, s);
-  std::printf("smile: rigid %.3f mm, graph %.3f mm; nodes held %d, partial %d, free %d\n", e_rigid, e_graph,
-              graph->nodes_held, graph->nodes_partial, graph->nodes_free);
+  // The head's pose: the rigid stage's is pulled by the smile; the graph refits it to the scan over the parts
+  // the evidence test held (T_pose), where the face did not move.
+  const PoseError p_rigid = pose_error(rigid->T_pose, T_true, f->centre);
+  const PoseError p_graph = pose_error(graph->T_pose, T_true, f->centre);
+  std::printf("smile: rigid %.3f mm, graph %.3f mm; nodes held %d, partial %d, free %d; head pose off by %.3f deg "
+              "%.3f mm (rigid stage), %.3f deg %.3f mm (graph)\n", e_rigid, e_graph, graph->nodes_held,
+              graph->nodes_partial, graph->nodes_free, p_rigid.rotation_deg, p_rigid.translation_mm,
+              p_graph.rotation_deg, p_graph.translation_mm);
   EXPECT_GT(graph->nodes_free, 0);
   EXPECT_GT(graph->nodes_held, 0);
   EXPECT_LT(e_graph, 0.8 * e_rigid) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
+  // Measured: rigid stage 0.023 deg and 0.344 mm (the smile pulls it down), graph 0.050 deg and 0.062 mm.
+  EXPECT_LT(p_graph.translation_mm, 0.5 * p_rigid.translation_mm);
+  EXPECT_LT(p_graph.rotation_deg, 0.1);
+  EXPECT_LT(p_graph.translation_mm, 0.15);
 }
 
 TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
