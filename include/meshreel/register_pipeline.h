@@ -134,6 +134,10 @@ struct TrackParams {
   // mean error without it, 0.90x with w_temporal 30 (a face that moves by less than the noise per frame lags).
   // On a still take it cuts the jitter severalfold (tests: TrackingQuality).
   double w_temporal = 0.0;
+  // The second pass over a whole take (retrack_frame, optional): E_temporal's weight towards the mean of a
+  // frame's neighbours' first-pass maps, before and after it (centred in time, so it does not lag as the first
+  // pass's tie to the previous frame does).
+  double second_pass_w_temporal = 30.0;
   double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
   double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails
 };
@@ -178,6 +182,15 @@ class Tracker {
   TrackParams params_;
   std::optional<TrackState> good_;
 };
+
+// The second pass over a tracked take, forward and backward at once: frame k registered again from its
+// first-pass state with the graph tied (E_temporal, second_pass_w_temporal) to the mean of the first-pass node
+// maps of frames k-1 and k+1. Each frame's noise differs, its neighbours' mean is its motion without it; a
+// redescending weight lets real motion through. Graph only, and both neighbours are needed (else ok false,
+// the message says why: the ends of a take stay as tracked).
+TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, const RegistrationTarget& target,
+                               const TrackState& state, const TrackState* before, const TrackState* after,
+                               const ProgressFn& progress = {});
 
 // Rows of V moved by T (4 x 4, mm); double inside.
 MatrixX3f transform_points(const MatrixX3f& V, const Eigen::Matrix4d& T);

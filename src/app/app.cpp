@@ -226,6 +226,7 @@ nlohmann::json App::settings_json() const {
       {"register.max_rms_mm", num(register_.settings.track.max_rms_mm)},
       {"register.denoise_mm", num(register_.settings.target.denoise_radius_mm)},
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
+      {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
       {"capture.min_depth_mm", num(capture_.min_depth_mm)},
@@ -1163,7 +1164,8 @@ bool App::apply_set(const AutomationStep& step) {
     compress_.save_path = v;
   } else if (key == "compress.export_to") {
     compress_.export_path = v;
-  } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize" || key == "register.color") {
+  } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize" || key == "register.color" ||
+             key == "register.second_pass") {
     if (v != "on" && v != "off") {
       log_.error(key + ": '" + v + "' is not on or off");
       return false;
@@ -1171,6 +1173,7 @@ bool App::apply_set(const AutomationStep& step) {
     if (key == "play.take") view_.playback.show_take = v == "on";
     else if (key == "play.head_motion") view_.playback.head_motion = v == "on";
     else if (key == "register.color") register_.settings.plan.graph.texture.w_texture = v == "on" ? TextureTermParams{}.w_texture : 0.0;
+    else if (key == "register.second_pass") register_.settings.second_pass = v == "on";
     else register_.settings.stabilize = v == "on";
   } else {
     log_.error(key + ": not a field");  // parse_options knows the same list

@@ -773,8 +773,12 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     // it; the viewport turns it into the view frame like every camera-frame asset (view_from_camera).
     HeadStabilizer stabilizer(source->V);
     const bool camera_frame = take.store || T_view_take != Eigen::Matrix4d::Identity();
+    // With the second pass, the first covers the first half of the progress bar.
+    const bool second_pass = settings.second_pass && settings.plan.method == RegisterMethod::Graph;
+    const double span = second_pass ? 0.5 : 1.0;
+    std::vector<std::optional<TrackState>> states;  // per animation frame: the state of a good frame
     for (int64_t k = 0; k < total; ++k) {
-      const double k0 = double(k) / double(total), k1 = double(k + 1) / double(total);
+      const double k0 = span * double(k) / double(total), k1 = span * double(k + 1) / double(total);
       const std::string stage = "frame " + std::to_string(k + 1) + " of " + std::to_string(total);
       if (!report(progress, k0, stage)) {
         cancelled = true;
@@ -829,6 +833,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         newest->Q = distances_to(tree, V);
       }
       anim->frames.push_back(settings.stabilize ? std::move(V_model) : std::move(V));
+      states.push_back(r.ok ? std::optional<TrackState>(r.state) : std::nullopt);
       {
         std::lock_guard lock(live->mutex);
         live->frames.push_back({frame_name, r.ok, r.rms_mm, r.inlier_fraction, r.seconds, r.iterations, r.message});
@@ -837,14 +842,70 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         ++live->version;
       }
     }
+    if (second_pass && !cancelled && anim->frames.size() > 1) {
+      // The second pass (retrack_frame): every good frame again, tied to its neighbours' first-pass maps. A
+      // frame whose second pass fails keeps its first-pass shape; a cancel keeps what both passes made.
+      std::unique_ptr<capture::TakeReader> again;
+      if (!take.store) {
+        auto r = capture::open_take(take.spec, take.params);
+        if (!r) return JobOutput{{}, r.error(), {}};
+        again = std::move(*r);
+      }
+      HeadStabilizer stabilizer2(source->V);
+      const size_t n = anim->frames.size();
+      for (size_t k = 0; k < n && !cancelled; ++k) {
+        const double k0 = 0.5 + 0.5 * double(k) / double(n), k1 = 0.5 + 0.5 * double(k + 1) / double(n);
+        const std::string stage = "second pass: frame " + std::to_string(k + 1) + " of " + std::to_string(n);
+        if (!report(progress, k0, stage)) {
+          cancelled = true;
+          break;
+        }
+        RegistrationTarget target;
+        if (take.store) {
+          if (!states[k]) continue;
+          auto t = make_target(*take.store->frames[k], settings.target);
+          if (!t) return JobOutput{{}, Error{take_name + ": frame " + std::to_string(k) + ": " + t.error().message}, {}};
+          target = std::move(*t);
+        } else {
+          auto f = again->next();
+          if (!f) return JobOutput{{}, f.error(), {}};
+          if (!*f) break;
+          target = std::move((*f)->target);
+        }
+        if (!states[k]) continue;
+        const TrackState* before = k > 0 && states[k - 1] ? &*states[k - 1] : nullptr;
+        const TrackState* after = k + 1 < n && states[k + 1] ? &*states[k + 1] : nullptr;
+        if (!before || !after) continue;  // the ends of the take stay as tracked
+        const TrackFrameResult r = retrack_frame(*source, tp, target, *states[k], before, after, [&](double f, std::string_view s) {
+          return report(progress, k0 + (k1 - k0) * f, stage + ": " + std::string(s));
+        });
+        if (r.message == "cancelled") {
+          cancelled = true;
+          break;
+        }
+        if (!r.ok) continue;
+        MatrixX3f V = transform_points(r.V, T_view_take);
+        if (settings.stabilize) {
+          auto st = stabilizer2.add(V);
+          if (!st) return JobOutput{{}, Error{take_name + ": " + info->frame_names[k] + ": " + st.error().message}, {}};
+          anim->frames[k] = std::move(st->V);
+          anim->head_poses[k] = kViewFromCamera * st->T_frame_model;
+        } else {
+          anim->frames[k] = std::move(V);
+        }
+        info->rms_mm[k] = r.rms_mm;
+        info->inlier_fraction[k] = r.inlier_fraction;
+      }
+      info->second_pass = true;
+    }
     info->cancelled = cancelled;
     if (anim->frames.empty()) {
       if (cancelled) return {};
       return JobOutput{{}, Error{name + ": no frame was read from " + take_name}, {}};
     }
     char text[160];
-    std::snprintf(text, sizeof text, "%zu of %lld frames tracked (%d failed)", anim->frames.size(),
-                  static_cast<long long>(total), info->frames_failed);
+    std::snprintf(text, sizeof text, "%zu of %lld frames tracked (%d failed)%s", anim->frames.size(),
+                  static_cast<long long>(total), info->frames_failed, info->second_pass ? ", then a second pass" : "");
     JobOutput out;
     out.summary = text;
     {

@@ -95,6 +95,9 @@ struct RegisterSettings {
   // Tracking: remove the head's rigid motion from every frame (head_stabilization.h), so the animation is in
   // the base model's frame and the head's pose per frame is its own track (Animation::head_poses).
   bool stabilize = true;
+  // Tracking with the graph: a second pass over the whole take after the first (retrack_frame: each frame tied
+  // to its neighbours' first-pass maps), which damps the sensor noise's jitter at twice the time.
+  bool second_pass = false;
 };
 
 using RegisterTargetData = std::variant<std::shared_ptr<const Mesh>, std::shared_ptr<const PointCloud>>;

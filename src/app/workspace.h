@@ -98,6 +98,7 @@ struct TrackingInfo {
   std::vector<double> rms_mm, inlier_fraction;
   int frames_failed = 0;
   bool cancelled = false;    // stopped early: the frames done so far
+  bool second_pass = false;  // the frames went through the second pass (RegisterSettings::second_pass)
 };
 
 // How the viewport colours an asset; mirrors render::ColorMode without making the model depend on render.

@@ -59,6 +59,11 @@ and DIR/<frame>.status for every frame.
                         take, mm) goes into the report and NAME.head beside NAME.obj
   --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
                         default 0): damps jitter on a face that moves slowly, lags on one that moves fast
+  --second-pass         graph: after the take, register every frame again, tied to the mean of its
+                        neighbours' first-pass node maps (before and after it: no lag), which damps the
+                        sensor noise's jitter; the frames are rewritten (twice the time; the first and
+                        last frames stay as tracked)
+  --second-pass-weight W  that tie's weight (default 30, per node like the fit's)
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (a 5-pixel disc at the median depth), off for meshes
   --min-depth-mm D, --max-depth-mm D
@@ -75,6 +80,7 @@ struct FrameStatus {
   double rms_mm = 0, inlier_fraction = 0, seconds = 0;
   int iterations = 0;
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (not kept for resumed frames)
+  bool second_pass = false;  // rewritten by --second-pass
   std::string message;
   std::optional<Eigen::Matrix4d> head_pose_mm;  // --stabilize: model to take
 };
@@ -142,8 +148,8 @@ int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
-             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps"},
-            {"help", "resume", "stabilize", "no-stabilize", "no-color"});
+             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight"},
+            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -159,6 +165,10 @@ int cmd_track(const Argv& argv) {
   tp.min_inlier_fraction = args.get_double("min-inliers", tp.min_inlier_fraction);
   tp.w_temporal = args.get_double("temporal-weight", tp.w_temporal);
   if (!(tp.w_temporal >= 0)) throw UsageError("--temporal-weight must be >= 0");
+  const bool second_pass = args.flag("second-pass");
+  tp.second_pass_w_temporal = args.get_double("second-pass-weight", tp.second_pass_w_temporal);
+  if (!(tp.second_pass_w_temporal >= 0)) throw UsageError("--second-pass-weight must be >= 0");
+  if (second_pass && method != RegisterMethod::Graph) throw UsageError("--second-pass needs --method graph");
   if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
   if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");
@@ -184,8 +194,40 @@ int cmd_track(const Argv& argv) {
   const bool camera_take = (*take)->kind() != capture::TakeKind::Scans;
   HeadStabilizer stabilizer(src->mesh.V);
   std::vector<FrameStatus> statuses;
+  std::vector<std::optional<TrackState>> states(static_cast<size_t>(std::max<int64_t>(0, frame_count)));  // ok frames'
   ProgressBar bar("track");
   int failed = 0;
+  // A frame's result into its status and files: the OBJ (stabilised unless --no-stabilize), NAME.head, and the
+  // status file last (what --resume trusts).
+  const auto emit = [&](FrameStatus& fst, const TrackFrameResult& r, HeadStabilizer& stab) {
+    fst.ok = r.ok;
+    fst.rms_mm = r.rms_mm;
+    fst.inlier_fraction = r.inlier_fraction;
+    fst.iterations = r.iterations;
+    fst.nodes_held = r.nodes_held;
+    fst.nodes_partial = r.nodes_partial;
+    fst.nodes_free = r.nodes_free;
+    fst.seconds = r.seconds;
+    fst.message = r.message;
+    const std::string obj = (fs::path(*out_dir) / (fst.name + ".obj")).string();
+    const std::string stf = (fs::path(*out_dir) / (fst.name + ".status")).string();
+    MatrixX3f V = r.V;
+    if (fst.ok && stabilize) {
+      auto st = stab.add(r.V);
+      if (!st) throw UsageError(st.error().message);
+      V = std::move(st->V);
+      fst.head_pose_mm = st->T_frame_model;
+      const std::string head = (fs::path(*out_dir) / (fst.name + ".head")).string();
+      if (Status s = write_transform(head, st->T_frame_model, "head pose, model to take (mm): meshreel track --stabilize");
+          !s)
+        throw UsageError(s.error().message);
+    }
+    if (fst.ok) {
+      if (Status s = write_like_source(obj, *src_path, *src, V, !stabilize && camera_take); !s)
+        throw UsageError(s.error().message);
+    }
+    if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);
+  };
   for (int64_t k = 0; k < frame_count; ++k) {
     FrameStatus fst;
     fst.name = (*take)->frame_name(k);
@@ -198,7 +240,7 @@ int cmd_track(const Argv& argv) {
       old.name = fst.name;
       if (read_status(stf, old, st) && (!old.ok || fs::exists(obj))) {
         old.skipped = true;
-        if (old.ok) tracker.resume(st);
+        if (old.ok) tracker.resume(st), states[static_cast<size_t>(k)] = st;
         else ++failed;
         if (old.ok && stabilize) {
           if (auto T = read_transform((fs::path(*out_dir) / (fst.name + ".head")).string())) old.head_pose_mm = *T;
@@ -228,33 +270,45 @@ int cmd_track(const Argv& argv) {
       bar.update(k0 + (k1 - k0) * f, fst.name);
       return true;
     });
-    fst.ok = r.ok;
-    fst.rms_mm = r.rms_mm;
-    fst.inlier_fraction = r.inlier_fraction;
-    fst.iterations = r.iterations;
-    fst.nodes_held = r.nodes_held;
-    fst.nodes_partial = r.nodes_partial;
-    fst.nodes_free = r.nodes_free;
-    fst.seconds = r.seconds;
-    fst.message = r.message;
-    MatrixX3f V = r.V;
-    if (fst.ok && stabilize) {
-      auto st = stabilizer.add(r.V);
-      if (!st) throw UsageError(st.error().message);
-      V = std::move(st->V);
-      fst.head_pose_mm = st->T_frame_model;
-      const std::string head = (fs::path(*out_dir) / (fst.name + ".head")).string();
-      if (Status s = write_transform(head, st->T_frame_model, "head pose, model to take (mm): meshreel track --stabilize");
-          !s)
-        throw UsageError(s.error().message);
-    }
-    if (!fst.ok) {
-      ++failed;
-    } else if (Status s = write_like_source(obj, *src_path, *src, V, !stabilize && camera_take); !s) {
-      throw UsageError(s.error().message);
-    }
-    if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);
+    emit(fst, r, stabilizer);
+    if (!fst.ok) ++failed;
+    else states[static_cast<size_t>(k)] = r.state;
     statuses.push_back(fst);
+  }
+  if (second_pass) {
+    // Every frame again, tied to its neighbours' first-pass maps (retrack_frame); the take is read a second
+    // time. A frame whose second pass fails keeps its first-pass files.
+    auto again = capture::open_take(*tgt_spec, take_params(args));
+    if (!again) throw UsageError(again.error().message);
+    HeadStabilizer stabilizer2(src->mesh.V);
+    for (size_t k = 0; k < statuses.size(); ++k) {
+      bar.update(double(k) / double(statuses.size()), "second pass: " + statuses[k].name);
+      if (!states[k]) {
+        if (auto sk = (*again)->skip(); !sk) throw UsageError(sk.error().message);
+        continue;
+      }
+      auto frame = (*again)->next();
+      if (!frame) throw UsageError(frame.error().message);
+      if (!*frame) break;
+      const TrackState* before = k > 0 && states[k - 1] ? &*states[k - 1] : nullptr;
+      const TrackState* after = k + 1 < states.size() && states[k + 1] ? &*states[k + 1] : nullptr;
+      if (!before || !after) continue;  // an end of the take (or next to a failed frame): stays as tracked
+      const double k0 = double(k) / double(statuses.size()), k1 = double(k + 1) / double(statuses.size());
+      const TrackFrameResult r = retrack_frame(src->mesh, tp, (**frame).target, *states[k], before, after,
+                                               [&](double f, std::string_view) {
+                                                 bar.update(k0 + (k1 - k0) * f, "second pass: " + statuses[k].name);
+                                                 return true;
+                                               });
+      if (!r.ok) {
+        statuses[k].message += "; second pass " + r.message + " (the first pass's result is kept)";
+        continue;
+      }
+      FrameStatus fst = statuses[k];
+      emit(fst, r, stabilizer2);
+      fst.second_pass = true;
+      fst.skipped = false;
+      statuses[k] = fst;
+    }
   }
   bar.finish();
   int done = 0;
@@ -269,6 +323,7 @@ int cmd_track(const Argv& argv) {
       list.push_back({{"name", f.name},
                       {"status", f.ok ? "ok" : "failed"},
                       {"resumed", f.skipped},
+                      {"second_pass", f.second_pass},
                       {"rms_mm", f.rms_mm},
                       {"inlier_fraction", f.inlier_fraction},
                       {"iterations", f.iterations},

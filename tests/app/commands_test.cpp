@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -402,6 +404,27 @@ TEST(Commands, TrackJobStabilisesTheHeadByDefault) {
     EXPECT_LT(std::sqrt((placed - take->frames[size_t(k)]->P).rowwise().squaredNorm().mean()), 0.5) << "frame " << k;
     const Eigen::Matrix3d dR = shown.topLeftCorner<3, 3>() * poses[size_t(k)].topLeftCorner<3, 3>().transpose();
     EXPECT_LT(Eigen::AngleAxisd(dR).angle() * 180 / 3.14159265358979, 0.5) << "frame " << k;
+  }
+  // The Register tab's second pass over the take: the same animation, each frame registered again.
+  s.second_pass = true;
+  std::vector<double> fractions2;
+  JobOutput out2 = run_direct(make_track_job(source, in, s, "two passes", live), fractions2);
+  ASSERT_FALSE(out2.error) << out2.error->message;
+  EXPECT_NE(out2.summary.find("4 of 4 frames tracked (0 failed), then a second pass"), std::string::npos) << out2.summary;
+  EXPECT_TRUE(std::is_sorted(fractions2.begin(), fractions2.end())) << "one progress bar over both passes";
+  EXPECT_DOUBLE_EQ(fractions2.back(), 1.0);
+  Workspace ws2;
+  out2.apply(ws2);
+  const Animation* anim2 = ws2.assets().at(0).animation();
+  ASSERT_NE(anim2, nullptr);
+  ASSERT_EQ(anim2->num_frames(), 4);
+  ASSERT_EQ(anim2->head_poses.size(), 4u);
+  EXPECT_TRUE(ws2.assets().at(0).tracking->second_pass);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_LT(std::sqrt((anim2->frames[size_t(k)] - jaw(curv[k]).V).rowwise().squaredNorm().mean()), 0.5)
+        << "frame " << k << " after the second pass";
+    const MatrixX3f placed = transform_points(anim2->frames[size_t(k)], view_from_camera() * anim2->head_poses[size_t(k)]);
+    EXPECT_LT(std::sqrt((placed - take->frames[size_t(k)]->P).rowwise().squaredNorm().mean()), 0.5) << "frame " << k;
   }
 }
 

@@ -330,6 +330,7 @@ struct Knobs {
   // Each frame registered on its own from the neutral model (a fresh Tracker per frame: its first-frame path,
   // the start orientation search, rigid ICP, the graph's full schedule), as `meshreel register` does a scan.
   bool single = false;
+  bool second_pass = false;  // the graph's second pass over the take (retrack_frame), after the forward pass
   // --flow-diag FILE: every texture constraint the graph makes, its target beside the oracle's truth (CSV),
   // and FILE.vertices: the graph's per-vertex visible RMS over the take.
   std::string flow_diag;
@@ -398,6 +399,8 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"track.warm_rigid_iterations", [&] { k.track.warm_rigid_iterations = int(v); }},
       {"track.warm_stiffness_factor", [&] { k.track.warm_stiffness_factor = v; }},
       {"track.w_temporal", [&] { k.track.w_temporal = v; }},
+      {"second_pass", [&] { k.second_pass = v != 0; }},
+      {"track.second_pass_w_temporal", [&] { k.track.second_pass_w_temporal = v; }},
       {"target.denoise_px", [&] { k.target.denoise_radius_px = v; }},
       {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
@@ -417,6 +420,7 @@ struct MethodRun {
   std::vector<MatrixX3f> V;
   std::vector<double> cpu;
   std::vector<Eigen::Matrix4d> pose;  // per frame: the tracker's own rigid pose (TrackState::T_pose)
+  std::vector<std::optional<TrackState>> state;  // per frame, when it was ok (the second pass starts there)
   int failed = 0;
 };
 
@@ -571,6 +575,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     track_params.push_back(tp);
   }
   std::vector<MatrixX3f> truth_frames, truth_model_frames;
+  std::vector<RegistrationTarget> targets;  // kept for the second pass
   std::vector<Eigen::Matrix4d> truth_poses;
   std::vector<std::vector<uint8_t>> visible_frames;
   const int frames = int(take.weights.size());
@@ -611,6 +616,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     oracle_frame->call = 0;
     truth_frames.push_back(truth);
     truth_model_frames.push_back(X.topRows(nv));
+    if (knobs.second_pass) targets.push_back(*target);
     truth_poses.push_back(T_cam_model);
     const std::vector<uint8_t> visible(scan.vertex_visible.begin(), scan.vertex_visible.begin() + nv);
     visible_frames.push_back(visible);
@@ -641,12 +647,37 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       runs[m].err.push_back(errors(V, truth, visible, region, nregions));
       runs[m].V.push_back(V);
       runs[m].pose.push_back(r.state.T_pose);
+      if (knobs.second_pass) runs[m].state.push_back(r.ok ? std::optional<TrackState>(r.state) : std::nullopt);
       std::fprintf(stderr, " | %s %.3f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
                    runs[m].cpu.back(), r.ok ? "" : ", FAILED");
     }
     std::fprintf(stderr, "\n");
   }
 
+  if (knobs.second_pass) {
+    for (size_t m = 0; m < runs.size(); ++m) {
+      MethodRun& r = runs[m];
+      if (r.method != RegisterMethod::Graph) continue;
+      std::vector<MatrixX3f> V2 = r.V;
+      std::vector<Eigen::Matrix4d> P2 = r.pose;
+      for (int f = 0; f < frames; ++f) {
+        if (!r.state[size_t(f)]) continue;
+        const TrackState* before = f > 0 && r.state[size_t(f - 1)] ? &*r.state[size_t(f - 1)] : nullptr;
+        const TrackState* after = f + 1 < frames && r.state[size_t(f + 1)] ? &*r.state[size_t(f + 1)] : nullptr;
+        const std::clock_t c0 = std::clock();
+        const TrackFrameResult t2 = retrack_frame(source, track_params[m], targets[size_t(f)], *r.state[size_t(f)], before, after);
+        r.cpu[size_t(f)] += double(std::clock() - c0) / CLOCKS_PER_SEC;
+        if (t2.ok) V2[size_t(f)] = t2.V, P2[size_t(f)] = t2.state.T_pose;
+        std::fprintf(stderr, "%s second pass frame %3d: %.3f -> %.3f%s\n", take.name.c_str(), f, r.err[size_t(f)].vis_rms,
+                     errors(V2[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms,
+                     t2.ok ? "" : (" (" + t2.message + ")").c_str());
+      }
+      r.V = std::move(V2);
+      r.pose = std::move(P2);
+      for (int f = 0; f < frames; ++f)
+        r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
+    }
+  }
   if (knobs.smooth_sigma_frames > 0) {
     for (MethodRun& r : runs) {
       const std::vector<MatrixX3f> raw = r.V;

@@ -411,4 +411,24 @@ TEST(Cli, TrackFollowsABendingStripAndResumes) {
   EXPECT_EQ(report["frames_ok"], 4);
   EXPECT_NE(run("track --source " + (d / "base.obj").string() + " --targets " + (d / "none").string() + " --out-dir " +
                 (d / "o2").string()).exit_code, 0);
+  // The second pass: every frame again, tied to its neighbours; the frames are rewritten and still follow the
+  // bend, and the report says which frames went through it.
+  const RunResult two = run(common + " --second-pass");
+  ASSERT_EQ(two.exit_code, 0) << two.out;
+  std::ifstream rep2(d / "report.json");
+  const nlohmann::json report2 = nlohmann::json::parse(rep2, nullptr, false);
+  ASSERT_FALSE(report2.is_discarded());
+  ASSERT_EQ(report2["frames"].size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(report2["frames"][k]["second_pass"], k == 1 || k == 2) << report2.dump(2) << ": the ends stay as tracked";
+    meshreel::ReadMeshParams rp;
+    rp.units = meshreel::Unit::Millimetre;
+    auto m = meshreel::read_mesh((d / "out" / ("f" + std::to_string(k) + ".obj")).string(), rp);
+    ASSERT_TRUE(m.ok());
+    const meshreel::Mesh truth = bent_strip(curv[k]);
+    EXPECT_LT(std::sqrt((m->mesh.V - truth.V).rowwise().squaredNorm().mean()), 1.5) << "frame " << k << ", second pass";
+  }
+  const RunResult rigid_two = run(common + " --second-pass --method rigid");
+  EXPECT_EQ(rigid_two.exit_code, 1);
+  EXPECT_NE(rigid_two.out.find("--second-pass needs --method graph"), std::string::npos) << rigid_two.out;
 }

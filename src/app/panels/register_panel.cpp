@@ -386,6 +386,11 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     tip("remove the head's rigid motion from every frame: the animation comes out in the base model's frame\n"
         "(what an animator expects, and fewer PCA components), the head's pose per frame kept as its own\n"
         "track (Play shows it on request; .3ba v1 and glTF carry it)");
+    ImGui::BeginDisabled(settings.plan.method != RegisterMethod::Graph);
+    ImGui::Checkbox("second pass over the take", &settings.second_pass);
+    ImGui::EndDisabled();
+    tip("deformation graph: after the take, register every frame again, tied to the mean of the frames before\n"
+        "and after it (no lag), so the sensor's noise does not make the animation jitter; twice the time");
     ImGui::BeginDisabled(!source_asset(ws) || tracking || busy);
     if (ImGui::Button("Track")) start_track(ctx);
     tip("register the model onto every frame in order, each from the last good one (on the worker)");

@@ -441,4 +441,59 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
   return out;
 }
 
+TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, const RegistrationTarget& target,
+                               const TrackState& state, const TrackState* before, const TrackState* after,
+                               const ProgressFn& progress) {
+  const auto t0 = Clock::now();
+  TrackFrameResult out;
+  out.state = state;
+  out.start = "second pass";
+  const auto usable = [&](const TrackState* s) { return s && s->node_params.size() == state.node_params.size(); };
+  if (params.plan.method != RegisterMethod::Graph || state.node_params.size() == 0) {
+    out.message = "the second pass needs a frame tracked with the deformation graph";
+    return out;
+  }
+  if (!usable(before) || !usable(after)) {
+    // One neighbour is no midpoint: tied to it alone a frame lags towards it (measured: an end frame of a
+    // moving strip 0.57 mm off after, well under 0.5 before), so the ends of a take stay as tracked.
+    out.message = "the second pass needs the frames before and after, tracked with the same graph";
+    return out;
+  }
+  Mesh rest = source;
+  rest.N.resize(0, 3);
+  rest.V = transform_points(source.V, state.T_rest);
+  DeformationGraphSolver solver;
+  DeformationGraphParams gp = params.plan.graph;
+  if (Status st = solver.init(target, rest, gp, state.node_params); !st) {
+    out.message = st.error().message;
+    return out;
+  }
+  gp.w_rigid_start = std::max(gp.w_rigid_end, params.warm_stiffness_factor * gp.w_rigid_end);
+  gp.w_smooth_start = std::max(gp.w_smooth_end, params.warm_stiffness_factor * gp.w_smooth_end);
+  gp.w_temporal = params.second_pass_w_temporal;
+  DeformationGraphPriors priors;
+  priors.temporal = 0.5 * (before->node_params + after->node_params);
+  priors.rigid_reference = compose_rigid(state.T_pose * state.T_rest.inverse(), solver.node_positions(), {});
+  if (Status st = solver.restart(gp, state.node_params, priors); !st) {
+    out.message = st.error().message;
+    return out;
+  }
+  const DeformationGraphResult r = run_deformation_graph(solver, gp, progress);
+  if (r.V.rows() == source.V.rows()) out.V = r.V;
+  out.state.node_params = r.node_params;
+  out.state.T_pose = r.T_reference_correction * state.T_pose;
+  out.nodes_held = r.nodes_held;
+  out.nodes_partial = r.nodes_partial;
+  out.nodes_free = r.nodes_free;
+  out.rms_mm = r.rms_mm;
+  out.inlier_fraction = r.inlier_fraction;
+  out.iterations = r.iterations;
+  out.message = r.message;
+  out.seconds = seconds_since(t0);
+  out.ok = r.message != "cancelled" && out.V.rows() == source.V.rows() && out.V.allFinite() &&
+           std::isfinite(out.rms_mm) && out.rms_mm <= params.max_rms_mm && out.inlier_fraction >= params.min_inlier_fraction;
+  if (!out.ok && r.message != "cancelled") out.message = "failed: " + out.message;
+  return out;
+}
+
 }  // namespace meshreel

@@ -170,7 +170,7 @@ TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
   EXPECT_LT(p_graph.translation_mm, 0.15);
 }
 
-TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
+TEST(TrackingQuality, TemporalTermAndSecondPassDampNoiseOnAStillTake) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
   const Eigen::Matrix4d T = camera_pose(*f, 5, 0, {0, 0, 0});
@@ -182,26 +182,52 @@ TEST(TrackingQuality, TemporalTermDampsNoiseOnAStillTake) {
   std::vector<Scan> take;
   for (int k = 0; k < frames; ++k) take.push_back(scan_of(*f, f->source.V, T, 100 + uint64_t(k)));
   // Jitter: RMS over vertices of the frame-to-frame acceleration; the truth's is 0 (nothing moves).
-  auto jitter_of = [&](double w_temporal) {
-    TrackParams tp;
-    tp.plan.method = RegisterMethod::Graph;
-    // The temporal term alone: with the evidence test a still face is held at the rigid answer anyway.
-    tp.plan.graph.evidence_z_full = 0;
-    tp.w_temporal = w_temporal;
-    Tracker tracker(f->source, tp);
-    std::vector<MatrixX3f> out;
+  TrackParams tp;
+  tp.plan.method = RegisterMethod::Graph;
+  // The temporal terms alone: with the evidence test a still face is held at the rigid answer anyway.
+  tp.plan.graph.evidence_z_full = 0;
+  struct Run {
+    std::vector<MatrixX3f> V;
+    std::vector<TrackState> states;
+  };
+  auto track_take = [&](double w_temporal) {
+    TrackParams p = tp;
+    p.w_temporal = w_temporal;
+    Tracker tracker(f->source, p);
+    Run out;
     for (const Scan& s : take) {
       const TrackFrameResult r = tracker.track(s.target);
       EXPECT_TRUE(r.ok) << r.message;
-      out.push_back(r.V);
+      out.V.push_back(r.V);
+      out.states.push_back(r.state);
     }
+    return out;
+  };
+  auto jitter = [&](const std::vector<MatrixX3f>& out) {
     double acc = 0;
     for (int k = 1; k + 1 < frames; ++k) acc += (out[k + 1] - 2 * out[k] + out[k - 1]).rowwise().squaredNorm().mean();
     return std::sqrt(acc / (frames - 2));
   };
-  const double free = jitter_of(0.0), tied = jitter_of(100.0);
-  std::printf("still take jitter: %.3f mm/frame^2 free, %.3f with w_temporal 100\n", free, tied);
+  const Run free_run = track_take(0.0), tied_run = track_take(100.0);
+  // The second pass over the free run: every frame again, tied to the mean of its neighbours' maps.
+  std::vector<MatrixX3f> second;
+  for (int k = 0; k < frames; ++k) {
+    const TrackState* before = k > 0 ? &free_run.states[size_t(k - 1)] : nullptr;
+    const TrackState* after = k + 1 < frames ? &free_run.states[size_t(k + 1)] : nullptr;
+    const TrackFrameResult r = retrack_frame(f->source, tp, take[size_t(k)].target, free_run.states[size_t(k)], before, after);
+    EXPECT_EQ(r.ok, k > 0 && k + 1 < frames) << r.message << ": the ends stay as tracked";
+    second.push_back(r.ok ? r.V : free_run.V[size_t(k)]);
+  }
+  const double free = jitter(free_run.V), tied = jitter(tied_run.V), two_pass = jitter(second);
+  std::printf("still take jitter: %.3f mm/frame^2 free, %.3f with w_temporal 100, %.3f after the second pass\n", free,
+              tied, two_pass);
   EXPECT_LT(tied, 0.6 * free) << "jitter " << free << " mm/frame^2 free, " << tied << " with the temporal term";
+  EXPECT_LT(two_pass, 0.7 * free) << "jitter " << free << " mm/frame^2 free, " << two_pass << " after the second pass";
+  // The second pass is graph only and needs a neighbour.
+  TrackParams rigid = tp;
+  rigid.plan.method = RegisterMethod::Rigid;
+  EXPECT_FALSE(retrack_frame(f->source, rigid, take[0].target, free_run.states[0], &free_run.states[1], nullptr).ok);
+  EXPECT_FALSE(retrack_frame(f->source, tp, take[0].target, free_run.states[0], nullptr, &free_run.states[1]).ok);
 }
 
 }  // namespace
