@@ -324,7 +324,7 @@ void DeformationGraphSolver::Impl::apply_shares() {
   // mean head-pose error without this step). Fitting the held parts onto the free fit instead (as before)
   // inherited the free fit's pull from the moving parts through the smoothness term: the moderate take's head
   // pose was 0.115 deg off on average that way, 0.044 deg this way; the recorded performance's 0.43 -> 0.18
-  // deg (tracking_bench). On a still face every node is held and this is the rigid stage's own fit again.
+  // deg (tracking_bench).
   // Where the refit moves the held parts by more than kMaxPoseRefitShiftMm it is not trusted and the free-fit
   // Kabsch is the fallback (every expression frame of the demo's recording, where the refit slid).
   // Only where something moved (a tenth of the seen nodes not held): on a still face the rigid stage's own fit,
