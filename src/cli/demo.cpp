@@ -35,7 +35,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kHelp = R"(usage: meshreel demo [--out DIR] [--data DIR] [--frames N]
+constexpr const char* kHelp = R"(usage: meshreel demo [--out DIR] [--data DIR] [--frames N] [--method M]
 
 Runs the MeshReel pipeline headless on the bundled sample (data/ict-face): the recording through OpenNI2 to a
 static scan, the base model tracked through every frame with the deformation graph, the animation compressed
@@ -45,6 +45,8 @@ recording was rendered from (those need ../shared/data/ict-facekit; without it t
                demo.3ba, demo.glb, report.json
   --data DIR   the sample folder (default: the repository's data/, or $MESHREEL_DATA_DIR)
   --frames N   track only the first N recorded frames (default: all)
+  --method M   graph (default), rigid, affine or rbf: how the base model is tracked (to compare methods
+               against the same truth)
 Exit code 0 when every stage worked, 1 otherwise (one line naming the file and the problem).
 )";
 
@@ -249,7 +251,7 @@ std::string sample_data_dir() {
 }
 
 int cmd_demo(const Argv& argv) {
-  Args args(argv, {"out", "data", "frames"}, {"help"});
+  Args args(argv, {"out", "data", "frames", "method"}, {"help"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -326,7 +328,7 @@ int cmd_demo(const Argv& argv) {
   // factorisation, whose size follows the node count; at 25 mm it takes 34-39 s, and the error against the
   // truth is about the same (3.88 against 3.75 mm mean over the first 16 frames).
   TrackParams tp;
-  tp.plan.method = RegisterMethod::Graph;
+  tp.plan.method = method_option(args, RegisterMethod::Graph);
   tp.plan.start.kind = StartKind::Automatic;
   tp.plan.graph.node_spacing_mm = kNodeSpacingMm;
   Tracker tracker(base, tp);
@@ -424,10 +426,11 @@ int cmd_demo(const Argv& argv) {
     std::printf("   truth    %s: %s (%.2f s)\n", sensor_spec.c_str(), truth.note.c_str(), t_truth);
   else
     std::printf("   truth    skipped, so the truth columns show '-': %s\n", truth.note.c_str());
-  std::printf(
-      "3. track    deformation graph (node spacing %.0f mm), the static scan and then %zu recorded frames: "
-      "%d failed (%.2f s)\n",
-      tp.plan.graph.node_spacing_mm, tracked, failed, t_track);
+  if (tp.plan.method == RegisterMethod::Graph)
+    std::printf("3. track    deformation graph (node spacing %.0f mm), ", tp.plan.graph.node_spacing_mm);
+  else
+    std::printf("3. track    %s, ", method_name(tp.plan.method));
+  std::printf("the static scan and then %zu recorded frames: %d failed (%.2f s)\n", tracked, failed, t_track);
   std::printf("   scan     %s\n", scan_row.result.start.c_str());
   if (truth.available)
     std::printf(

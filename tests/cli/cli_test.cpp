@@ -197,6 +197,7 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
                 rigid / double(frames.size()));
   } else {
     EXPECT_FALSE(report["ground_truth"]["available"].get<bool>());
+  EXPECT_EQ(report["tracking"]["method"], "rigid");
     EXPECT_NE(r.out.find("truth    skipped"), std::string::npos) << r.out;
   }
 
@@ -220,8 +221,11 @@ TEST(Cli, DemoWithoutTheExpressionsSkipsTheTruth) {
     while (std::getline(in, line))
       spec << (line.rfind("blendshapes", 0) == 0 ? "blendshapes = missing_expressions_f32.bin" : line) << "\n";
   }
-  const RunResult r = run("demo --data " + (d / "data").string() + " --out " + (d / "out").string() + " --frames 2");
+  // Tracked rigidly (--method: any method runs the same demo, to compare them against the same truth).
+  const RunResult r = run("demo --data " + (d / "data").string() + " --out " + (d / "out").string() +
+                          " --frames 2 --method rigid");
   ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("3. track    rigid, the static scan and then 2 recorded frames"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("truth    skipped"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("missing_expressions_f32.bin"), std::string::npos) << r.out;
   std::ifstream in(d / "out" / "report.json");
@@ -234,6 +238,9 @@ TEST(Cli, DemoWithoutTheExpressionsSkipsTheTruth) {
   ASSERT_TRUE(anim.ok()) << anim.error().message;
   EXPECT_EQ(anim->pca.num_frames(), 2);
 
+  const RunResult bad_method = run("demo --method nonsense --out " + (d / "out3").string());
+  EXPECT_EQ(bad_method.exit_code, 1);
+  EXPECT_NE(bad_method.out.find("nonsense"), std::string::npos) << bad_method.out;
   const RunResult bad = run("demo --data " + (d / "nowhere").string() + " --out " + (d / "out2").string());
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.out.find("ict_neutral.obj"), std::string::npos) << bad.out;
