@@ -327,13 +327,15 @@ void DeformationGraphSolver::Impl::apply_shares() {
   // deg (tracking_bench).
   // Where the refit moves the held parts by more than kMaxPoseRefitShiftMm it is not trusted and the free-fit
   // Kabsch is the fallback (every expression frame of the demo's recording, where the refit slid).
-  // Only where something moved (a tenth of the seen nodes not held): on a still face the rigid stage's own fit,
-  // with every vertex and the fit's looser pair rejection, is the better answer (the still take: 0.063 mm
-  // that way, 0.068 mm refitted, worse than rigid on 14 of 20 frames).
-  int64_t seen_nodes = 0, moving_nodes = 0;
+  // Only where something moved (a node not held): on a still face the rigid stage's own fit, with every vertex
+  // and the fit's looser pair rejection, is the better answer (the still take: 0.063 mm that way, 0.068 mm
+  // refitted, worse than rigid on 14 of 20 frames). Waiting for a tenth of the nodes to move instead left the
+  // near-neutral frames between expressions on the chained pose (the sliding take: 10 of 64 frames worse
+  // than rigid by up to 0.285 mm; with any node, 7 by up to 0.061).
+  int64_t moving_nodes = 0;
   for (size_t j = 0; j < share.size(); ++j)
-    if (seen[j]) ++seen_nodes, moving_nodes += share[j] > 0;
-  if (moving_nodes >= 0.1 * double(seen_nodes)) {
+    if (seen[j]) moving_nodes += share[j] > 0;
+  if (moving_nodes > 0) {
     const MatrixX3f Vref = deform(rigid_ref).cast<float>();
     MatrixX3f Nref;
     if (F.rows() > 0) Nref = vertex_normals(Vref, F);
