@@ -303,11 +303,9 @@ int cmd_track(const Argv& argv) {
         statuses[k].message += "; second pass " + r.message + " (the first pass's result is kept)";
         continue;
       }
-      FrameStatus fst = statuses[k];
-      emit(fst, r, stabilizer2);
-      fst.second_pass = true;
-      fst.skipped = false;
-      statuses[k] = fst;
+      emit(statuses[k], r, stabilizer2);
+      statuses[k].second_pass = true;
+      statuses[k].skipped = false;
     }
   }
   bar.finish();

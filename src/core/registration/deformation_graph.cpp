@@ -340,22 +340,25 @@ void DeformationGraphSolver::Impl::apply_shares() {
     MatrixX3f Nref;
     if (F.rows() > 0) Nref = vertex_normals(Vref, F);
     std::vector<int32_t> idx;
+    std::vector<float> weight;  // 1 - the vertex's node's share
     for (Eigen::Index i = 0; i < V0.rows(); ++i) {
       const auto& inf = influence[static_cast<size_t>(i)];
-      if (!inf.empty() && seen[static_cast<size_t>(inf.front().node)] && share[static_cast<size_t>(inf.front().node)] < 1.0)
-        idx.push_back(static_cast<int32_t>(i));
+      if (inf.empty()) continue;
+      const auto j = static_cast<size_t>(inf.front().node);
+      if (!seen[j] || share[j] >= 1.0) continue;
+      idx.push_back(static_cast<int32_t>(i));
+      weight.push_back(static_cast<float>(1.0 - share[j]));
     }
     if (idx.size() >= 100) {
       const auto n = static_cast<Eigen::Index>(idx.size());
       PointCloud held;
       held.P.resize(n, 3);
       held.N.resize(Nref.rows() > 0 ? n : 0, 3);
-      held.confidence.resize(n);
+      held.confidence = Eigen::Map<const VectorXf>(weight.data(), n);
       for (Eigen::Index k = 0; k < n; ++k) {
         const int32_t i = idx[static_cast<size_t>(k)];
         held.P.row(k) = Vref.row(i);
         if (Nref.rows() > 0) held.N.row(k) = Nref.row(i);
-        held.confidence(k) = static_cast<float>(1.0 - share[static_cast<size_t>(influence[static_cast<size_t>(i)].front().node)]);
       }
       RigidIcpParams ip;
       ip.correspondence = p.correspondence;

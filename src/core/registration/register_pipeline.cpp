@@ -17,6 +17,40 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// A frame after the first (or the second pass): the graph's schedule from warm_stiffness_factor times its floor
+// (the shape is already close), E_temporal at w_temporal.
+DeformationGraphParams warm_graph_params(const TrackParams& params, double w_temporal) {
+  DeformationGraphParams gp = params.plan.graph;
+  gp.w_rigid_start = std::max(gp.w_rigid_end, params.warm_stiffness_factor * gp.w_rigid_end);
+  gp.w_smooth_start = std::max(gp.w_smooth_end, params.warm_stiffness_factor * gp.w_smooth_end);
+  gp.w_temporal = w_temporal;
+  return gp;
+}
+
+// The rigid answer T_pose as node maps about the graph's rest shape (the source at T_rest).
+Eigen::VectorXd rigid_reference(const TrackState& s, const DeformationGraphSolver& solver) {
+  return compose_rigid(s.T_pose * s.T_rest.inverse(), solver.node_positions(), {});
+}
+
+// What the graph leaves for a tracked frame: shape, node maps, the pose as the evidence test refined it.
+void take_graph_result(const DeformationGraphResult& r, Eigen::Index source_rows, TrackFrameResult& out) {
+  if (r.V.rows() == source_rows) out.V = r.V;
+  out.state.node_params = r.node_params;
+  out.state.T_pose = r.T_reference_correction * out.state.T_pose;
+  out.nodes_held = r.nodes_held;
+  out.nodes_partial = r.nodes_partial;
+  out.nodes_free = r.nodes_free;
+  out.rms_mm = r.rms_mm;
+  out.inlier_fraction = r.inlier_fraction;
+  out.message = r.message;
+}
+
+// A frame is good when its shape is complete and finite and its RMS and inlier share are within the bounds.
+bool within_bounds(const TrackFrameResult& out, Eigen::Index source_rows, const TrackParams& params) {
+  return out.V.rows() == source_rows && out.V.allFinite() && std::isfinite(out.rms_mm) &&
+         out.rms_mm <= params.max_rms_mm && out.inlier_fraction >= params.min_inlier_fraction;
+}
+
 struct NamedMethod {
   RegisterMethod method;
   const char* name;
@@ -389,34 +423,21 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           break;
         }
         case RegisterMethod::Graph: {
-          DeformationGraphParams gp = params_.plan.graph;
-          gp.w_rigid_start = std::max(gp.w_rigid_end, params_.warm_stiffness_factor * gp.w_rigid_end);
-          gp.w_smooth_start = std::max(gp.w_smooth_end, params_.warm_stiffness_factor * gp.w_smooth_end);
-          gp.w_temporal = params_.w_temporal;
+          const DeformationGraphParams gp = warm_graph_params(params_, params_.w_temporal);
           // The graph replayed above is this frame's solver: same rest shape and target, so it restarts from
           // the warm start, tied to it by the temporal term, without building the graph again.
           DeformationGraphPriors priors;
           if (warm_graph) priors.temporal = out.state.node_params;
           // The rigid answer as node maps about the graph's rest shape (the source at T_rest).
-          if (warm_graph)
-            priors.rigid_reference =
-                compose_rigid(out.state.T_pose * out.state.T_rest.inverse(), replay.node_positions(), {});
+          if (warm_graph) priors.rigid_reference = rigid_reference(out.state, replay);
           DeformationGraphResult r;
           if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
             r = run_deformation_graph(replay, gp, sub(0.2, 1.0));
           } else {
             r = deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
           }
-          if (r.V.rows() == source_.V.rows()) out.V = r.V;
-          out.state.node_params = r.node_params;
-          out.nodes_held = r.nodes_held;
-          out.nodes_partial = r.nodes_partial;
-          out.nodes_free = r.nodes_free;
-          out.state.T_pose = r.T_reference_correction * out.state.T_pose;
-          out.rms_mm = r.rms_mm;
-          out.inlier_fraction = r.inlier_fraction;
+          take_graph_result(r, source_.V.rows(), out);
           out.iterations += r.iterations;
-          out.message = r.message;
           break;
         }
       }
@@ -428,8 +449,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.message = "cancelled";
     return out;
   }
-  out.ok = out.V.rows() == source_.V.rows() && out.V.allFinite() && std::isfinite(out.rms_mm) &&
-           out.rms_mm <= params_.max_rms_mm && out.inlier_fraction >= params_.min_inlier_fraction;
+  out.ok = within_bounds(out, source_.V.rows(), params_);
   if (!out.ok) {
     char buf[192];
     std::snprintf(buf, sizeof buf, "failed: RMS %.3f mm (bound %.3f), inliers %.1f%% (bound %.1f%%); ", out.rms_mm,
@@ -463,35 +483,23 @@ TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, co
   rest.N.resize(0, 3);
   rest.V = transform_points(source.V, state.T_rest);
   DeformationGraphSolver solver;
-  DeformationGraphParams gp = params.plan.graph;
-  if (Status st = solver.init(target, rest, gp, state.node_params); !st) {
+  if (Status st = solver.init(target, rest, params.plan.graph, state.node_params); !st) {
     out.message = st.error().message;
     return out;
   }
-  gp.w_rigid_start = std::max(gp.w_rigid_end, params.warm_stiffness_factor * gp.w_rigid_end);
-  gp.w_smooth_start = std::max(gp.w_smooth_end, params.warm_stiffness_factor * gp.w_smooth_end);
-  gp.w_temporal = params.second_pass_w_temporal;
+  const DeformationGraphParams gp = warm_graph_params(params, params.second_pass_w_temporal);
   DeformationGraphPriors priors;
   priors.temporal = 0.5 * (before->node_params + after->node_params);
-  priors.rigid_reference = compose_rigid(state.T_pose * state.T_rest.inverse(), solver.node_positions(), {});
+  priors.rigid_reference = rigid_reference(state, solver);
   if (Status st = solver.restart(gp, state.node_params, priors); !st) {
     out.message = st.error().message;
     return out;
   }
   const DeformationGraphResult r = run_deformation_graph(solver, gp, progress);
-  if (r.V.rows() == source.V.rows()) out.V = r.V;
-  out.state.node_params = r.node_params;
-  out.state.T_pose = r.T_reference_correction * state.T_pose;
-  out.nodes_held = r.nodes_held;
-  out.nodes_partial = r.nodes_partial;
-  out.nodes_free = r.nodes_free;
-  out.rms_mm = r.rms_mm;
-  out.inlier_fraction = r.inlier_fraction;
+  take_graph_result(r, source.V.rows(), out);
   out.iterations = r.iterations;
-  out.message = r.message;
   out.seconds = seconds_since(t0);
-  out.ok = r.message != "cancelled" && out.V.rows() == source.V.rows() && out.V.allFinite() &&
-           std::isfinite(out.rms_mm) && out.rms_mm <= params.max_rms_mm && out.inlier_fraction >= params.min_inlier_fraction;
+  out.ok = r.message != "cancelled" && within_bounds(out, source.V.rows(), params);
   if (!out.ok && r.message != "cancelled") out.message = "failed: " + out.message;
   return out;
 }
