@@ -62,6 +62,39 @@ class HeadStabilizer {
 Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vector<MatrixX3f>& frames,
                                          const StabilizeParams& params = {});
 
+// Smoothing the head track. A head is a rigid body with inertia: at 30-60 fps its pose changes smoothly, while
+// each frame's estimate carries the sensor's noise (on a still take the head track shakes by a few hundredths
+// of a degree per frame, which is most of a tracked take's jitter; docs/registration.md). Each pose is
+// replaced by a local quadratic fit (LOESS: Cleveland 1979) of the poses around it, Gaussian-weighted in
+// frames: unbiased for a head that turns at a steady or steadily changing rate, and at the take's ends.
+// Rotations are fitted in the tangent space at the frame's own rotation, translations as the path of the
+// model's centre. The expression (the stabilised frames) is not touched: re-posed frames are the smoothed
+// pose applied to them.
+struct HeadTrackSmoothParams {
+  double sigma_frames = 1.0;       // Gaussian weight's width; 0 turns smoothing off
+  double window_sigmas = 3.0;      // the window reaches this many sigmas each side
+  double max_correction_deg = 2.0; // a smoothed pose further than this from the frame's own keeps its own
+  double max_correction_mm = 5.0;  //   (a jump the track should keep: a failed frame's neighbour, a cut)
+};
+
+struct HeadTrackSmoothResult {
+  std::vector<Eigen::Matrix4d> T_frame_model;  // smoothed, per frame
+  double mean_correction_deg = 0, max_correction_deg = 0;  // smoothed against each frame's own pose
+  double mean_correction_mm = 0, max_correction_mm = 0;    //   (at the model's centre)
+  int smoothed = 0;                                         // frames whose pose was replaced
+  int kept = 0;                                             // frames whose own pose was kept (too far)
+};
+
+// centre_mm: the point whose path is fitted (the base model's centroid, so the translation is that of the
+// head, not of the camera's origin). valid: per frame, 0 for a frame whose pose is not a measurement (a failed
+// frame holding the last good shape); such frames keep their pose, are not used, and split the track into
+// pieces smoothed apart (empty: all valid). Errors: a non-finite pose, negative parameters, a mask of
+// another length.
+Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matrix4d>& T_frame_model,
+                                                  const Eigen::Vector3d& centre_mm,
+                                                  const HeadTrackSmoothParams& params = {},
+                                                  const std::vector<uint8_t>& valid = {});
+
 // The rigid motion error between two poses: rotation angle (degrees) and the translation of `at_mm` (mm).
 struct PoseError {
   double rotation_deg = 0, translation_mm = 0;

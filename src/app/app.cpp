@@ -227,6 +227,7 @@ nlohmann::json App::settings_json() const {
       {"register.denoise_mm", num(register_.settings.target.denoise_radius_mm)},
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
       {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
+      {"register.head_smooth_frames", num(register_.settings.head_smooth.sigma_frames)},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
       {"capture.min_depth_mm", num(capture_.min_depth_mm)},
@@ -1152,6 +1153,9 @@ bool App::apply_set(const AutomationStep& step) {
       return false;
     }
     compress_.codec = v == "v1" ? Codec::V1 : Codec::Legacy;
+  } else if (key == "register.head_smooth_frames") {
+    if (!number(x, 0)) return false;
+    register_.settings.head_smooth.sigma_frames = x;
   } else if (key == "compress.max_error_mm") {
     if (!number(x, 0.001)) return false;
     compress_.bound = CompressPanel::Bound::MaxError;

@@ -898,6 +898,20 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       }
       info->second_pass = true;
     }
+    std::string smoothing;  // for the summary
+    if (settings.stabilize && settings.head_smooth.sigma_frames > 0 && anim->head_poses.size() > 2) {
+      // The head track smoothed over the take; failed frames (holding the last good shape) keep their pose.
+      const Eigen::Vector3d centre = source->V.cast<double>().colwise().mean().transpose();
+      std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
+      valid.resize(anim->head_poses.size(), 0);
+      auto sm = smooth_head_track(anim->head_poses, centre, settings.head_smooth, valid);
+      if (!sm) return JobOutput{{}, Error{take_name + ": " + sm.error().message}, {}};
+      anim->head_poses = std::move(sm->T_frame_model);
+      char t[120];
+      std::snprintf(t, sizeof t, "; head track smoothed (mean correction %.3f deg, %.3f mm)", sm->mean_correction_deg,
+                    sm->mean_correction_mm);
+      smoothing = t;
+    }
     info->cancelled = cancelled;
     if (anim->frames.empty()) {
       if (cancelled) return {};
@@ -907,7 +921,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     std::snprintf(text, sizeof text, "%zu of %lld frames tracked (%d failed)%s", anim->frames.size(),
                   static_cast<long long>(total), info->frames_failed, info->second_pass ? ", then a second pass" : "");
     JobOutput out;
-    out.summary = text;
+    out.summary = text + smoothing;
     {
       // The first failures, with their reasons, so the log says what went wrong without the plot.
       std::lock_guard lock(live->mutex);

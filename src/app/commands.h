@@ -11,6 +11,7 @@
 #include "jobs.h"
 #include "meshreel/capture/take.h"
 #include "meshreel/depth_frame.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/prepare_model.h"
 #include "meshreel/kdtree.h"
 #include "meshreel/register_pipeline.h"
@@ -95,6 +96,8 @@ struct RegisterSettings {
   // Tracking: remove the head's rigid motion from every frame (head_stabilization.h), so the animation is in
   // the base model's frame and the head's pose per frame is its own track (Animation::head_poses).
   bool stabilize = true;
+  // With stabilising: the head track smoothed after the take (smooth_head_track), as `meshreel track` does.
+  HeadTrackSmoothParams head_smooth;
   // Tracking with the graph: a second pass over the whole take after the first (retrack_frame: each frame tied
   // to its neighbours' first-pass maps), which damps the sensor noise's jitter at twice the time.
   bool second_pass = false;

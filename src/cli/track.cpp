@@ -64,6 +64,10 @@ and DIR/<frame>.status for every frame.
                         sensor noise's jitter; the frames are rewritten (twice the time; the first and
                         last frames stay as tracked)
   --second-pass-weight W  that tie's weight (default 30, per node like the fit's)
+  --head-smooth-frames S  with stabilising: after the take, smooth the head track (a local quadratic fit of
+                        the poses around each frame, Gaussian-weighted with sigma S frames; default 2, 0: off).
+                        The stabilised frames are not touched; NAME.head gets the smoothed pose, the report
+                        both (head_pose_mm, head_pose_own_mm). Failed frames keep theirs and split the track
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (a 5-pixel disc at the median depth), off for meshes
   --min-depth-mm D, --max-depth-mm D
@@ -82,7 +86,8 @@ struct FrameStatus {
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (not kept for resumed frames)
   bool second_pass = false;  // rewritten by --second-pass
   std::string message;
-  std::optional<Eigen::Matrix4d> head_pose_mm;  // --stabilize: model to take
+  std::optional<Eigen::Matrix4d> head_pose_mm;      // --stabilize: model to take, smoothed (NAME.head)
+  std::optional<Eigen::Matrix4d> head_pose_own_mm;  //   the stabiliser's own for this frame (the status file)
 };
 
 Status write_status(const std::string& path, const FrameStatus& f, const TrackState& s) {
@@ -95,6 +100,10 @@ Status write_status(const std::string& path, const FrameStatus& f, const TrackSt
     for (int i = 0; i < 16; ++i) os << ' ' << s.T_pose(i / 4, i % 4);
     os << "\nnode_params " << s.node_params.size();
     for (Eigen::Index i = 0; i < s.node_params.size(); ++i) os << ' ' << s.node_params(i);
+    if (f.head_pose_own_mm) {
+      os << "\nhead_pose";
+      for (int i = 0; i < 16; ++i) os << ' ' << (*f.head_pose_own_mm)(i / 4, i % 4);
+    }
     os << "\nmessage " << f.message << "\nend\n";
     return Status::Ok();
   }, false);
@@ -128,6 +137,10 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
       if (n < 0 || n > 100000000) return false;
       s.node_params.resize(n);
       for (Eigen::Index i = 0; i < n; ++i) in >> s.node_params(i);
+    } else if (key == "head_pose") {
+      Eigen::Matrix4d T;
+      for (int i = 0; i < 16; ++i) in >> T(i / 4, i % 4);
+      f.head_pose_own_mm = T;
     } else if (key == "message") {
       std::getline(in, f.message);
       if (!f.message.empty() && f.message[0] == ' ') f.message.erase(0, 1);
@@ -148,7 +161,8 @@ int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
-             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight"},
+             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight",
+             "head-smooth-frames"},
             {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
@@ -169,6 +183,9 @@ int cmd_track(const Argv& argv) {
   tp.second_pass_w_temporal = args.get_double("second-pass-weight", tp.second_pass_w_temporal);
   if (!(tp.second_pass_w_temporal >= 0)) throw UsageError("--second-pass-weight must be >= 0");
   if (second_pass && method != RegisterMethod::Graph) throw UsageError("--second-pass needs --method graph");
+  HeadTrackSmoothParams smooth;
+  smooth.sigma_frames = args.get_double("head-smooth-frames", smooth.sigma_frames);
+  if (!(smooth.sigma_frames >= 0)) throw UsageError("--head-smooth-frames must be >= 0");
   if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
   if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");
@@ -216,7 +233,7 @@ int cmd_track(const Argv& argv) {
       auto st = stab.add(r.V);
       if (!st) throw UsageError(st.error().message);
       V = std::move(st->V);
-      fst.head_pose_mm = st->T_frame_model;
+      fst.head_pose_mm = fst.head_pose_own_mm = st->T_frame_model;
       const std::string head = (fs::path(*out_dir) / (fst.name + ".head")).string();
       if (Status s = write_transform(head, st->T_frame_model, "head pose, model to take (mm): meshreel track --stabilize");
           !s)
@@ -242,9 +259,11 @@ int cmd_track(const Argv& argv) {
         old.skipped = true;
         if (old.ok) tracker.resume(st), states[static_cast<size_t>(k)] = st;
         else ++failed;
-        if (old.ok && stabilize) {
-          if (auto T = read_transform((fs::path(*out_dir) / (fst.name + ".head")).string())) old.head_pose_mm = *T;
+        // The frame's own pose (a status written before it was kept: the .head file's) for smoothing again.
+        if (old.ok && stabilize && !old.head_pose_own_mm) {
+          if (auto T = read_transform((fs::path(*out_dir) / (fst.name + ".head")).string())) old.head_pose_own_mm = *T;
         }
+        old.head_pose_mm = old.head_pose_own_mm;
         statuses.push_back(old);
         if (auto sk = (*take)->skip(); !sk) throw UsageError(sk.error().message);
         continue;
@@ -275,6 +294,7 @@ int cmd_track(const Argv& argv) {
     else states[static_cast<size_t>(k)] = r.state;
     statuses.push_back(fst);
   }
+  nlohmann::ordered_json head_smoothing;  // null unless the head track was smoothed
   if (second_pass) {
     // Every frame again, tied to its neighbours' first-pass maps (retrack_frame); the take is read a second
     // time. A frame whose second pass fails keeps its first-pass files.
@@ -308,6 +328,38 @@ int cmd_track(const Argv& argv) {
       statuses[k].skipped = false;
     }
   }
+  if (stabilize) {
+    // The head track smoothed over the take (smooth_head_track; sigma 0: as estimated); frames without a pose
+    // split it. Every NAME.head is written again, so that a resumed take's files follow this run's setting.
+    std::vector<Eigen::Matrix4d> poses;
+    std::vector<uint8_t> valid;
+    for (const FrameStatus& f : statuses) {
+      poses.push_back(f.ok && f.head_pose_own_mm ? *f.head_pose_own_mm : Eigen::Matrix4d::Identity());
+      valid.push_back(f.ok && f.head_pose_own_mm ? 1 : 0);
+    }
+    const Eigen::Vector3d centre = src->mesh.V.cast<double>().colwise().mean().transpose();
+    auto sm = smooth_head_track(poses, centre, smooth, valid);
+    if (!sm) throw UsageError(sm.error().message);
+    for (size_t k = 0; k < statuses.size(); ++k) {
+      if (!valid[k]) continue;
+      statuses[k].head_pose_mm = sm->T_frame_model[k];
+      const std::string head = (fs::path(*out_dir) / (statuses[k].name + ".head")).string();
+      if (Status s = write_transform(head, sm->T_frame_model[k],
+                                     smooth.sigma_frames > 0
+                                         ? "head pose, model to take (mm), smoothed: meshreel track --stabilize"
+                                         : "head pose, model to take (mm): meshreel track --stabilize");
+          !s)
+        throw UsageError(s.error().message);
+    }
+    if (smooth.sigma_frames > 0)
+      head_smoothing = {{"sigma_frames", smooth.sigma_frames},
+                      {"frames_smoothed", sm->smoothed},
+                      {"frames_kept", sm->kept},
+                      {"mean_correction_deg", sm->mean_correction_deg},
+                      {"max_correction_deg", sm->max_correction_deg},
+                      {"mean_correction_mm", sm->mean_correction_mm},
+                      {"max_correction_mm", sm->max_correction_mm}};
+  }
   bar.finish();
   int done = 0;
   for (const auto& f : statuses) done += f.ok;
@@ -329,12 +381,14 @@ int cmd_track(const Argv& argv) {
                                     {"nodes_free", f.nodes_free}}},
                       {"seconds", f.seconds},
                       {"head_pose_mm", f.head_pose_mm ? matrix_json(*f.head_pose_mm) : nlohmann::ordered_json()},
+                      {"head_pose_own_mm", f.head_pose_own_mm ? matrix_json(*f.head_pose_own_mm) : nlohmann::ordered_json()},
                       {"message", f.message}});
     write_report(*rpath, {{"source", *src_path},
                           {"method", method_name(method)},
                           {"frame", stabilize ? "model (stabilised; head_pose_mm per frame)" : "take (camera)"},
                           {"frames_ok", done},
                           {"frames_failed", failed},
+                          {"head_track_smoothing", head_smoothing},
                           {"frames", list}});
   }
   return failed > 0 ? 2 : 0;

@@ -791,11 +791,15 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const std::string out = (dir / "out.3ba").string();
   const RunResult r = run_studio("--open '" + base + "' --set register.source='" + base + "' --set register.take='" +
                                  (dir / "scans").string() + "/*.ply' --set register.units=mm --set register.method=graph"
-                                 " --set register.start=given --press register.track --set compress.max_error_mm=0.5"
+                                 " --set register.start=given --set register.second_pass=on"
+                                 " --set register.head_smooth_frames=1.5 --press register.track"
+                                 " --set compress.max_error_mm=0.5"
                                  " --set compress.save_to='" + out + "' --press compress.run --press compress.save"
                                  " --list-assets --frames 3");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("3 of 3 frames tracked (0 failed)"), std::string::npos) << r.output;
+  // The Register tab's second pass and head-track smoothing ran (the job's summary says so).
+  EXPECT_NE(r.output.find("3 of 3 frames tracked (0 failed), then a second pass; head track smoothed"), std::string::npos)
+      << r.output;
   auto file = meshreel::read_3ba(out);
   ASSERT_TRUE(file.ok()) << file.error().message;
   const meshreel::Animation anim = meshreel::decode_animation(*file);
@@ -811,6 +815,9 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("wobbly"), std::string::npos) << bad.output;
   EXPECT_EQ(run_studio("--set register.colour=red --frames 1").exit_code, 2);
+  const RunResult bad_smooth = run_studio("--set register.head_smooth_frames=-2 --frames 1");
+  EXPECT_EQ(bad_smooth.exit_code, 1) << bad_smooth.output;
+  EXPECT_NE(bad_smooth.output.find("register.head_smooth_frames"), std::string::npos) << bad_smooth.output;
   const RunResult nothing = run_studio("--press compress.run --frames 1");
   EXPECT_EQ(nothing.exit_code, 1) << nothing.output;
 }

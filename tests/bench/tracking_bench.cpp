@@ -18,6 +18,7 @@
 // --set changes one parameter for experiments (names: see `knobs` below); stdout gets markdown tables,
 // stderr one line per frame.
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -320,8 +321,26 @@ double jitter(const std::vector<MatrixX3f>& frames) {
   return n ? std::sqrt(s / double(n)) : 0.0;
 }
 
+// The same split by what the camera saw: vertices visible in all three frames of a second difference, and
+// the rest (out of view in at least one), so that jitter of the unseen parts is told apart from noise-fitting.
+std::pair<double, double> jitter_split(const std::vector<MatrixX3f>& frames,
+                                       const std::vector<std::vector<uint8_t>>& visible) {
+  double s[2] = {0, 0};
+  int64_t n[2] = {0, 0};
+  for (size_t t = 1; t + 1 < frames.size(); ++t) {
+    if (frames[t - 1].rows() == 0 || frames[t].rows() == 0 || frames[t + 1].rows() == 0) continue;
+    for (Eigen::Index i = 0; i < frames[t].rows(); ++i) {
+      const int k = (visible[t - 1][size_t(i)] && visible[t][size_t(i)] && visible[t + 1][size_t(i)]) ? 0 : 1;
+      s[k] += (frames[t + 1].row(i) - 2 * frames[t].row(i) + frames[t - 1].row(i)).squaredNorm();
+      ++n[k];
+    }
+  }
+  return {n[0] ? std::sqrt(s[0] / double(n[0])) : 0.0, n[1] ? std::sqrt(s[1] / double(n[1])) : 0.0};
+}
+
 struct Knobs {
   double smooth_sigma_frames = 0;  // > 0: a centred Gaussian over each vertex's trajectory after tracking
+  double head_smooth_sigma_frames = 0;  // > 0: the same over the stabiliser's head track only, frames re-posed
   // Colour (issue 11): the virtual colour camera renders the subject with data/ict-face/ict_albedo.png beside
   // each depth frame, under a light that swings by light_swing_deg over the take, and the target carries it.
   bool color = false;
@@ -405,6 +424,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
       {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},
+      {"head_smooth_sigma_frames", [&] { k.head_smooth_sigma_frames = v; }},
       {"camera.axial_sigma_base_mm", [&] { k.camera.axial_sigma_base_mm = v; }},
   };
   const auto it = knobs.find(name);
@@ -678,6 +698,23 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
         r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
     }
   }
+  if (knobs.head_smooth_sigma_frames > 0) {
+    const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
+    HeadTrackSmoothParams hp;
+    hp.sigma_frames = knobs.head_smooth_sigma_frames;
+    for (MethodRun& r : runs) {
+      auto st = stabilize_take(source.V, r.V, knobs.stabilize);
+      if (!st) continue;
+      auto sm = smooth_head_track(st->T_frame_model, c, hp);
+      if (!sm) continue;
+      std::fprintf(stderr, "%s head track smoothed: correction mean %.3f deg %.3f mm, max %.3f deg %.3f mm, kept %d\n",
+                   r.name.c_str(), sm->mean_correction_deg, sm->mean_correction_mm, sm->max_correction_deg,
+                   sm->max_correction_mm, sm->kept);
+      for (int f = 0; f < frames; ++f) r.V[size_t(f)] = apply(sm->T_frame_model[size_t(f)], st->frames[size_t(f)]);
+      for (int f = 0; f < frames; ++f)
+        r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
+    }
+  }
   if (knobs.smooth_sigma_frames > 0) {
     for (MethodRun& r : runs) {
       const std::vector<MatrixX3f> raw = r.V;
@@ -716,6 +753,16 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   };
   row(best);
   for (const MethodRun& r : runs) row(r);
+  {
+    const auto tj = jitter_split(truth_frames, visible_frames);
+    std::printf("\nJitter split by visibility (seen in all three frames / out of view in one): truth %.3f / %.3f",
+                tj.first, tj.second);
+    for (const MethodRun& r : runs) {
+      const auto j = jitter_split(r.V, visible_frames);
+      std::printf("; %s %.3f / %.3f", r.name.c_str(), j.first, j.second);
+    }
+    std::printf("\n");
+  }
   std::printf("\nVisible RMS per region (mm, RMS over the take's frames):\n\n| method |");
   for (const auto& [name, _] : region_shapes()) std::printf(" %s |", name.c_str());
   std::printf(" still |\n|---|");

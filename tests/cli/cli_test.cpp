@@ -331,6 +331,35 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   const auto report = nlohmann::json::parse(in, nullptr, false);
   ASSERT_FALSE(report.is_discarded());
   EXPECT_TRUE(report["frames"][2]["head_pose_mm"].is_array()) << report.dump(2);
+  // The head track is smoothed after the take (sigma 1 frame by default): every frame's pose, the ends too,
+  // since a steady motion like this one is what the local fit keeps; each frame's own estimate beside it.
+  EXPECT_EQ(report["head_track_smoothing"]["frames_smoothed"], 4) << report.dump(2);
+  EXPECT_LT(report["head_track_smoothing"]["max_correction_deg"].get<double>(), 0.1) << report.dump(2);
+  EXPECT_TRUE(report["frames"][2]["head_pose_own_mm"].is_array()) << report.dump(2);
+  {
+    // Resumed with smoothing off, every frame's .head is its own estimate again (kept in the status file).
+    const RunResult again = run("track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
+                                " --out-dir " + (d / "out").string() + " --units mm --resume --head-smooth-frames 0" +
+                                " --report " + (d / "report2.json").string());
+    ASSERT_EQ(again.exit_code, 0) << again.out;
+    std::ifstream in2(d / "report2.json");
+    const auto report2 = nlohmann::json::parse(in2, nullptr, false);
+    ASSERT_FALSE(report2.is_discarded());
+    EXPECT_TRUE(report2["head_track_smoothing"].is_null()) << report2.dump(2);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_TRUE(report2["frames"][k]["resumed"].get<bool>()) << k;
+      EXPECT_EQ(report2["frames"][k]["head_pose_mm"], report["frames"][k]["head_pose_own_mm"]) << k;
+      auto T = meshreel::read_transform((d / "out" / ("f" + std::to_string(k) + ".head")).string());
+      ASSERT_TRUE(T.ok());
+      const auto& own = report["frames"][k]["head_pose_own_mm"];
+      for (int i = 0; i < 16; ++i)
+        EXPECT_NEAR((*T)(i / 4, i % 4), own[i / 4][i % 4].get<double>(), 1e-6) << "frame " << k << " entry " << i;
+    }
+    const RunResult bad = run("track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
+                              " --out-dir " + (d / "out3").string() + " --head-smooth-frames -1");
+    EXPECT_EQ(bad.exit_code, 1);
+    EXPECT_NE(bad.out.find("--head-smooth-frames"), std::string::npos) << bad.out;
+  }
   // The head track travels: compress reads the .head files, v1 stores them, decompress --repose puts each
   // frame back where the camera saw it.
   const std::string anim = (d / "take.3ba").string();

@@ -386,6 +386,17 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     tip("remove the head's rigid motion from every frame: the animation comes out in the base model's frame\n"
         "(what an animator expects, and fewer PCA components), the head's pose per frame kept as its own\n"
         "track (Play shows it on request; .3ba v1 and glTF carry it)");
+    ImGui::BeginDisabled(!settings.stabilize);
+    {
+      float s = static_cast<float>(settings.head_smooth.sigma_frames);
+      ImGui::SetNextItemWidth(120);
+      if (ImGui::DragFloat("smooth the head track (frames)", &s, 0.05f, 0.0f, 10.0f, "%.1f"))
+        settings.head_smooth.sigma_frames = std::max(0.0f, s);
+    }
+    ImGui::EndDisabled();
+    tip("after the take, each frame's head pose becomes a local quadratic fit of the poses around it (sigma in\n"
+        "frames; 0: off): a head moves smoothly, and the per-frame estimate's noise is most of a take's jitter.\n"
+        "The stabilised face is not touched; failed frames keep their pose");
     ImGui::BeginDisabled(settings.plan.method != RegisterMethod::Graph);
     ImGui::Checkbox("second pass over the take", &settings.second_pass);
     ImGui::EndDisabled();

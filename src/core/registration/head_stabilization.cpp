@@ -1,6 +1,7 @@
 // Head stabilisation by robust Kabsch fits per frame (head_stabilization.h).
 #include "meshreel/head_stabilization.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -74,6 +75,75 @@ Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vecto
     out.stable_rms_mm.push_back(r->stable_rms_mm);
     out.stable_fraction.push_back(r->stable_fraction);
   }
+  return out;
+}
+
+Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matrix4d>& T,
+                                                  const Eigen::Vector3d& c, const HeadTrackSmoothParams& p,
+                                                  const std::vector<uint8_t>& valid) {
+  if (!valid.empty() && valid.size() != T.size())
+    return Error{"smooth head track: " + std::to_string(valid.size()) + " validity flags for " +
+                 std::to_string(T.size()) + " poses"};
+  if (!(p.sigma_frames >= 0) || !(p.window_sigmas > 0) || !(p.max_correction_deg >= 0) ||
+      !(p.max_correction_mm >= 0))
+    return Error{"smooth head track: sigma_frames, window_sigmas and the correction limits must be positive"};
+  if (!c.allFinite()) return Error{"smooth head track: the centre is not finite"};
+  for (size_t k = 0; k < T.size(); ++k)
+    if (!T[k].allFinite()) return Error{"smooth head track: frame " + std::to_string(k) + "'s pose is not finite"};
+  HeadTrackSmoothResult out;
+  out.T_frame_model = T;
+  const int n = int(T.size());
+  if (p.sigma_frames == 0 || n < 3) return out;
+  const int h = std::max(1, int(std::ceil(p.window_sigmas * p.sigma_frames)));
+  const double deg = 180.0 / 3.14159265358979323846;
+  int smoothed = 0;
+  const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
+  for (int f = 0; f < n; ++f) {
+    if (!ok(f)) continue;
+    // The piece of valid frames around f, within reach.
+    int lo = f, hi = f;
+    while (lo > std::max(0, f - h) && ok(lo - 1)) --lo;
+    while (hi < std::min(n - 1, f + h) && ok(hi + 1)) ++hi;
+    if (hi - lo < 2) continue;  // fewer than three frames cannot hold a quadratic: the frame's own pose
+
+    const Eigen::Matrix3d Rf = T[size_t(f)].topLeftCorner<3, 3>();
+    // Weighted least squares of y(k) = a + b (k - f) + q (k - f)^2, per component of the rotation's tangent
+    // vector at Rf and of the centre's position; the answer is a (the fit at k = f).
+    Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+    Eigen::Matrix<double, 3, 6> rhs = Eigen::Matrix<double, 3, 6>::Zero();
+    for (int k = lo; k <= hi; ++k) {
+      const double d = k - f, w = std::exp(-0.5 * d * d / (p.sigma_frames * p.sigma_frames));
+      const Eigen::Vector3d basis(1.0, d, d * d);
+      const Eigen::AngleAxisd aa(Rf.transpose() * T[size_t(k)].topLeftCorner<3, 3>());
+      Eigen::Matrix<double, 1, 6> y;
+      y << (aa.angle() * aa.axis()).transpose(),
+          (T[size_t(k)].topLeftCorner<3, 3>() * c + T[size_t(k)].topRightCorner<3, 1>()).transpose();
+      N += w * basis * basis.transpose();
+      rhs += w * basis * y;
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(N);
+    if (ldlt.info() != Eigen::Success) continue;
+    const Eigen::Matrix<double, 1, 6> a = ldlt.solve(rhs).row(0);
+    const Eigen::Vector3d r = a.head<3>().transpose(), pc = a.tail<3>().transpose();
+    const Eigen::Matrix3d R = r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix())
+                                           : Rf;
+    const double dr = r.norm() * deg;
+    const double dt = (pc - (Rf * c + T[size_t(f)].topRightCorner<3, 1>())).norm();
+    if (dr > p.max_correction_deg || dt > p.max_correction_mm) {
+      ++out.kept;
+      continue;
+    }
+    Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
+    S.topLeftCorner<3, 3>() = R;
+    S.topRightCorner<3, 1>() = pc - R * c;
+    out.T_frame_model[size_t(f)] = S;
+    out.mean_correction_deg += dr, out.mean_correction_mm += dt;
+    ++smoothed;
+    out.max_correction_deg = std::max(out.max_correction_deg, dr);
+    out.max_correction_mm = std::max(out.max_correction_mm, dt);
+  }
+  out.smoothed = smoothed;
+  if (smoothed > 0) out.mean_correction_deg /= smoothed, out.mean_correction_mm /= smoothed;
   return out;
 }
 

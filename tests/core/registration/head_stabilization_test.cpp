@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
+
+#include <Eigen/Geometry>
 
 #include "meshreel/ict_sequence.h"
 #include "meshreel/kabsch.h"
@@ -102,6 +105,112 @@ TEST(HeadStabilization, BadInputIsAnError) {
   StabilizeParams p;
   p.scale_mm = 0;
   EXPECT_FALSE(stabilize_take(rest.V, {rest.V}, p));
+}
+
+
+// A head pose from yaw/pitch (degrees) and the centre's position (mm), about `centre`.
+Eigen::Matrix4d head_pose(double yaw_deg, double pitch_deg, const Eigen::Vector3d& at, const Eigen::Vector3d& centre) {
+  const double r = 3.14159265358979323846 / 180;
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw_deg * r, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(pitch_deg * r, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  T.topLeftCorner<3, 3>() = R;
+  T.topRightCorner<3, 1>() = at - R * centre;
+  return T;
+}
+
+// Mean rotation error (deg) and the RMS second difference of the centre's path (mm per frame^2).
+std::pair<double, double> track_error(const std::vector<Eigen::Matrix4d>& T, const std::vector<Eigen::Matrix4d>& truth,
+                                      const Eigen::Vector3d& centre) {
+  double deg = 0, acc = 0;
+  for (size_t k = 0; k < T.size(); ++k) deg += pose_error(T[k], truth[k], centre).rotation_deg / double(T.size());
+  const Eigen::Vector3d far = centre + Eigen::Vector3d(80, 0, 0);  // a point 80 mm off the centre (an ear)
+  for (size_t k = 1; k + 1 < T.size(); ++k) {
+    const auto at = [&](size_t j) { return Eigen::Vector3d(T[j].topLeftCorner<3, 3>() * far + T[j].topRightCorner<3, 1>()); };
+    acc += (at(k + 1) - 2 * at(k) + at(k - 1)).squaredNorm() / double(T.size() - 2);
+  }
+  return {deg, std::sqrt(acc)};
+}
+
+TEST(HeadTrackSmoothing, DampsPoseNoiseOnATurningHead) {
+  // 120 frames of a head yawing +-20 deg over 60 frames and drifting, each pose estimate off by 0.05 deg
+  // and 0.05 mm of noise: the smoothed track is nearer the truth and its jitter is a fraction of the noise's.
+  const Eigen::Vector3d c(0, 0, 800);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0, 1);
+  std::vector<Eigen::Matrix4d> truth, noisy;
+  for (int k = 0; k < 120; ++k) {
+    const double ph = 2 * 3.14159265358979323846 * k / 60.0;
+    const Eigen::Vector3d at(10 * std::sin(ph), 3 * std::cos(ph), 800 + 5 * std::sin(0.5 * ph));
+    truth.push_back(head_pose(20 * std::sin(ph), 4 * std::cos(ph), at, c));
+    noisy.push_back(head_pose(20 * std::sin(ph) + 0.05 * n(rng), 4 * std::cos(ph) + 0.05 * n(rng),
+                              at + 0.05 * Eigen::Vector3d(n(rng), n(rng), n(rng)), c));
+  }
+  auto r = smooth_head_track(noisy, c);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->smoothed, 120);
+  EXPECT_EQ(r->kept, 0);
+  const auto before = track_error(noisy, truth, c), after = track_error(r->T_frame_model, truth, c);
+  const auto truth_jitter = track_error(truth, truth, c).second;
+  EXPECT_LT(after.first, 0.8 * before.first);
+  EXPECT_LT(after.second - truth_jitter, 0.5 * (before.second - truth_jitter));
+  // Sigma 0 is off: the track comes back as it went in.
+  HeadTrackSmoothParams off;
+  off.sigma_frames = 0;
+  auto same = smooth_head_track(noisy, c, off);
+  ASSERT_TRUE(same);
+  for (size_t k = 0; k < noisy.size(); ++k) EXPECT_TRUE(same->T_frame_model[k].isApprox(noisy[k]));
+}
+
+TEST(HeadTrackSmoothing, KeepsASteadilyAcceleratingTurnAndTheEnds) {
+  // A yaw growing as a quadratic in time (and a translation that does too) is what the local fit models:
+  // every frame, the two ends included, comes back unchanged.
+  const Eigen::Vector3d c(0, 0, 800);
+  std::vector<Eigen::Matrix4d> track;
+  for (int k = 0; k < 30; ++k)
+    track.push_back(head_pose(0.02 * k * k, 0.1 * k, Eigen::Vector3d(0.3 * k, 0.01 * k * k, 800), c));
+  auto r = smooth_head_track(track, c);
+  ASSERT_TRUE(r);
+  for (size_t k = 0; k < track.size(); ++k) {
+    const PoseError e = pose_error(r->T_frame_model[k], track[k], c);
+    EXPECT_LT(e.rotation_deg, 0.01) << "frame " << k;
+    EXPECT_LT(e.translation_mm, 0.01) << "frame " << k;
+  }
+}
+
+TEST(HeadTrackSmoothing, FailedFramesAndCutsKeepTheirPoses) {
+  const Eigen::Vector3d c(0, 0, 800);
+  std::vector<Eigen::Matrix4d> track;
+  for (int k = 0; k < 20; ++k) track.push_back(head_pose(k < 10 ? 0.0 : 15.0, 0, Eigen::Vector3d(0, 0, 800), c));
+  // A cut of 15 deg between frames 9 and 10: the frames beside it would move by degrees, so they keep theirs.
+  auto r = smooth_head_track(track, c);
+  ASSERT_TRUE(r);
+  EXPECT_GT(r->kept, 0);
+  for (size_t k = 0; k < track.size(); ++k)
+    EXPECT_LT(pose_error(r->T_frame_model[k], track[k], c).rotation_deg, 2.0) << "frame " << k;
+  // A failed frame (its pose is the last good shape's, not a measurement) is neither used nor changed.
+  std::vector<Eigen::Matrix4d> t2(10, head_pose(0, 0, Eigen::Vector3d(0, 0, 800), c));
+  t2[5] = head_pose(1.0, 0, Eigen::Vector3d(0, 0, 800), c);
+  std::vector<uint8_t> valid(10, 1);
+  valid[5] = 0;
+  auto r2 = smooth_head_track(t2, c, {}, valid);
+  ASSERT_TRUE(r2);
+  EXPECT_TRUE(r2->T_frame_model[5].isApprox(t2[5]));
+  for (int k : {3, 4, 6, 7}) EXPECT_LT(pose_error(r2->T_frame_model[size_t(k)], t2[0], c).rotation_deg, 1e-6) << k;
+}
+
+TEST(HeadTrackSmoothing, BadInputIsAnError) {
+  const Eigen::Vector3d c(0, 0, 800);
+  std::vector<Eigen::Matrix4d> track(5, Eigen::Matrix4d::Identity());
+  EXPECT_FALSE(smooth_head_track(track, c, {}, std::vector<uint8_t>(4, 1)));
+  HeadTrackSmoothParams p;
+  p.sigma_frames = -1;
+  EXPECT_FALSE(smooth_head_track(track, c, p));
+  track[2](0, 3) = std::nan("");
+  auto r = smooth_head_track(track, c);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("frame 2"), std::string::npos) << r.error().message;
 }
 
 }  // namespace
