@@ -21,6 +21,7 @@
 #include <Eigen/SVD>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -321,26 +322,30 @@ double jitter(const std::vector<MatrixX3f>& frames) {
   return n ? std::sqrt(s / double(n)) : 0.0;
 }
 
-// The same split by what the camera saw: vertices visible in all three frames of a second difference, and
-// the rest (out of view in at least one), so that jitter of the unseen parts is told apart from noise-fitting.
-std::pair<double, double> jitter_split(const std::vector<MatrixX3f>& frames,
-                                       const std::vector<std::vector<uint8_t>>& visible) {
-  double s[2] = {0, 0};
-  int64_t n[2] = {0, 0};
+// The same split by what the camera saw in the three frames of a second difference: all three, none (a part
+// the camera does not see then) or some (a vertex crossing the silhouette), so that jitter of the unseen parts
+// is told apart from noise-fitting.
+std::array<double, 3> jitter_split(const std::vector<MatrixX3f>& frames, const std::vector<std::vector<uint8_t>>& visible) {
+  double s[3] = {0, 0, 0};
+  int64_t n[3] = {0, 0, 0};
   for (size_t t = 1; t + 1 < frames.size(); ++t) {
     if (frames[t - 1].rows() == 0 || frames[t].rows() == 0 || frames[t + 1].rows() == 0) continue;
     for (Eigen::Index i = 0; i < frames[t].rows(); ++i) {
-      const int k = (visible[t - 1][size_t(i)] && visible[t][size_t(i)] && visible[t + 1][size_t(i)]) ? 0 : 1;
+      const int seen = int(visible[t - 1][size_t(i)] != 0) + int(visible[t][size_t(i)] != 0) + int(visible[t + 1][size_t(i)] != 0);
+      const int k = seen == 3 ? 0 : seen == 0 ? 1 : 2;
       s[k] += (frames[t + 1].row(i) - 2 * frames[t].row(i) + frames[t - 1].row(i)).squaredNorm();
       ++n[k];
     }
   }
-  return {n[0] ? std::sqrt(s[0] / double(n[0])) : 0.0, n[1] ? std::sqrt(s[1] / double(n[1])) : 0.0};
+  std::array<double, 3> out{};
+  for (int k = 0; k < 3; ++k) out[size_t(k)] = n[k] ? std::sqrt(s[k] / double(n[k])) : 0.0;
+  return out;
 }
 
 struct Knobs {
   double smooth_sigma_frames = 0;  // > 0: a centred Gaussian over each vertex's trajectory after tracking
-  double head_smooth_sigma_frames = 0;  // > 0: the same over the stabiliser's head track only, frames re-posed
+  // The product's head-track smoothing (0: off): each run also as played, its stabilised frames re-posed.
+  double head_smooth_sigma_frames = HeadTrackSmoothParams{}.sigma_frames;
   // Colour (issue 11): the virtual colour camera renders the subject with data/ict-face/ict_albedo.png beside
   // each depth frame, under a light that swings by light_swing_deg over the take, and the target carries it.
   bool color = false;
@@ -442,6 +447,11 @@ struct MethodRun {
   std::vector<Eigen::Matrix4d> pose;  // per frame: the tracker's own rigid pose (TrackState::T_pose)
   std::vector<std::optional<TrackState>> state;  // per frame, when it was ok (the second pass starts there)
   int failed = 0;
+  // As the product plays a stabilised take: the stabilised frames re-posed by the smoothed head track
+  // (smooth_head_track), when it is on.
+  std::vector<MatrixX3f> played;
+  std::vector<FrameErrors> played_err;
+  std::vector<Eigen::Matrix4d> smoothed_poses;
 };
 
 constexpr double kSizeBoundMm = 0.5;
@@ -698,23 +708,6 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
         r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
     }
   }
-  if (knobs.head_smooth_sigma_frames > 0) {
-    const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
-    HeadTrackSmoothParams hp;
-    hp.sigma_frames = knobs.head_smooth_sigma_frames;
-    for (MethodRun& r : runs) {
-      auto st = stabilize_take(source.V, r.V, knobs.stabilize);
-      if (!st) continue;
-      auto sm = smooth_head_track(st->T_frame_model, c, hp);
-      if (!sm) continue;
-      std::fprintf(stderr, "%s head track smoothed: correction mean %.3f deg %.3f mm, max %.3f deg %.3f mm, kept %d\n",
-                   r.name.c_str(), sm->mean_correction_deg, sm->mean_correction_mm, sm->max_correction_deg,
-                   sm->max_correction_mm, sm->kept);
-      for (int f = 0; f < frames; ++f) r.V[size_t(f)] = apply(sm->T_frame_model[size_t(f)], st->frames[size_t(f)]);
-      for (int f = 0; f < frames; ++f)
-        r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
-    }
-  }
   if (knobs.smooth_sigma_frames > 0) {
     for (MethodRun& r : runs) {
       const std::vector<MatrixX3f> raw = r.V;
@@ -737,29 +730,58 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
         r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
   }
 
+  if (knobs.head_smooth_sigma_frames > 0) {
+    const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
+    HeadTrackSmoothParams hp;
+    hp.sigma_frames = knobs.head_smooth_sigma_frames;
+    for (MethodRun& r : runs) {
+      auto st = stabilize_take(source.V, r.V, knobs.stabilize);
+      if (!st) continue;
+      auto sm = smooth_head_track(st->T_frame_model, c, hp);
+      if (!sm) continue;
+      std::fprintf(stderr, "%s head track smoothed: correction mean %.3f deg %.3f mm, max %.3f deg %.3f mm, kept %d\n",
+                   r.name.c_str(), sm->mean_correction_deg, sm->mean_correction_mm, sm->max_correction_deg,
+                   sm->max_correction_mm, sm->kept);
+      r.smoothed_poses = sm->T_frame_model;
+      for (int f = 0; f < frames; ++f) {
+        r.played.push_back(apply(sm->T_frame_model[size_t(f)], st->frames[size_t(f)]));
+        r.played_err.push_back(errors(r.played.back(), truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions));
+      }
+    }
+  }
+
   // Tables.
   std::printf("### take `%s`: %s\n\n", take.name.c_str(), take.description.c_str());
   const double truth_jitter = jitter(truth_frames);
   std::printf("| method | mean visible RMS | worst frame | all-face RMS | visible p95 | jitter (truth %.3f) | CPU s/frame | failed |\n",
               truth_jitter);
   std::printf("|---|---|---|---|---|---|---|---|\n");
-  auto row = [&](const MethodRun& r) {
+  auto row = [&](const std::string& name, const std::vector<FrameErrors>& err, const std::vector<MatrixX3f>& V,
+                 const MethodRun* r) {
     std::vector<double> v, a, p;
-    for (const FrameErrors& e : r.err) v.push_back(e.vis_rms), a.push_back(e.all_rms), p.push_back(e.vis_p95);
-    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", r.name.c_str(), mean(v),
-                *std::max_element(v.begin(), v.end()), mean(a), mean(p), jitter(r.V),
-                r.cpu.empty() ? "-" : (std::to_string(mean(r.cpu)).substr(0, 4)).c_str(),
-                r.cpu.empty() ? "-" : std::to_string(r.failed).c_str());
+    for (const FrameErrors& e : err) v.push_back(e.vis_rms), a.push_back(e.all_rms), p.push_back(e.vis_p95);
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %s | %s |\n", name.c_str(), mean(v),
+                *std::max_element(v.begin(), v.end()), mean(a), mean(p), jitter(V),
+                !r || r->cpu.empty() ? "-" : (std::to_string(mean(r->cpu)).substr(0, 4)).c_str(),
+                !r || r->cpu.empty() ? "-" : std::to_string(r->failed).c_str());
   };
-  row(best);
-  for (const MethodRun& r : runs) row(r);
+  row(best.name, best.err, best.V, nullptr);
+  for (const MethodRun& r : runs) {
+    row(r.name, r.err, r.V, &r);
+    if (!r.played.empty()) row(r.name + ", as played (head track smoothed)", r.played_err, r.played, nullptr);
+  }
   {
-    const auto tj = jitter_split(truth_frames, visible_frames);
-    std::printf("\nJitter split by visibility (seen in all three frames / out of view in one): truth %.3f / %.3f",
-                tj.first, tj.second);
+    const char* sep = "";
+    const auto print = [&](const std::string& name, const std::vector<MatrixX3f>& V) {
+      const auto j = jitter_split(V, visible_frames);
+      std::printf("%s%s %.3f / %.3f / %.3f", sep, name.c_str(), j[0], j[1], j[2]);
+      sep = "; ";
+    };
+    std::printf("\nJitter by visibility (seen in all three frames / in none / in some: crossing the silhouette): ");
+    print("truth", truth_frames);
     for (const MethodRun& r : runs) {
-      const auto j = jitter_split(r.V, visible_frames);
-      std::printf("; %s %.3f / %.3f", r.name.c_str(), j.first, j.second);
+      print(r.name, r.V);
+      if (!r.played.empty()) print(r.name + " as played", r.played);
     }
     std::printf("\n");
   }
@@ -879,7 +901,10 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       size_row(r.name + ", stabilised", none, nullptr);
       continue;
     }
-    const V1Size st = measured(r.name + " stabilised", stabilised[m]->frames, stabilised[m]->T_frame_model, r.V);
+    // With smoothing on, the file holds the smoothed head track, and its error is against the frames as played.
+    const V1Size st = r.played.empty()
+                          ? measured(r.name + " stabilised", stabilised[m]->frames, stabilised[m]->T_frame_model, r.V)
+                          : measured(r.name + " stabilised", stabilised[m]->frames, r.smoothed_poses, r.played);
     size_row(r.name + ", stabilised", st, &raw);
   }
   // The targets: per frame against rigid tracking and the best rigid alignment.
@@ -903,9 +928,13 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     }
     // Excess in mm, not a ratio: on a neutral frame the best rigid alignment is exact (0 mm), and a still
     // take's truth does not move at all, so those ratios are not given.
-    char ratio[64] = "n/a (the best rigid alignment is exact)", jit[64] = "n/a (the truth is still)";
+    char ratio[64] = "n/a (the best rigid alignment is exact)", jit[128] = "n/a (the truth is still)";
     if (sb > 1e-3 * frames) std::snprintf(ratio, sizeof ratio, "%.2fx", sg / sb);
-    if (truth_jitter > 1e-3) std::snprintf(jit, sizeof jit, "%.2fx", jitter(graph->V) / truth_jitter);
+    if (truth_jitter > 1e-3 && graph->played.empty())
+      std::snprintf(jit, sizeof jit, "%.2fx", jitter(graph->V) / truth_jitter);
+    else if (truth_jitter > 1e-3)
+      std::snprintf(jit, sizeof jit, "%.2fx (as played, the head track smoothed: %.2fx)", jitter(graph->V) / truth_jitter,
+                    jitter(graph->played) / truth_jitter);
     std::printf("Graph: worse than rigid tracking on %s of %d frames (by up to %.3f mm); worse than the best rigid "
                 "alignment on %d (by up to %.3f mm); mean %s the best rigid alignment's mean; jitter %s the "
                 "truth's.\n",
