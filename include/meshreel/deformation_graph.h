@@ -77,7 +77,7 @@ struct DeformationGraphParams {
   // target's denoising measured there (RegistrationTarget::noise_var_mm2), as z = (misfit / noise - 1) /
   // sqrt(2 / n) over the n pairs. A node keeps none of the fit's change to its map where z <= evidence_z_start
   // (the rigid answer already explains the scan up to its noise), all of it where z >= evidence_z_full, and a
-  // linear share between; nodes with no pairs take their ring's largest share. On a still face under Kinect
+  // linear share between; nodes with no pairs hold the rigid answer. On a still face under Kinect
   // noise the free fit moves the surface 0.34 mm (visible RMS) from the truth, the rigid answer 0.07 mm
   // (tracking_bench --take still). Off (every node keeps the fit) when evidence_z_full <= evidence_z_start or
   // the target carries no noise model (not denoised).

@@ -18,6 +18,7 @@
 #include "meshreel/capture/depth_scan.h"
 #include "meshreel/capture/depth_source.h"
 #include "meshreel/codec_v1.h"
+#include "meshreel/depth_fusion.h"
 #include "meshreel/depth_target.h"
 #include "meshreel/gltf_export.h"
 #include "meshreel/io/atomic_file.h"
@@ -335,6 +336,18 @@ int cmd_demo(const Argv& argv) {
   const auto tt = std::chrono::steady_clock::now();
   auto scan_target = make_target(scan->mesh);
   if (!scan_target) throw UsageError(scan_path.string() + ": " + scan_target.error().message);
+  {
+    // The static scan's noise model, so the graph's evidence test runs on the first call as it does on the
+    // frames (a mesh target gets none of its own): the sensor's axial sigma at each point's depth over the
+    // square root of the frames averaged. Without it the graph was free on the scan and landed 1.08 mm from
+    // the truth (the rigid stage 0.39); with it 0.42 (docs/registration.md).
+    scan_target->raw_P = scan_target->cloud.P;
+    scan_target->noise_var_mm2.resize(size_t(scan_target->cloud.P.rows()));
+    for (Eigen::Index i = 0; i < scan_target->cloud.P.rows(); ++i) {
+      const double s = kinect_axial_sigma_mm(scan_target->cloud.P(i, 2));
+      scan_target->noise_var_mm2[size_t(i)] = float(s * s / kStillFrames);
+    }
+  }
   constexpr double kTrackFrom = 0.04, kTrackTo = 0.90;
   const double per_call = (kTrackTo - kTrackFrom) / double(tracked + 1);
   auto progress_for = [&](size_t call, const std::string& what) -> ProgressFn {

@@ -302,16 +302,12 @@ void DeformationGraphSolver::Impl::test_evidence() {
       seen[j] = 1;
     }
   }
-  // Unseen nodes follow their seen neighbours' largest share (a jaw's underside follows the open jaw); what
-  // nothing around supports stays rigid.
-  for (int pass = 0; pass < 3; ++pass) {
-    std::vector<double> next = share;
-    for (size_t j = 0; j < m; ++j) {
-      if (share[j] >= 0) continue;
-      for (int32_t k : edges[j]) next[j] = std::max(next[j], share[static_cast<size_t>(k)]);
-    }
-    share = std::move(next);
-  }
+  // A node no measured point supports holds the rigid answer. Letting unseen nodes take their seen
+  // neighbours' largest share (for a jaw's underside to follow the open jaw) freed them to carry the seen
+  // parts' noise outwards, with nothing to measure them against: on the long turning take the vertices the
+  // camera did not see jittered 0.51 mm/frame^2 that way against the truth's 0.06, 0.33 held; the recorded
+  // performance's all-face error went 4.240 -> 4.209 mm and the moderate take's visible one 0.463 -> 0.466
+  // (tracking_bench, docs/registration.md).
   for (double& a : share) a = std::max(a, 0.0);
 }
 
