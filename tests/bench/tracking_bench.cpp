@@ -825,6 +825,18 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
   std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS | tracker's own pose: deg / mm (mean / worst) | stabilised by it |\n|---|---|---|---|---|---|---|\n");
   std::vector<std::optional<StabilizeResult>> stabilised;  // per run, for the size table below
+  if (auto st = stabilize_take(source.V, truth_frames, knobs.stabilize)) {
+    // The stabiliser's own limit: the true frames in, where only the expression can pull the fit.
+    double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0;
+    for (int f = 0; f < frames; ++f) {
+      const PoseError e = pose_error(st->T_frame_model[size_t(f)], truth_poses[size_t(f)], centre);
+      rot += e.rotation_deg, tr += e.translation_mm;
+      rot_max = std::max(rot_max, e.rotation_deg), tr_max = std::max(tr_max, e.translation_mm);
+      stab += errors(st->frames[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
+    }
+    std::printf("| the true frames | %.3f / %.3f | %.3f / %.3f | %.3f | 0 | - | - |\n", rot / frames, rot_max, tr / frames,
+                tr_max, stab / frames);
+  }
   for (const MethodRun& r : runs) {
     auto st = stabilize_take(source.V, r.V, knobs.stabilize);
     stabilised.emplace_back();

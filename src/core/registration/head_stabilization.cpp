@@ -41,6 +41,20 @@ Expected<StabilizedFrame> HeadStabilizer::add(const MatrixX3f& frame) {
     if (!fit.valid) break;
     T = fit.T_target_source;
   }
+  // The finer rounds: each from the last accepted pose, kept only while enough of the face stays in.
+  for (double cf = params_.scale_mm; params_.fine_scale_mm > 0 && cf > params_.fine_scale_mm;) {
+    cf = std::max(params_.fine_scale_mm, 0.5 * cf);
+    const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+    const Eigen::Vector3d t = T.topRightCorner<3, 1>();
+    Eigen::VectorXd wf(n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      wf[i] = std::exp(-(R * P.row(i).transpose() + t - Q.row(i).transpose()).squaredNorm() / (cf * cf));
+    if (wf.sum() < params_.min_fine_fraction * double(n)) break;
+    const RigidFit fit = fit_rigid(P, Q, wf);
+    if (!fit.valid) break;
+    T = fit.T_target_source;
+    w = wf;
+  }
   const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = T.topRightCorner<3, 1>();
   double acc = 0, wsum = 0;

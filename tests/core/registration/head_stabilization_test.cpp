@@ -95,6 +95,41 @@ TEST(HeadStabilization, TheIctFaceUnderARecordedLikeHeadMotion) {
   expect_recovered(*r, face.V, take.poses, take.expression, 0.1, 0.2, 0.2);
 }
 
+TEST(HeadStabilization, FinerRoundsKeepOnlyWhatDidNotDeform) {
+  // A cheek puff and a smile move much of the face by tenths of a millimetre, which a fit at c = 0.5 mm still
+  // counts; the rounds down to 0.1 mm keep the parts that did not move at all. Measured on the moderate
+  // tracking take's true frames: 0.033 -> 0.006 deg mean (tracking_bench).
+  const std::string dir = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
+  if (!std::filesystem::exists(dir + "/ict_expressions_f32.bin")) GTEST_SKIP() << "no ICT FaceKit in " << dir;
+  auto model = load_ict_face_model(dir);
+  ASSERT_TRUE(model) << model.error().message;
+  const Mesh face = ict_face_part(model->neutral);
+  const int puff = model->shape_index("cheekPuff_L"), smile = model->shape_index("mouthSmile_R");
+  ASSERT_GE(puff, 0);
+  ASSERT_GE(smile, 0);
+  KnownTake take;
+  for (int k = 0; k < 4; ++k) {
+    std::vector<double> w(model->deltas.size(), 0.0);
+    w[size_t(puff)] = 0.13 * k;
+    w[size_t(smile)] = 0.11 * k;
+    take.add(MatrixX3f(model->pose(w).topRows(face.V.rows())),
+             test::make_transform(180 + 1.0 * k, 2.0 * k, -1.0 * k, Eigen::Vector3d(2.0 * k, 1, 800)));
+  }
+  StabilizeParams coarse;
+  coarse.fine_scale_mm = 0;  // the rounds at c = 0.5 mm only
+  auto a = stabilize_take(face.V, take.frames, coarse), b = stabilize_take(face.V, take.frames);
+  ASSERT_TRUE(a && b);
+  const Eigen::Vector3d centre = face.V.cast<double>().colwise().mean().transpose();
+  double deg_a = 0, deg_b = 0;
+  for (size_t k = 0; k < take.poses.size(); ++k) {
+    deg_a += pose_error(a->T_frame_model[k], take.poses[k], centre).rotation_deg;
+    deg_b += pose_error(b->T_frame_model[k], take.poses[k], centre).rotation_deg;
+  }
+  std::printf("mean rotation error: %.4f deg at c = 0.5 mm, %.4f deg with the finer rounds\n", deg_a / 4, deg_b / 4);
+  EXPECT_LT(deg_b, 0.5 * deg_a);
+  expect_recovered(*b, face.V, take.poses, take.expression, 0.02, 0.05, 0.05);
+}
+
 TEST(HeadStabilization, BadInputIsAnError) {
   const Mesh rest = test::height_field(0, 20, 0, 20, 2.0);
   EXPECT_FALSE(stabilize_take(rest.V, {MatrixX3f(rest.V.topRows(10))}));
