@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -72,62 +74,70 @@ TEST(HeadStabilization, SplitsAKnownMotionFromALocalDeformation) {
   EXPECT_LT(r->stable_fraction.back(), 0.95) << "the jaw counted as stable";
 }
 
-TEST(HeadStabilization, TheIctFaceUnderARecordedLikeHeadMotion) {
-  const std::string dir = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
-  if (!std::filesystem::exists(dir + "/ict_expressions_f32.bin")) GTEST_SKIP() << "no ICT FaceKit in " << dir;
-  auto model = load_ict_face_model(dir);
-  ASSERT_TRUE(model) << model.error().message;
-  const Mesh face = ict_face_part(model->neutral);
-  const int jaw = model->shape_index("jawOpen"), smile = model->shape_index("mouthSmile_L");
-  ASSERT_GE(jaw, 0);
-  ASSERT_GE(smile, 0);
+// The ICT face part under two expressions growing frame by frame (weights wa k and wb k) while the head moves
+// by pose(k). Empty without the ICT FaceKit (why_not says so); a model that does not load is a failure.
+struct IctTake {
+  Mesh face;
   KnownTake take;
-  for (int k = 0; k < 5; ++k) {
-    std::vector<double> w(model->deltas.size(), 0.0);
-    w[size_t(jaw)] = 0.15 * k;
-    w[size_t(smile)] = 0.2 * k;
-    const MatrixX3f X = MatrixX3f(model->pose(w).topRows(face.V.rows()));
-    take.add(X, test::make_transform(180 + 2.0 * k, 4.0 * k, -1.5 * k, Eigen::Vector3d(3.0 * k, 2, 800)));
+};
+std::optional<IctTake> ict_take(const char* a, double wa, const char* b, double wb, int frames,
+                                const std::function<Eigen::Matrix4d(int)>& pose, std::string& why_not) {
+  const std::string dir = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
+  if (!std::filesystem::exists(dir + "/ict_expressions_f32.bin")) {
+    why_not = "no ICT FaceKit in " + dir;
+    return std::nullopt;
   }
-  auto r = stabilize_take(face.V, take.frames);
+  auto model = load_ict_face_model(dir);
+  const int ia = model ? model->shape_index(a) : -1, ib = model ? model->shape_index(b) : -1;
+  if (!model || ia < 0 || ib < 0) {
+    ADD_FAILURE() << (model ? std::string("no ") + a + " or " + b + " in the ICT model" : model.error().message);
+    return std::nullopt;
+  }
+  IctTake t;
+  t.face = ict_face_part(model->neutral);
+  for (int k = 0; k < frames; ++k) {
+    std::vector<double> w(model->deltas.size(), 0.0);
+    w[size_t(ia)] = wa * k;
+    w[size_t(ib)] = wb * k;
+    t.take.add(MatrixX3f(model->pose(w).topRows(t.face.V.rows())), pose(k));
+  }
+  return t;
+}
+
+TEST(HeadStabilization, TheIctFaceUnderARecordedLikeHeadMotion) {
+  std::string why_not;
+  const auto t = ict_take("jawOpen", 0.15, "mouthSmile_L", 0.2, 5, [](int k) {
+    return test::make_transform(180 + 2.0 * k, 4.0 * k, -1.5 * k, Eigen::Vector3d(3.0 * k, 2, 800));
+  }, why_not);
+  if (!t) GTEST_SKIP() << why_not;
+  auto r = stabilize_take(t->face.V, t->take.frames);
   ASSERT_TRUE(r) << r.error().message;
   // The bound for the tracked takes is 0.5 deg and 1 mm; on exact frames the fit is far inside it.
-  expect_recovered(*r, face.V, take.poses, take.expression, 0.1, 0.2, 0.2);
+  expect_recovered(*r, t->face.V, t->take.poses, t->take.expression, 0.1, 0.2, 0.2);
 }
 
 TEST(HeadStabilization, FinerRoundsKeepOnlyWhatDidNotDeform) {
   // A cheek puff and a smile move much of the face by tenths of a millimetre, which a fit at c = 0.5 mm still
   // counts; the rounds down to 0.1 mm keep the parts that did not move at all. Measured on the moderate
   // tracking take's true frames: 0.033 -> 0.006 deg mean (tracking_bench).
-  const std::string dir = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit";
-  if (!std::filesystem::exists(dir + "/ict_expressions_f32.bin")) GTEST_SKIP() << "no ICT FaceKit in " << dir;
-  auto model = load_ict_face_model(dir);
-  ASSERT_TRUE(model) << model.error().message;
-  const Mesh face = ict_face_part(model->neutral);
-  const int puff = model->shape_index("cheekPuff_L"), smile = model->shape_index("mouthSmile_R");
-  ASSERT_GE(puff, 0);
-  ASSERT_GE(smile, 0);
-  KnownTake take;
-  for (int k = 0; k < 4; ++k) {
-    std::vector<double> w(model->deltas.size(), 0.0);
-    w[size_t(puff)] = 0.13 * k;
-    w[size_t(smile)] = 0.11 * k;
-    take.add(MatrixX3f(model->pose(w).topRows(face.V.rows())),
-             test::make_transform(180 + 1.0 * k, 2.0 * k, -1.0 * k, Eigen::Vector3d(2.0 * k, 1, 800)));
-  }
+  std::string why_not;
+  const auto t = ict_take("cheekPuff_L", 0.13, "mouthSmile_R", 0.11, 4, [](int k) {
+    return test::make_transform(180 + 1.0 * k, 2.0 * k, -1.0 * k, Eigen::Vector3d(2.0 * k, 1, 800));
+  }, why_not);
+  if (!t) GTEST_SKIP() << why_not;
   StabilizeParams coarse;
   coarse.fine_scale_mm = 0;  // the rounds at c = 0.5 mm only
-  auto a = stabilize_take(face.V, take.frames, coarse), b = stabilize_take(face.V, take.frames);
+  auto a = stabilize_take(t->face.V, t->take.frames, coarse), b = stabilize_take(t->face.V, t->take.frames);
   ASSERT_TRUE(a && b);
-  const Eigen::Vector3d centre = face.V.cast<double>().colwise().mean().transpose();
+  const Eigen::Vector3d centre = t->face.V.cast<double>().colwise().mean().transpose();
   double deg_a = 0, deg_b = 0;
-  for (size_t k = 0; k < take.poses.size(); ++k) {
-    deg_a += pose_error(a->T_frame_model[k], take.poses[k], centre).rotation_deg;
-    deg_b += pose_error(b->T_frame_model[k], take.poses[k], centre).rotation_deg;
+  for (size_t k = 0; k < t->take.poses.size(); ++k) {
+    deg_a += pose_error(a->T_frame_model[k], t->take.poses[k], centre).rotation_deg;
+    deg_b += pose_error(b->T_frame_model[k], t->take.poses[k], centre).rotation_deg;
   }
   std::printf("mean rotation error: %.4f deg at c = 0.5 mm, %.4f deg with the finer rounds\n", deg_a / 4, deg_b / 4);
   EXPECT_LT(deg_b, 0.5 * deg_a);
-  expect_recovered(*b, face.V, take.poses, take.expression, 0.02, 0.05, 0.05);
+  expect_recovered(*b, t->face.V, t->take.poses, t->take.expression, 0.02, 0.05, 0.05);
 }
 
 TEST(HeadStabilization, BadInputIsAnError) {
