@@ -65,7 +65,7 @@ and DIR/<frame>.status for every frame.
                         last frames stay as tracked)
   --second-pass-weight W  that tie's weight (default 30, per node like the fit's)
   --head-smooth-frames S  with stabilising: after the take, smooth the head track (a local quadratic fit of
-                        the poses around each frame, Gaussian-weighted with sigma S frames; default 2, 0: off).
+                        the poses around each frame, Gaussian-weighted with sigma S frames; default 1, 0: off).
                         The stabilised frames are not touched; NAME.head gets the smoothed pose, the report
                         both (head_pose_mm, head_pose_own_mm). Failed frames keep theirs and split the track
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
