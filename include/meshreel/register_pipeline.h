@@ -129,11 +129,14 @@ struct TrackParams {
   // frame runs a short, soft schedule instead of the first frame's full one.
   double warm_stiffness_factor = 10.0;
   // Later frames' graph: E_temporal's weight towards the previous frame's node maps, moved by this frame's rigid
-  // step (DeformationGraphParams::w_temporal; per node and mm^2, like w_fit). 0 by default, as measured on the
-  // recorded performance at 30 fps (tracking_bench, no point-to-point share): 0.76x the best rigid alignment's
-  // mean error without it, 0.90x with w_temporal 30 (a face that moves by less than the noise per frame lags).
-  // On a still take it cuts the jitter severalfold (tests: TrackingQuality).
-  double w_temporal = 0.0;
+  // step (DeformationGraphParams::w_temporal; per node and mm^2, like w_fit). Measured with the evidence test
+  // (tracking_bench, 2026-12-22, visible RMS at 0 / 3 / 10): the recorded performance 4.302 / 4.114 / 4.100 mm,
+  // the moderate take 0.466 / 0.457 / 0.489, the strong take 0.884 / 0.856 / 0.893, the turning take 0.595 /
+  // 0.540 / 0.541; 10 and more lag where expressions rise and fall within a few frames. (Before the evidence
+  // test, 30 cost the performance 0.76x -> 0.90x the best rigid alignment's mean at 30 fps.) Used on sensor
+  // data only (a target with a noise model): a clean target has no noise to damp, and there the tie only lags
+  // (a noise-free bending strip: 0.66 mm from the truth with it, under 0.5 without).
+  double w_temporal = 3.0;
   // The second pass over a whole take (retrack_frame, optional): E_temporal's weight towards the mean of a
   // frame's neighbours' first-pass maps, before and after it (centred in time, so it does not lag as the first
   // pass's tie to the previous frame does).

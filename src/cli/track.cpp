@@ -58,7 +58,7 @@ and DIR/<frame>.status for every frame.
                         parts that did not deform (robust Kabsch) and removed; each frame's pose (model to
                         take, mm) goes into the report and NAME.head beside NAME.obj
   --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
-                        default 0): damps jitter on a face that moves slowly, lags on one that moves fast
+                        default 3, 0: off): damps the sensor noise's jitter; 10 and more lag on fast expressions
   --second-pass         graph: after the take, register every frame again, tied to the mean of its
                         neighbours' first-pass node maps (before and after it: no lag), which damps the
                         sensor noise's jitter; the frames are rewritten (twice the time; the first and

@@ -423,7 +423,10 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           break;
         }
         case RegisterMethod::Graph: {
-          const DeformationGraphParams gp = warm_graph_params(params_, params_.w_temporal);
+          // The tie to the last frame damps sensor noise; a target without a noise model (a clean mesh or
+          // cloud) has none to damp, and there the tie only lags (TrackParams::w_temporal).
+          const DeformationGraphParams gp =
+              warm_graph_params(params_, target.has_noise_model() ? params_.w_temporal : 0.0);
           // The graph replayed above is this frame's solver: same rest shape and target, so it restarts from
           // the warm start, tied to it by the temporal term, without building the graph again.
           DeformationGraphPriors priors;
