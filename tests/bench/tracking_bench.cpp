@@ -449,6 +449,7 @@ struct MethodRun {
   int failed = 0;
   // As the product plays a stabilised take: the stabilised frames re-posed by the smoothed head track
   // (smooth_head_track), when it is on.
+  Expected<StabilizeResult> stabilised = Error{"not stabilised"};  // its frames split (once, for every table)
   std::vector<MatrixX3f> played;
   std::vector<FrameErrors> played_err;
   std::vector<Eigen::Matrix4d> smoothed_poses;
@@ -730,12 +731,13 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
         r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
   }
 
+  for (MethodRun& r : runs) r.stabilised = stabilize_take(source.V, r.V, knobs.stabilize);
   if (knobs.head_smooth_sigma_frames > 0) {
     const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
     HeadTrackSmoothParams hp;
     hp.sigma_frames = knobs.head_smooth_sigma_frames;
     for (MethodRun& r : runs) {
-      auto st = stabilize_take(source.V, r.V, knobs.stabilize);
+      const auto& st = r.stabilised;
       if (!st) continue;
       auto sm = smooth_head_track(st->T_frame_model, c, hp);
       if (!sm) continue;
@@ -824,7 +826,6 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
   std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
   std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS | tracker's own pose: deg / mm (mean / worst) | stabilised by it |\n|---|---|---|---|---|---|---|\n");
-  std::vector<std::optional<StabilizeResult>> stabilised;  // per run, for the size table below
   if (auto st = stabilize_take(source.V, truth_frames, knobs.stabilize)) {
     // The stabiliser's own limit: the true frames in, where only the expression can pull the fit.
     double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0;
@@ -838,8 +839,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
                 tr_max, stab / frames);
   }
   for (const MethodRun& r : runs) {
-    auto st = stabilize_take(source.V, r.V, knobs.stabilize);
-    stabilised.emplace_back();
+    const auto& st = r.stabilised;
     if (!st) {
       std::printf("| %s | %s | | | | | |\n", r.name.c_str(), st.error().message.c_str());
       continue;
@@ -861,7 +861,6 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f | %.3f / %.3f, %.3f / %.3f | %.3f |\n", r.name.c_str(),
                 rot / frames, rot_max, tr / frames, tr_max, stab / frames, unstab / frames, own_rot / frames, own_rot_max,
                 own_tr / frames, own_tr_max, own_stab / frames);
-    stabilised.back() = std::move(*st);
   }
   // The v1 file of the take at a 0.5 mm bound (issue 17): as seen (camera frame) and split into the head
   // track and the expression in the model frame, as the product writes a stabilised take. The issue expected
@@ -907,7 +906,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     const MethodRun& r = runs[m];
     const V1Size raw = measured(r.name + " unstabilised", r.V, {}, r.V);
     size_row(r.name + ", unstabilised", raw, nullptr);
-    if (!stabilised[m]) {
+    const auto& stabilised = r.stabilised;
+    if (!stabilised) {
       V1Size none;
       none.error = "not stabilised (see above)";
       size_row(r.name + ", stabilised", none, nullptr);
@@ -915,8 +915,8 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     }
     // With smoothing on, the file holds the smoothed head track, and its error is against the frames as played.
     const V1Size st = r.played.empty()
-                          ? measured(r.name + " stabilised", stabilised[m]->frames, stabilised[m]->T_frame_model, r.V)
-                          : measured(r.name + " stabilised", stabilised[m]->frames, r.smoothed_poses, r.played);
+                          ? measured(r.name + " stabilised", stabilised->frames, stabilised->T_frame_model, r.V)
+                          : measured(r.name + " stabilised", stabilised->frames, r.smoothed_poses, r.played);
     size_row(r.name + ", stabilised", st, &raw);
   }
   // The targets: per frame against rigid tracking and the best rigid alignment.
