@@ -83,6 +83,11 @@ struct DeformationGraphParams {
   // the target carries no noise model (not denoised).
   double evidence_z_start = 2.0;
   double evidence_z_full = 4.0;
+  // DeformationGraphPriors::rigid_alternatives: an alternative replaces the rigid reference only when it leaves
+  // at least this much less of the seen face unexplained (mean share over the seen nodes). Two poses that
+  // explain the face alike are told apart by noise; the reference (in tracking, the chained pose) is then the
+  // steadier one.
+  double rigid_alternative_margin = 0.1;
   // E_texture (texture_term.h): 2D reprojection constraints from optical flow between the source's texture
   // rendered at the current estimate and the target's colour image, sum_c (e_c^T W_c e_c) scaled like E_fit
   // (w_fit * #nodes / #constraints, times texture.w_texture), re-made every step, on through the whole
@@ -113,6 +118,10 @@ struct DeformationGraphResult {
   // 1 - its node's share (identity when the evidence test was off).
   Eigen::Matrix4d T_reference_correction = Eigen::Matrix4d::Identity();
   bool pose_refit_on_scan = false;      // the correction came from the scan (else from the free fit, or none)
+  // Which rigid answer the evidence test kept: 0 DeformationGraphPriors::rigid_reference, k its
+  // rigid_alternatives[k - 1]; and the mean share over the seen nodes each left (the same order).
+  int rigid_reference_used = 0;
+  std::vector<double> rigid_reference_scores;
   // E_texture: the constraints of the last step, and the time spent making them (render, flow) in all.
   int64_t texture_constraints = 0;
   double texture_median_flow_px = 0.0;
@@ -128,6 +137,11 @@ struct DeformationGraphResult {
 struct DeformationGraphPriors {
   Eigen::VectorXd temporal;
   Eigen::VectorXd rigid_reference;
+  // Other rigid answers (12 per node each, like rigid_reference) the evidence test weighs against it: the one
+  // that leaves the least of the seen face unexplained (the smallest mean share over the seen nodes) becomes
+  // the rigid answer; rigid_reference wins ties. A consensus test: a pose the expression pulled fits no part of
+  // the face to its noise, the head's own pose fits the parts that did not move.
+  std::vector<Eigen::VectorXd> rigid_alternatives;
 };
 
 class DeformationGraphSolver {

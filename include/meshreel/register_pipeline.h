@@ -141,6 +141,12 @@ struct TrackParams {
   // frame's neighbours' first-pass maps, before and after it (centred in time, so it does not lag as the first
   // pass's tie to the previous frame does).
   double second_pass_w_temporal = 30.0;
+  // Later frames' graph: the rigid answer its evidence test measures the scan against is the pose carried by
+  // each frame's rigid step of the last deformed shape (TrackState::T_pose). That shape's errors feed the
+  // chain, and once the pose has drifted the test frees the whole face and the graph does not come back. With
+  // this on, rigid ICP of the undeformed source from that pose is a second candidate, and the test keeps the
+  // one that explains more of the seen face (DeformationGraphPriors::rigid_alternatives).
+  bool source_pose_candidate = true;
   double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
   double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails
 };

@@ -59,6 +59,10 @@ and DIR/<frame>.status for every frame.
                         take, mm) goes into the report and NAME.head beside NAME.obj
   --temporal-weight W   graph: tie each frame to the previous one with weight W (per node, like the fit's 30;
                         default 3, 0: off): damps the sensor noise's jitter; 10 and more lag on fast expressions
+  --no-source-pose      graph: take each frame's rigid answer (what the graph holds still parts at) from the
+                        pose carried through the last frame's deformed shape alone. Default: rigid ICP of
+                        the undeformed base model is weighed against it, and the one that explains more of
+                        the face is kept, so the pose does not drift after a large expression
   --second-pass         graph: after the take, register every frame again, tied to the mean of its
                         neighbours' first-pass node maps (before and after it: no lag), which damps the
                         sensor noise's jitter; the frames are rewritten (twice the time; the first and
@@ -163,7 +167,7 @@ int cmd_track(const Argv& argv) {
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight",
              "head-smooth-frames"},
-            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass"});
+            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -179,6 +183,7 @@ int cmd_track(const Argv& argv) {
   tp.min_inlier_fraction = args.get_double("min-inliers", tp.min_inlier_fraction);
   tp.w_temporal = args.get_double("temporal-weight", tp.w_temporal);
   if (!(tp.w_temporal >= 0)) throw UsageError("--temporal-weight must be >= 0");
+  tp.source_pose_candidate = !args.flag("no-source-pose");
   const bool second_pass = args.flag("second-pass");
   tp.second_pass_w_temporal = args.get_double("second-pass-weight", tp.second_pass_w_temporal);
   if (!(tp.second_pass_w_temporal >= 0)) throw UsageError("--second-pass-weight must be >= 0");

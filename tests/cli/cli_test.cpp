@@ -189,12 +189,24 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
     // static scan (0.39 mm measured), and no tracked frame strays off the face.
     EXPECT_LT(report["ground_truth"]["rigid_stage_rms_mm"].get<double>(), 1.0) << r.out;
     for (const auto& f : frames) EXPECT_LT(f["truth_rms_mm"].get<double>(), 15.0) << f.dump();
-    // Not asserted, because it does not hold yet (a finding for the tracking-quality issue, reported by the
-    // demo and in docs/registration.md): the graph's mean truth error (3.8 mm) is above the best rigid answer's
-    // (1.4 mm) and above rigid-only tracking's (2.2 mm): it drifts on the still face and follows the jaw only
-    // in part.
     std::printf("demo: graph truth error %.2f mm mean, best rigid %.2f mm\n", tracked / double(frames.size()),
                 rigid / double(frames.size()));
+#ifndef MESHREEL_SANITIZED
+    // The graph does better than tracking the undeformed model rigidly through the same frames (measured
+    // 2026-12-24: 1.90 against 2.23 mm mean; 3.57 before the evidence test weighed the source's own rigid
+    // pose against the chained one, docs/registration.md). Both runs see the same recording and truth.
+    const fs::path dr = temp_dir("demo_rigid");
+    const RunResult rr = run("demo --method rigid --out " + dr.string());
+    ASSERT_EQ(rr.exit_code, 0) << rr.out;
+    std::ifstream rin(dr / "report.json");
+    const nlohmann::json rreport = nlohmann::json::parse(rin, nullptr, false);
+    ASSERT_FALSE(rreport.is_discarded());
+    ASSERT_EQ(rreport["frames"].size(), frames.size());
+    double rigid_tracked = 0;
+    for (const auto& f : rreport["frames"]) rigid_tracked += f["truth_rms_mm"].get<double>();
+    EXPECT_LT(tracked, rigid_tracked) << "graph " << tracked / double(frames.size()) << " mm mean, rigid tracking "
+                                      << rigid_tracked / double(frames.size()) << " mm";
+#endif
   } else {
     EXPECT_FALSE(report["ground_truth"]["available"].get<bool>());
   EXPECT_EQ(report["tracking"]["method"], "rigid");

@@ -330,6 +330,10 @@ void RegisterPanel::Draw(PanelContext& ctx) {
           "shimmer; motion beyond the temporal scale passes (0: every frame on its own)");
       ImGui::SetNextItemWidth(140.0f);
       ImGui::InputDouble("track: temporal scale mm", &settings.plan.graph.temporal_scale_mm, 0, 0, "%.2f");
+      ImGui::Checkbox("track: weigh the model's own pose", &settings.track.source_pose_candidate);
+      tip("each frame, the base model fitted rigidly as it is is weighed against the pose carried from the\n"
+          "last frame's shape; the one that explains more of the face becomes the rigid answer the graph\n"
+          "holds still parts at (keeps the pose from drifting after a large expression)");
 
     }
     ImGui::TreePop();

@@ -97,6 +97,7 @@ struct DeformationGraphSolver::Impl {
   }
   // The evidence test: the rigid answer's maps and each node's share of the fit (empty: off).
   Eigen::VectorXd rigid_ref;
+  std::vector<Eigen::VectorXd> rigid_alternatives;  // DeformationGraphPriors::rigid_alternatives
   std::vector<double> share;
   std::vector<uint8_t> seen;  // nodes with measured points of their own
   bool tested = false;  // the evidence test has run for this restart
@@ -145,6 +146,8 @@ struct DeformationGraphSolver::Impl {
   double prior_energy(const Prior& pr, const Eigen::VectorXd& xs, Eigen::VectorXd* g);
   // Per node, how much of the fit the scan supports (DeformationGraphParams::evidence_z_start).
   void test_evidence();
+  // test_evidence for rigid_ref and each alternative; keeps the one that explains the most of the seen face.
+  void choose_rigid_reference();
   // Moves every node's map back towards the rigid answer by its share (once, when the fit ends).
   void apply_shares();
   // Appends target-to-source pairs after the source-to-target ones.
@@ -309,6 +312,44 @@ void DeformationGraphSolver::Impl::test_evidence() {
   // performance's all-face error went 4.240 -> 4.209 mm and the moderate take's visible one 0.463 -> 0.466
   // (tracking_bench, docs/registration.md).
   for (double& a : share) a = std::max(a, 0.0);
+}
+
+void DeformationGraphSolver::Impl::choose_rigid_reference() {
+  test_evidence();
+  if (rigid_alternatives.empty()) return;
+  // The mean share over the seen nodes: how much of the seen face the rigid answer leaves to the fit.
+  const auto score = [&]() {
+    double sum = 0;
+    int64_t n = 0;
+    for (size_t j = 0; j < share.size(); ++j)
+      if (j < seen.size() && seen[j]) {
+        sum += std::max(share[j], 0.0);
+        ++n;
+      }
+    return n > 0 ? sum / double(n) : std::numeric_limits<double>::infinity();
+  };
+  if (share.empty()) return;  // the test is off: nothing to choose by
+  double best = score();
+  result.rigid_reference_scores = {best};
+  Eigen::VectorXd best_ref = rigid_ref;
+  std::vector<double> best_share = share;
+  std::vector<uint8_t> best_seen = seen;
+  for (size_t a = 0; a < rigid_alternatives.size(); ++a) {
+    rigid_ref = rigid_alternatives[a];
+    test_evidence();
+    const double sc = share.empty() ? std::numeric_limits<double>::infinity() : score();
+    result.rigid_reference_scores.push_back(sc);
+    if (sc < best - p.rigid_alternative_margin) {
+      best = sc;
+      best_ref = rigid_ref;
+      best_share = share;
+      best_seen = seen;
+      result.rigid_reference_used = static_cast<int>(a + 1);
+    }
+  }
+  rigid_ref = std::move(best_ref);
+  share = std::move(best_share);
+  seen = std::move(best_seen);
 }
 
 void DeformationGraphSolver::Impl::apply_shares() {
@@ -836,7 +877,12 @@ Status DeformationGraphSolver::restart(const DeformationGraphParams& params, con
   Impl& s = *impl_;
   if (!s.target) return Error{"deformation graph: restart before init"};
   if (!(params.stiffness_decay > 0 && params.stiffness_decay <= 1)) return Error{"stiffness_decay must be in (0, 1]"};
-  for (const Eigen::VectorXd* v : {&initial_node_params, &priors.temporal, &priors.rigid_reference})
+  std::vector<const Eigen::VectorXd*> given = {&initial_node_params, &priors.temporal, &priors.rigid_reference};
+  for (const Eigen::VectorXd& a : priors.rigid_alternatives) {
+    if (a.size() == 0) return Error{"node parameters: an empty rigid alternative"};
+    given.push_back(&a);
+  }
+  for (const Eigen::VectorXd* v : given)
     if (v->size() > 0 && (v->size() != 12 * s.nn() || !v->allFinite()))
       return Error{"node parameters: expected " + std::to_string(12 * s.nn()) + " finite values, got " +
                    std::to_string(v->size())};
@@ -852,6 +898,7 @@ Status DeformationGraphSolver::restart(const DeformationGraphParams& params, con
   s.temporal = Impl::Prior{priors.temporal, priors.temporal.size() > 0 ? params.w_temporal : 0.0,
                            params.temporal_scale_mm, {}};
   s.rigid_ref = priors.rigid_reference.size() > 0 ? priors.rigid_reference : identity;
+  s.rigid_alternatives = priors.rigid_alternatives;
   s.share.clear();
   s.shared = false;
   s.tested = false;  // at the first step: a solver set up only to replay node maps never pays for it
@@ -876,7 +923,7 @@ bool DeformationGraphSolver::step() {
   const std::clock_t c0 = std::clock();
   if (!s.tested) {
     s.tested = true;
-    s.test_evidence();
+    s.choose_rigid_reference();
   }
   const MatrixX3d Vd = s.deform(s.x);
   MatrixX3d Nd;

@@ -433,13 +433,35 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           if (warm_graph) priors.temporal = out.state.node_params;
           // The rigid answer as node maps about the graph's rest shape (the source at T_rest).
           if (warm_graph) priors.rigid_reference = rigid_reference(out.state, replay);
+          // The second candidate: the undeformed source from the chained pose, rigid ICP onto this frame.
+          std::optional<TrackState> from_source;
+          if (warm_graph && params_.source_pose_candidate) {
+            Mesh posed = source_;
+            posed.N.resize(0, 3);
+            posed.V = transform_points(source_.V, out.state.T_pose);
+            const RigidIcpResult rs =
+                align_rigid(target, registration_source(posed), Eigen::Matrix4d::Identity(), ip);
+            if (rs.T_target_source.allFinite() && rs.iterations > 0) {
+              from_source = out.state;
+              from_source->T_pose = rs.T_target_source * out.state.T_pose;
+              priors.rigid_alternatives.push_back(rigid_reference(*from_source, replay));
+            }
+          }
           DeformationGraphResult r;
           if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
             r = run_deformation_graph(replay, gp, sub(0.2, 1.0));
           } else {
             r = deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
           }
+          if (from_source && r.rigid_reference_used == 1) out.state.T_pose = from_source->T_pose;
           take_graph_result(r, source_.V.rows(), out);
+          if (r.rigid_reference_scores.size() == 2) {
+            char buf[160];
+            std::snprintf(buf, sizeof buf, "; rigid answer: %s (unexplained share %.3f chained, %.3f source)",
+                          r.rigid_reference_used == 1 ? "the source's own ICP" : "the chained pose",
+                          r.rigid_reference_scores[0], r.rigid_reference_scores[1]);
+            out.message += buf;
+          }
           out.iterations += r.iterations;
           break;
         }

@@ -170,6 +170,58 @@ TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
   EXPECT_LT(p_graph.translation_mm, 0.15);
 }
 
+// The rigid answer the evidence test measures against may have drifted (in tracking, the pose chained through
+// each frame's deformed shape). Given the head's true pose as an alternative, the test must keep it: it
+// explains the scan up to its noise where the drifted one explains nothing. And it must keep the reference
+// when the alternative is no better.
+TEST(TrackingQuality, EvidenceTestKeepsTheRigidAnswerThatExplainsTheFace) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  const Eigen::Matrix4d T_true = camera_pose(*f, 5, -3, {2, 3, 0});
+  const Scan s = scan_of(*f, f->source.V, T_true, 17, true);
+  Mesh placed = f->source;
+  placed.N.resize(0, 3);
+  placed.V = s.truth;  // the rest shape where the head truly is: identity node maps are the true answer
+  // A drift of 1 degree about the face's centre and 1 mm: what the demo's pose chain reached after its jaw.
+  const Eigen::Vector3d c = transform_points(f->source.V.colwise().mean(), T_true).row(0).cast<double>();
+  Eigen::Matrix4d D = Eigen::Matrix4d::Identity();
+  D.topLeftCorner<3, 3>() = Eigen::AngleAxisd(1.0 * 3.14159265358979323846 / 180.0,
+                                              Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  D.topRightCorner<3, 1>() = c - D.topLeftCorner<3, 3>() * c + Eigen::Vector3d(1.0, 0, 0);
+  DeformationGraphParams gp;
+  DeformationGraphSolver solver;
+  ASSERT_TRUE(solver.init(s.target, placed, gp).ok());
+  const Eigen::VectorXd drifted = compose_rigid(D, solver.node_positions(), {});
+  const Eigen::VectorXd truth = compose_rigid(Eigen::Matrix4d::Identity(), solver.node_positions(), {});
+  const auto run = [&](const Eigen::VectorXd& reference, std::vector<Eigen::VectorXd> alternatives) {
+    DeformationGraphPriors priors;
+    priors.rigid_reference = reference;
+    priors.rigid_alternatives = std::move(alternatives);
+    EXPECT_TRUE(solver.restart(gp, reference, priors).ok());
+    return run_deformation_graph(solver, gp);
+  };
+  const DeformationGraphResult alone = run(drifted, {});
+  const DeformationGraphResult chosen = run(drifted, {truth});
+  const DeformationGraphResult kept = run(truth, {drifted});
+  std::printf("drifted rigid answer: alone %.3f mm (%d of %d nodes held), with the true pose as alternative %.3f mm "
+              "(%d held; unexplained share %.3f drifted, %.3f true)\n", visible_rms(alone.V, s), alone.nodes_held,
+              alone.num_nodes, visible_rms(chosen.V, s), chosen.nodes_held,
+              chosen.rigid_reference_scores.size() == 2 ? chosen.rigid_reference_scores[0] : -1.0,
+              chosen.rigid_reference_scores.size() == 2 ? chosen.rigid_reference_scores[1] : -1.0);
+  EXPECT_EQ(alone.rigid_reference_used, 0);
+  EXPECT_TRUE(alone.rigid_reference_scores.empty());
+  ASSERT_EQ(chosen.rigid_reference_scores.size(), 2u);
+  EXPECT_EQ(chosen.rigid_reference_used, 1);
+  EXPECT_LT(chosen.rigid_reference_scores[1], chosen.rigid_reference_scores[0] - gp.rigid_alternative_margin);
+  EXPECT_GT(chosen.nodes_held, alone.nodes_held);
+  EXPECT_LT(visible_rms(chosen.V, s), visible_rms(alone.V, s)) << "the true pose's answer is closer to the truth";
+  EXPECT_LT(visible_rms(chosen.V, s), 0.15);
+  EXPECT_EQ(kept.rigid_reference_used, 0) << "the drifted alternative explains less";
+  // An alternative no better than the reference (here the same pose) leaves it: ties go to the reference.
+  const DeformationGraphResult tie = run(truth, {truth});
+  EXPECT_EQ(tie.rigid_reference_used, 0);
+}
+
 TEST(TrackingQuality, TemporalTermAndSecondPassDampNoiseOnAStillTake) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
