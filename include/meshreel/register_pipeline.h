@@ -126,8 +126,13 @@ struct TrackParams {
   RegisterPlan plan;               // the first frame's start, rigid stage, method and its parameters
   int warm_rigid_iterations = 30;  // later frames: rigid ICP from the last good deformed shape
   // Later frames' graph stiffness starts at this multiple of its floor (the shape is already close), so a
-  // frame runs a short, soft schedule instead of the first frame's full one.
-  double warm_stiffness_factor = 10.0;
+  // frame runs a short, soft schedule instead of the first frame's full one. A stiffer start pulls the warm
+  // start back towards the rest shape and the frame ends behind the face's motion. Measured (tracking_bench,
+  // 2026-12-24, graph visible RMS at 10 / 3 / 2 / 1): the recorded performance 4.114 / 3.858 / 3.751 / 3.649
+  // mm, the moderate take 0.457 / 0.445 / 0.442 / 0.451, the strong take 0.860 / 0.840 / 0.837 / 0.858, the
+  // turning take 0.540 / - / 0.462 / 0.459, the still take 0.063 at all; the demo 1.90 / 1.81 (a jaw frame
+  // failed) / 1.73 / 1.73 mm. At 1 stabilising the recorded performance adds 0.009 mm, at 2 0.004.
+  double warm_stiffness_factor = 2.0;
   // Later frames' graph: E_temporal's weight towards the previous frame's node maps, moved by this frame's rigid
   // step (DeformationGraphParams::w_temporal; per node and mm^2, like w_fit). Measured with the evidence test
   // (tracking_bench, 2026-12-22, visible RMS at 0 / 3 / 10): the recorded performance 4.302 / 4.114 / 4.100 mm,
