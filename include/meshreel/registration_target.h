@@ -61,10 +61,15 @@ struct TargetParams {
   // Depth noise removal before registration (moving least squares: each point is projected onto a quadric
   // fitted to its neighbours within the radius, and takes the quadric's normal). A raw Kinect-class frame has
   // ~1.5 mm of axial noise at 0.8 m and normals from neighbouring pixels that scatter by tens of degrees;
-  // fitting a deformation to that fits the noise. Negative: automatic, which for a depth-image target means a
-  // disc of denoise_radius_px pixels at the median depth and for other targets means off; 0: off.
+  // fitting a deformation to that fits the noise. Negative: automatic, which for a depth-image target means
+  // denoise_radius_auto_mm and for other targets means off; 0: off.
   double denoise_radius_mm = -1.0;
-  double denoise_radius_px = 5.0;  // 3: 1.07 mm, 5: 0.98 mm, 7: 1.06 mm graph RMS in the face benchmark
+  // A radius on the surface, not in pixels: the quadric's bias on a face's curvature grows with the radius in
+  // mm whatever the resolution. The face benchmark (640 x 480 at 0.8 m) measured 4.6 / 7.6 / 10.7 mm (3 / 5 /
+  // 7 px there): 1.07 / 0.98 / 1.06 mm graph RMS. The old default, 5 px at the median depth, was 12.4 mm on
+  // the demo's 320 x 240 frames at 0.65 m, and biased the rigid fit there by about 1 mm on the still face
+  // (rigid-only tracking 0.90-1.29 mm from the truth; 0.39-0.71 at 7.4 mm, docs/registration.md).
+  double denoise_radius_auto_mm = 7.5;
 };
 
 // Points with a non-finite coordinate are dropped. Fewer than 3 finite points is an error.

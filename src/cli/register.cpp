@@ -39,7 +39,7 @@ Registers the source mesh (the base model) onto the target (a scan): a rigid sta
                         measured points stands under A sigma above their noise, all of it over B (default 2:4;
                         0:0 off: every node free)
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
-                        default: on for depth images (a 5-pixel disc at the median depth), off for meshes
+                        default: on for depth images (7.5 mm, whatever the resolution), off for meshes
   --out OUT.obj         the registered source, in the target frame, written in the source's unit
   --transform-out T.txt the rigid (or affine) transform, source to target, in the files' own units
   --report R.json       iterations, RMS history, inlier fraction, converged flag

@@ -73,7 +73,7 @@ and DIR/<frame>.status for every frame.
                         The stabilised frames are not touched; NAME.head gets the smoothed pose, the report
                         both (head_pose_mm, head_pose_own_mm). Failed frames keep theirs and split the track
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
-                        default: on for depth images (a 5-pixel disc at the median depth), off for meshes
+                        default: on for depth images (7.5 mm, whatever the resolution), off for meshes
   --min-depth-mm D, --max-depth-mm D
                         depth data: drop readings outside [D, D] (e.g. the wall behind the face)
   --fps F               frame rate of an image or scan take (default 30; recordings know theirs)

@@ -371,7 +371,7 @@ int face(const std::string& data, int frames) {
     cp.seed = 100 + fr;
     const VirtualDepthResult scan = render_depth(X, src.F, Eigen::Isometry3d(T_cam_model), cp);
     TargetParams tp;
-    if (const char* e = std::getenv("DG_DENOISE_PX")) tp.denoise_radius_px = std::atof(e);
+    if (const char* e = std::getenv("DG_DENOISE_MM")) tp.denoise_radius_mm = std::atof(e);
     auto target = make_target(back_project(scan.frame), tp);
     if (!target) {
       std::fprintf(stderr, "frame %d: %s\n", fr, target.error().message.c_str());

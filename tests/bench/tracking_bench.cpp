@@ -427,7 +427,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"track.source_pose_candidate", [&] { k.track.source_pose_candidate = v != 0; }},
       {"second_pass", [&] { k.second_pass = v != 0; }},
       {"track.second_pass_w_temporal", [&] { k.track.second_pass_w_temporal = v; }},
-      {"target.denoise_px", [&] { k.target.denoise_radius_px = v; }},
+      {"target.denoise_auto_mm", [&] { k.target.denoise_radius_auto_mm = v; }},
       {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
       {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},

@@ -310,7 +310,7 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     ImGui::SetNextItemWidth(140.0f);
     ImGui::InputDouble("denoise target mm", &settings.target.denoise_radius_mm, 0, 0, "%.1f");
     tip("MLS-smooth a raw scan's depth noise before fitting (radius in mm, 0: off; takes of depth data\n"
-        "denoise automatically); about 5 pixels' footprint suits a raw Kinect frame (~7 mm at 0.8 m)");
+        "denoise automatically at 7.5 mm); 5-8 mm suits a raw Kinect-class frame at any resolution");
     ImGui::SetNextItemWidth(140.0f);
     ImGui::InputDouble("max pair dist mm", &rigid.correspondence.max_correspondence_dist_mm, 0, 0, "%.1f");
     tip("pairs further apart are rejected (0: no fixed cap; an adaptive cap still applies)");

@@ -278,14 +278,7 @@ Expected<RegistrationTarget> make_target(const OrganizedPointCloud& org, const T
   // A depth image is in camera coordinates: the sensor is at the origin.
   if (!t.cloud.has_normals()) t.cloud.N = estimate_normals(t.cloud.P, {.k_neighbours = params.normal_neighbours}).N;
   double radius = params.denoise_radius_mm;
-  if (radius < 0 && org.intrinsics.fx > 0) {
-    // Automatic: a disc of denoise_radius_px pixels at the median depth.
-    std::vector<float> z(static_cast<size_t>(t.cloud.P.rows()));
-    for (Eigen::Index i = 0; i < t.cloud.P.rows(); ++i) z[static_cast<size_t>(i)] = t.cloud.P(i, 2);
-    auto mid = z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2);
-    std::nth_element(z.begin(), mid, z.end());
-    radius = params.denoise_radius_px * std::abs(*mid) / org.intrinsics.fx;
-  }
+  if (radius < 0) radius = params.denoise_radius_auto_mm;  // automatic (TargetParams::denoise_radius_auto_mm)
   if (radius > 0) {
     t.raw_P = t.cloud.P;
     denoise_surface_points(t.cloud.P, t.cloud.N, radius, &t.noise_var_mm2);

@@ -102,12 +102,18 @@ void rigid_then_graph(const Face& f, const Scan& s, RegisterPlan& plan, std::opt
 TEST(TrackingQuality, RigidStageRecoversTheHeadPoseOnANoisyScan) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
-  const Scan s = scan_of(*f, f->source.V, camera_pose(*f, 12, -6, {8, -5, 10}), 3);
+  // Full size (a Kinect's 640 x 480). At 320 x 240 this face-only scan is 0.18 mm off with the default
+  // denoising radius (7.5 mm) and 0.07 mm at 15 mm (the radius the old default of 5 px gave there), but on
+  // the demo's 320 x 240 recording of the whole head that radius biased the rigid fit by a millimetre
+  // (TargetParams::denoise_radius_auto_mm).
+  const Scan s = scan_of(*f, f->source.V, camera_pose(*f, 12, -6, {8, -5, 10}), 3, true);
   RegisterPlan plan;  // the defaults: automatic start, point-to-plane ICP
   auto r = register_mesh(s.target, f->source, plan);
   ASSERT_TRUE(r) << r.error().message;
   // The best rigid answer is exact here (the face is undeformed): the rigid stage's error is its bias and
-  // noise alone; ~1.2 mm of axial noise per pixel averages down to well under a tenth of a millimetre.
+  // noise alone; ~1.2 mm of axial noise per pixel averages down to about a tenth of a millimetre (0.131
+  // measured in this pose; the still take of tracking_bench, head facing the camera, 0.063).
+  std::printf("rigid stage on the undeformed face: %.3f mm visible RMS\n", visible_rms(r->V, s));
   EXPECT_LT(visible_rms(r->V, s), 0.15) << r->message;
 }
 
