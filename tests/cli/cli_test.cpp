@@ -193,9 +193,9 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
                 rigid / double(frames.size()));
 #ifndef MESHREEL_SANITIZED
     // The graph does better than tracking the undeformed model rigidly through the same frames (measured
-    // 2026-12-24: 1.73 against 2.23 mm mean; 3.57 before the evidence test weighed the source's own rigid
-    // pose against the chained one and the warm schedule started softer, docs/registration.md). Both runs see
-    // the same recording and truth.
+    // 2026-12-24: 1.24 against 1.91 mm mean; 3.57 against 2.23 before the evidence test weighed the source's
+    // own rigid pose against the chained one, the warm schedule started softer and depth frames were denoised
+    // over 7.5 mm instead of 5 px, docs/registration.md). Both runs see the same recording and truth.
     const fs::path dr = temp_dir("demo_rigid");
     const RunResult rr = run("demo --method rigid --out " + dr.string());
     ASSERT_EQ(rr.exit_code, 0) << rr.out;
