@@ -433,9 +433,11 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           if (warm_graph) priors.temporal = out.state.node_params;
           // The rigid answer as node maps about the graph's rest shape (the source at T_rest).
           if (warm_graph) priors.rigid_reference = rigid_reference(out.state, replay);
-          // The second candidate: the undeformed source from the chained pose, rigid ICP onto this frame.
+          // The second candidate: the undeformed source from the chained pose, rigid ICP onto this frame. Only
+          // where the evidence test runs (sensor data with a noise model), which is what chooses between them.
           std::optional<TrackState> from_source;
-          if (warm_graph && params_.source_pose_candidate) {
+          const bool evidence_on = target.has_noise_model() && gp.evidence_z_full > gp.evidence_z_start;
+          if (warm_graph && params_.source_pose_candidate && evidence_on) {
             Mesh posed = source_;
             posed.N.resize(0, 3);
             posed.V = transform_points(source_.V, out.state.T_pose);
