@@ -111,8 +111,9 @@ TEST(TrackingQuality, RigidStageRecoversTheHeadPoseOnANoisyScan) {
   auto r = register_mesh(s.target, f->source, plan);
   ASSERT_TRUE(r) << r.error().message;
   // The best rigid answer is exact here (the face is undeformed): the rigid stage's error is its bias and
-  // noise alone; ~1.2 mm of axial noise per pixel averages down to about a tenth of a millimetre (0.131
-  // measured in this pose; the still take of tracking_bench, head facing the camera, 0.063).
+  // noise alone; ~1.2 mm of axial noise per pixel averages down to about a tenth of a millimetre. It is the
+  // noise's draw, not convergence (started from the true pose the same): over three poses (this one, facing
+  // the camera, turned the other way) and three seeds 0.031-0.131 mm, mean 0.084; 0.131 in this one.
   std::printf("rigid stage on the undeformed face: %.3f mm visible RMS\n", visible_rms(r->V, s));
   EXPECT_LT(visible_rms(r->V, s), 0.15) << r->message;
 }
