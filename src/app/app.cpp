@@ -227,6 +227,7 @@ nlohmann::json App::settings_json() const {
       {"register.denoise_mm", num(register_.settings.target.denoise_radius_mm)},
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
       {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
+      {"register.source_pose", register_.settings.track.source_pose_candidate ? "on" : "off"},
       {"register.head_smooth_frames", num(register_.settings.head_smooth.sigma_frames)},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
@@ -1169,7 +1170,7 @@ bool App::apply_set(const AutomationStep& step) {
   } else if (key == "compress.export_to") {
     compress_.export_path = v;
   } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize" || key == "register.color" ||
-             key == "register.second_pass") {
+             key == "register.second_pass" || key == "register.source_pose") {
     if (v != "on" && v != "off") {
       log_.error(key + ": '" + v + "' is not on or off");
       return false;
@@ -1178,6 +1179,7 @@ bool App::apply_set(const AutomationStep& step) {
     else if (key == "play.head_motion") view_.playback.head_motion = v == "on";
     else if (key == "register.color") register_.settings.plan.graph.texture.w_texture = v == "on" ? TextureTermParams{}.w_texture : 0.0;
     else if (key == "register.second_pass") register_.settings.second_pass = v == "on";
+    else if (key == "register.source_pose") register_.settings.track.source_pose_candidate = v == "on";
     else register_.settings.stabilize = v == "on";
   } else {
     log_.error(key + ": not a field");  // parse_options knows the same list

@@ -791,7 +791,7 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const std::string out = (dir / "out.3ba").string();
   const RunResult r = run_studio("--open '" + base + "' --set register.source='" + base + "' --set register.take='" +
                                  (dir / "scans").string() + "/*.ply' --set register.units=mm --set register.method=graph"
-                                 " --set register.start=given --set register.second_pass=on"
+                                 " --set register.start=given --set register.second_pass=on --set register.source_pose=on"
                                  " --set register.head_smooth_frames=1.5 --press register.track"
                                  " --set compress.max_error_mm=0.5"
                                  " --set compress.save_to='" + out + "' --press compress.run --press compress.save"
@@ -818,6 +818,9 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const RunResult bad_smooth = run_studio("--set register.head_smooth_frames=-2 --frames 1");
   EXPECT_EQ(bad_smooth.exit_code, 1) << bad_smooth.output;
   EXPECT_NE(bad_smooth.output.find("register.head_smooth_frames"), std::string::npos) << bad_smooth.output;
+  const RunResult bad_pose = run_studio("--set register.source_pose=maybe --frames 1");
+  EXPECT_EQ(bad_pose.exit_code, 1) << bad_pose.output;
+  EXPECT_NE(bad_pose.output.find("register.source_pose"), std::string::npos) << bad_pose.output;
   const RunResult nothing = run_studio("--press compress.run --frames 1");
   EXPECT_EQ(nothing.exit_code, 1) << nothing.output;
 }
