@@ -316,19 +316,20 @@ void DeformationGraphSolver::Impl::test_evidence() {
 
 void DeformationGraphSolver::Impl::choose_rigid_reference() {
   test_evidence();
-  if (rigid_alternatives.empty()) return;
-  // The mean share over the seen nodes: how much of the seen face the rigid answer leaves to the fit.
+  if (rigid_alternatives.empty() || share.empty()) return;  // nothing to choose, or the test is off
+  // The mean share over the seen nodes: how much of the seen face the rigid answer leaves to the fit (seen
+  // is set wherever share is).
   const auto score = [&]() {
+    if (share.empty()) return std::numeric_limits<double>::infinity();
     double sum = 0;
     int64_t n = 0;
     for (size_t j = 0; j < share.size(); ++j)
-      if (j < seen.size() && seen[j]) {
+      if (seen[j]) {
         sum += std::max(share[j], 0.0);
         ++n;
       }
     return n > 0 ? sum / double(n) : std::numeric_limits<double>::infinity();
   };
-  if (share.empty()) return;  // the test is off: nothing to choose by
   double best = score();
   result.rigid_reference_scores = {best};
   Eigen::VectorXd best_ref = rigid_ref;
@@ -337,7 +338,7 @@ void DeformationGraphSolver::Impl::choose_rigid_reference() {
   for (size_t a = 0; a < rigid_alternatives.size(); ++a) {
     rigid_ref = rigid_alternatives[a];
     test_evidence();
-    const double sc = share.empty() ? std::numeric_limits<double>::infinity() : score();
+    const double sc = score();
     result.rigid_reference_scores.push_back(sc);
     if (sc < best - p.rigid_alternative_margin) {
       best = sc;

@@ -435,7 +435,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           if (warm_graph) priors.rigid_reference = rigid_reference(out.state, replay);
           // The second candidate: the undeformed source from the chained pose, rigid ICP onto this frame. Only
           // where the evidence test runs (sensor data with a noise model), which is what chooses between them.
-          std::optional<TrackState> from_source;
+          std::optional<Eigen::Matrix4d> source_pose;
           const bool evidence_on = target.has_noise_model() && gp.evidence_z_full > gp.evidence_z_start;
           if (warm_graph && params_.source_pose_candidate && evidence_on) {
             Mesh posed = source_;
@@ -444,9 +444,10 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
             const RigidIcpResult rs =
                 align_rigid(target, registration_source(posed), Eigen::Matrix4d::Identity(), ip);
             if (rs.T_target_source.allFinite() && rs.iterations > 0) {
-              from_source = out.state;
-              from_source->T_pose = rs.T_target_source * out.state.T_pose;
-              priors.rigid_alternatives.push_back(rigid_reference(*from_source, replay));
+              TrackState candidate = out.state;
+              candidate.T_pose = rs.T_target_source * out.state.T_pose;
+              priors.rigid_alternatives.push_back(rigid_reference(candidate, replay));
+              source_pose = candidate.T_pose;
             }
           }
           DeformationGraphResult r;
@@ -455,7 +456,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           } else {
             r = deformation_graph_register(target, rest, gp, sub(0.2, 1.0), out.state.node_params);
           }
-          if (from_source && r.rigid_reference_used == 1) out.state.T_pose = from_source->T_pose;
+          if (source_pose && r.rigid_reference_used == 1) out.state.T_pose = *source_pose;
           take_graph_result(r, source_.V.rows(), out);
           if (r.rigid_reference_scores.size() == 2) {
             char buf[160];
