@@ -15,6 +15,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -80,7 +81,11 @@ Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vecto
 // model's centre. The expression (the stabilised frames) is not touched: re-posed frames are the smoothed
 // pose applied to them.
 struct HeadTrackSmoothParams {
-  double sigma_frames = 1.0;       // Gaussian weight's width; 0 turns smoothing off
+  // Gaussian weight's width; 0 turns smoothing off; -1: automatic, the one of auto_sigmas_frames with the
+  // lowest leave-one-out cross-validation error (each frame's pose predicted from the frames around it).
+  double sigma_frames = -1.0;
+  std::vector<double> auto_sigmas_frames = {1.0, 1.5, 2.0, 3.0};
+  double cv_radius_mm = 100.0;     // the cross-validation counts a rotation as the motion at this distance
   double window_sigmas = 3.0;      // the window reaches this many sigmas each side
   double max_correction_deg = 2.0; // a smoothed pose further than this from the frame's own keeps its own
   double max_correction_mm = 5.0;  //   (a jump the track should keep: a failed frame's neighbour, a cut)
@@ -92,6 +97,8 @@ struct HeadTrackSmoothResult {
   double mean_correction_mm = 0, max_correction_mm = 0;    //   (at the model's centre)
   int smoothed = 0;                                         // frames whose pose was replaced
   int kept = 0;                                             // frames whose own pose was kept (too far)
+  double sigma_frames = 0;                                  // what was used (the automatic choice)
+  std::vector<std::pair<double, double>> cv_mm;             // automatic: (sigma, cross-validation RMS, mm)
 };
 
 // centre_mm: the point whose path is fitted (the base model's centroid, so the translation is that of the
@@ -103,6 +110,32 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
                                                   const Eigen::Vector3d& centre_mm,
                                                   const HeadTrackSmoothParams& params = {},
                                                   const std::vector<uint8_t>& valid = {});
+
+// Smoothing the expression: each vertex's path through the stabilised frames (the model's frame, where only
+// the face's deformation is left) replaced by a local quadratic fit of the frames around it, Gaussian-weighted
+// in frames (the same LOESS as the head track's): what the sensor's noise makes every tracked vertex do from
+// frame to frame is damped, while an expression that rises and falls over many frames keeps its path.
+struct ExpressionSmoothParams {
+  // Gaussian weight's width; 0 turns smoothing off; -1: automatic, as the head track's (the cross-validation
+  // over every vertex of every frame).
+  double sigma_frames = -1.0;
+  std::vector<double> auto_sigmas_frames = {1.0, 1.5, 2.0, 3.0};
+  double window_sigmas = 3.0;      // the window reaches this many sigmas each side
+};
+
+struct ExpressionSmoothResult {
+  std::vector<MatrixX3f> frames;   // smoothed (frames marked not valid: as given)
+  double sigma_frames = 0;         // what was used
+  int smoothed = 0;                // frames replaced
+  double rms_correction_mm = 0, max_correction_mm = 0;  // smoothed against each frame's own vertices
+  std::vector<std::pair<double, double>> cv_mm;         // automatic: (sigma, cross-validation RMS, mm)
+};
+
+// valid: as smooth_head_track's (a failed frame holds the last good shape and splits the take). Errors: frames
+// of different vertex counts, non-finite vertices, negative parameters, a mask of another length.
+Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>& frames,
+                                                   const ExpressionSmoothParams& params = {},
+                                                   const std::vector<uint8_t>& valid = {});
 
 // The rigid motion error between two poses: rotation angle (degrees) and the translation of `at_mm` (mm).
 struct PoseError {

@@ -228,7 +228,12 @@ nlohmann::json App::settings_json() const {
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
       {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
       {"register.source_pose", register_.settings.track.source_pose_candidate ? "on" : "off"},
-      {"register.head_smooth_frames", num(register_.settings.head_smooth.sigma_frames)},
+      {"register.head_smooth_frames", register_.settings.head_smooth.sigma_frames < 0
+                                          ? std::string("auto")
+                                          : num(register_.settings.head_smooth.sigma_frames)},
+      {"register.smooth_expression", register_.settings.expression_smooth.sigma_frames < 0
+                                         ? std::string("auto")
+                                         : num(register_.settings.expression_smooth.sigma_frames)},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
       {"capture.min_depth_mm", num(capture_.min_depth_mm)},
@@ -1154,9 +1159,12 @@ bool App::apply_set(const AutomationStep& step) {
       return false;
     }
     compress_.codec = v == "v1" ? Codec::V1 : Codec::Legacy;
-  } else if (key == "register.head_smooth_frames") {
-    if (!number(x, 0)) return false;
-    register_.settings.head_smooth.sigma_frames = x;
+  } else if (key == "register.head_smooth_frames" || key == "register.smooth_expression") {
+    // "auto" (the cross-validated choice) or a width in frames, 0 for off.
+    if (v == "auto") x = -1;
+    else if (!number(x, 0)) return false;
+    (key == "register.head_smooth_frames" ? register_.settings.head_smooth.sigma_frames
+                                          : register_.settings.expression_smooth.sigma_frames) = x;
   } else if (key == "compress.max_error_mm") {
     if (!number(x, 0.001)) return false;
     compress_.bound = CompressPanel::Bound::MaxError;

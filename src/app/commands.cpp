@@ -899,7 +899,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       info->second_pass = true;
     }
     std::string smoothing;  // for the summary
-    if (settings.stabilize && settings.head_smooth.sigma_frames > 0 && anim->head_poses.size() > 2) {
+    if (settings.stabilize && settings.head_smooth.sigma_frames != 0 && anim->head_poses.size() > 2) {
       // The head track smoothed over the take; failed frames (holding the last good shape) keep their pose.
       const Eigen::Vector3d centre = source->V.cast<double>().colwise().mean().transpose();
       std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
@@ -908,9 +908,23 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       if (!sm) return JobOutput{{}, Error{take_name + ": " + sm.error().message}, {}};
       anim->head_poses = std::move(sm->T_frame_model);
       char t[120];
-      std::snprintf(t, sizeof t, "; head track smoothed (mean correction %.3f deg, %.3f mm)", sm->mean_correction_deg,
-                    sm->mean_correction_mm);
+      std::snprintf(t, sizeof t, "; head track smoothed (sigma %.1f frames, mean correction %.3f deg, %.3f mm)",
+                    sm->sigma_frames, sm->mean_correction_deg, sm->mean_correction_mm);
       smoothing = t;
+    }
+    if (settings.stabilize && settings.expression_smooth.sigma_frames != 0 && anim->frames.size() > 2) {
+      // Each vertex's path through the stabilised frames; failed frames (holding the last good shape) split it.
+      std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
+      valid.resize(anim->frames.size(), 0);
+      auto es = smooth_expression(anim->frames, settings.expression_smooth, valid);
+      if (!es) return JobOutput{{}, Error{take_name + ": " + es.error().message}, {}};
+      anim->frames = std::move(es->frames);
+      if (es->sigma_frames > 0) {
+        char t[120];
+        std::snprintf(t, sizeof t, "; expression smoothed (sigma %.1f frames, RMS correction %.3f mm)", es->sigma_frames,
+                      es->rms_correction_mm);
+        smoothing += t;
+      }
     }
     info->cancelled = cancelled;
     if (anim->frames.empty()) {

@@ -98,6 +98,9 @@ struct RegisterSettings {
   bool stabilize = true;
   // With stabilising: the head track smoothed after the take (smooth_head_track), as `meshreel track` does.
   HeadTrackSmoothParams head_smooth;
+  // With stabilising: each vertex's path through the stabilised frames smoothed after the take
+  // (smooth_expression), as `meshreel track` does.
+  ExpressionSmoothParams expression_smooth;
   // Tracking with the graph: a second pass over the whole take after the first (retrack_frame: each frame tied
   // to its neighbours' first-pass maps), which damps the sensor noise's jitter at twice the time.
   bool second_pass = false;

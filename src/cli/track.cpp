@@ -69,9 +69,16 @@ and DIR/<frame>.status for every frame.
                         last frames stay as tracked)
   --second-pass-weight W  that tie's weight (default 30, per node like the fit's)
   --head-smooth-frames S  with stabilising: after the take, smooth the head track (a local quadratic fit of
-                        the poses around each frame, Gaussian-weighted with sigma S frames; default 1, 0: off).
-                        The stabilised frames are not touched; NAME.head gets the smoothed pose, the report
-                        both (head_pose_mm, head_pose_own_mm). Failed frames keep theirs and split the track
+                        the poses around each frame, Gaussian-weighted with sigma S frames; 0: off; default
+                        auto: the sigma of 1, 1.5, 2, 3 that best predicts each frame's pose from the frames
+                        around it, by leave-one-out cross-validation). The stabilised frames are not
+                        touched; NAME.head gets the smoothed pose, the report both (head_pose_mm,
+                        head_pose_own_mm). Failed frames keep theirs and split the track
+  --smooth-expression S with stabilising: after the take, smooth each vertex's path through the stabilised
+                        frames the same way (sigma S frames; 0: off; default auto, chosen as the head
+                        track's over every vertex), which damps the sensor noise's jitter while an
+                        expression keeps its path; the frames are rewritten. A resumed run smooths the
+                        frames it tracked, with the earlier run's smoothed frames as their neighbours
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (7.5 mm, whatever the resolution), off for meshes
   --min-depth-mm D, --max-depth-mm D
@@ -89,10 +96,18 @@ struct FrameStatus {
   int iterations = 0;
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (not kept for resumed frames)
   bool second_pass = false;  // rewritten by --second-pass
+  bool expression_smoothed = false;  // NAME.obj holds the smoothed expression (--smooth-expression)
   std::string message;
   std::optional<Eigen::Matrix4d> head_pose_mm;      // --stabilize: model to take, smoothed (NAME.head)
   std::optional<Eigen::Matrix4d> head_pose_own_mm;  //   the stabiliser's own for this frame (the status file)
 };
+
+// The automatic smoothing's cross-validation scores: [[sigma_frames, rms_mm], ...].
+nlohmann::ordered_json cv_json(const std::vector<std::pair<double, double>>& cv) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::array();
+  for (const auto& [sigma, e] : cv) j.push_back({sigma, e});
+  return j;
+}
 
 Status write_status(const std::string& path, const FrameStatus& f, const TrackState& s) {
   return write_file_atomically(path, [&](std::ostream& os) -> Status {
@@ -108,6 +123,7 @@ Status write_status(const std::string& path, const FrameStatus& f, const TrackSt
       os << "\nhead_pose";
       for (int i = 0; i < 16; ++i) os << ' ' << (*f.head_pose_own_mm)(i / 4, i % 4);
     }
+    if (f.expression_smoothed) os << "\nexpression_smoothed 1";
     os << "\nmessage " << f.message << "\nend\n";
     return Status::Ok();
   }, false);
@@ -145,6 +161,10 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
       Eigen::Matrix4d T;
       for (int i = 0; i < 16; ++i) in >> T(i / 4, i % 4);
       f.head_pose_own_mm = T;
+    } else if (key == "expression_smoothed") {
+      int v = 0;
+      in >> v;
+      f.expression_smoothed = v != 0;
     } else if (key == "message") {
       std::getline(in, f.message);
       if (!f.message.empty() && f.message[0] == ' ') f.message.erase(0, 1);
@@ -166,7 +186,7 @@ int cmd_track(const Argv& argv) {
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight",
-             "head-smooth-frames"},
+             "head-smooth-frames", "smooth-expression"},
             {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
@@ -188,9 +208,18 @@ int cmd_track(const Argv& argv) {
   tp.second_pass_w_temporal = args.get_double("second-pass-weight", tp.second_pass_w_temporal);
   if (!(tp.second_pass_w_temporal >= 0)) throw UsageError("--second-pass-weight must be >= 0");
   if (second_pass && method != RegisterMethod::Graph) throw UsageError("--second-pass needs --method graph");
+  // A smoothing width: "auto" (-1), else frames >= 0.
+  const auto sigma_option = [&](const std::string& name, double fallback) {
+    const auto v = args.get(name);
+    if (!v || *v == "auto") return fallback;
+    const double x = args.get_double(name, fallback);
+    if (!(x >= 0)) throw UsageError("--" + name + " must be auto or >= 0 frames");
+    return x;
+  };
   HeadTrackSmoothParams smooth;
-  smooth.sigma_frames = args.get_double("head-smooth-frames", smooth.sigma_frames);
-  if (!(smooth.sigma_frames >= 0)) throw UsageError("--head-smooth-frames must be >= 0");
+  smooth.sigma_frames = sigma_option("head-smooth-frames", smooth.sigma_frames);
+  ExpressionSmoothParams expression_smooth;
+  expression_smooth.sigma_frames = sigma_option("smooth-expression", expression_smooth.sigma_frames);
   if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
   if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");
@@ -221,7 +250,12 @@ int cmd_track(const Argv& argv) {
   int failed = 0;
   // A frame's result into its status and files: the OBJ (stabilised unless --no-stabilize), NAME.head, and the
   // status file last (what --resume trusts).
-  const auto emit = [&](FrameStatus& fst, const TrackFrameResult& r, HeadStabilizer& stab) {
+  // The stabilised frames of this run, for smoothing the expression after the take (held in memory: a take
+  // too long to hold is not smoothed, and says so).
+  const bool smooth_expr = stabilize && expression_smooth.sigma_frames != 0;
+  std::vector<MatrixX3f> expr(smooth_expr ? static_cast<size_t>(std::max<int64_t>(0, frame_count)) : 0);
+  std::vector<std::optional<TrackState>> written(expr.size());  // the state in each frame's status file
+  const auto emit = [&](FrameStatus& fst, const TrackFrameResult& r, HeadStabilizer& stab, size_t k) {
     fst.ok = r.ok;
     fst.rms_mm = r.rms_mm;
     fst.inlier_fraction = r.inlier_fraction;
@@ -238,6 +272,8 @@ int cmd_track(const Argv& argv) {
       auto st = stab.add(r.V);
       if (!st) throw UsageError(st.error().message);
       V = std::move(st->V);
+      if (k < expr.size()) expr[k] = V;
+      fst.expression_smoothed = false;
       fst.head_pose_mm = fst.head_pose_own_mm = st->T_frame_model;
       const std::string head = (fs::path(*out_dir) / (fst.name + ".head")).string();
       if (Status s = write_transform(head, st->T_frame_model, "head pose, model to take (mm): meshreel track --stabilize");
@@ -249,6 +285,7 @@ int cmd_track(const Argv& argv) {
         throw UsageError(s.error().message);
     }
     if (Status s = write_status(stf, fst, r.state); !s) throw UsageError(s.error().message);
+    if (k < written.size()) written[k] = r.state;
   };
   for (int64_t k = 0; k < frame_count; ++k) {
     FrameStatus fst;
@@ -262,7 +299,10 @@ int cmd_track(const Argv& argv) {
       old.name = fst.name;
       if (read_status(stf, old, st) && (!old.ok || fs::exists(obj))) {
         old.skipped = true;
-        if (old.ok) tracker.resume(st), states[static_cast<size_t>(k)] = st;
+        if (old.ok) {
+          tracker.resume(st), states[static_cast<size_t>(k)] = st;
+          if (static_cast<size_t>(k) < written.size()) written[static_cast<size_t>(k)] = st;
+        }
         else ++failed;
         // The frame's own pose (a status written before it was kept: the .head file's) for smoothing again.
         if (old.ok && stabilize && !old.head_pose_own_mm) {
@@ -294,7 +334,7 @@ int cmd_track(const Argv& argv) {
       bar.update(k0 + (k1 - k0) * f, fst.name);
       return true;
     });
-    emit(fst, r, stabilizer);
+    emit(fst, r, stabilizer, static_cast<size_t>(k));
     if (!fst.ok) ++failed;
     else states[static_cast<size_t>(k)] = r.state;
     statuses.push_back(fst);
@@ -328,7 +368,7 @@ int cmd_track(const Argv& argv) {
         statuses[k].message += "; second pass " + r.message + " (the first pass's result is kept)";
         continue;
       }
-      emit(statuses[k], r, stabilizer2);
+      emit(statuses[k], r, stabilizer2, k);
       statuses[k].second_pass = true;
       statuses[k].skipped = false;
     }
@@ -350,20 +390,72 @@ int cmd_track(const Argv& argv) {
       statuses[k].head_pose_mm = sm->T_frame_model[k];
       const std::string head = (fs::path(*out_dir) / (statuses[k].name + ".head")).string();
       if (Status s = write_transform(head, sm->T_frame_model[k],
-                                     smooth.sigma_frames > 0
+                                     sm->sigma_frames > 0
                                          ? "head pose, model to take (mm), smoothed: meshreel track --stabilize"
                                          : "head pose, model to take (mm): meshreel track --stabilize");
           !s)
         throw UsageError(s.error().message);
     }
-    if (smooth.sigma_frames > 0)
-      head_smoothing = {{"sigma_frames", smooth.sigma_frames},
+    if (sm->sigma_frames > 0)
+      head_smoothing = {{"sigma_frames", sm->sigma_frames},
+                      {"automatic", smooth.sigma_frames < 0},
+                      {"cross_validation_mm", cv_json(sm->cv_mm)},
                       {"frames_smoothed", sm->smoothed},
                       {"frames_kept", sm->kept},
                       {"mean_correction_deg", sm->mean_correction_deg},
                       {"max_correction_deg", sm->max_correction_deg},
                       {"mean_correction_mm", sm->mean_correction_mm},
                       {"max_correction_mm", sm->max_correction_mm}};
+  }
+  nlohmann::ordered_json expression_smoothing;  // null unless the expression was smoothed
+  if (smooth_expr) {
+    // Resumed frames come from their files (an earlier run's smoothed ones only as neighbours: smoothing them
+    // again would smooth twice); frames without a shape split the take.
+    std::vector<uint8_t> valid(statuses.size(), 0), rewrite(statuses.size(), 0);
+    const int64_t nv = src->mesh.num_vertices();
+    constexpr double kMaxHeldBytes = 4.0 * 1024 * 1024 * 1024;
+    if (double(statuses.size()) * double(nv) * 12.0 > kMaxHeldBytes) {
+      std::printf("%s: the expression is not smoothed: %zu frames of %lld vertices are more than 4 GiB to hold; "
+                  "split the take or pass --smooth-expression 0\n",
+                  out_dir->c_str(), statuses.size(), static_cast<long long>(nv));
+    } else {
+      for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
+        if (!statuses[k].ok) continue;
+        if (expr[k].rows() == 0) {
+          const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
+          auto m = read_mesh(obj, rp);
+          if (!m) throw UsageError(m.error().message);
+          if (m->mesh.num_vertices() != nv)
+            throw UsageError(obj + ": " + std::to_string(m->mesh.num_vertices()) + " vertices, the source " +
+                             std::to_string(nv) + " (not this take's frame)");
+          expr[k] = m->mesh.V;
+        }
+        valid[k] = 1;
+        rewrite[k] = !(statuses[k].skipped && statuses[k].expression_smoothed);
+      }
+      bar.update(1.0, "smoothing the expression");
+      auto es = smooth_expression(expr, expression_smooth, valid);
+      if (!es) throw UsageError(es.error().message);
+      int rewritten = 0;
+      if (es->sigma_frames > 0) {
+        for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
+          if (!valid[k] || !rewrite[k] || !written[k]) continue;
+          const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
+          const std::string stf = (fs::path(*out_dir) / (statuses[k].name + ".status")).string();
+          if (Status st = write_like_source(obj, *src_path, *src, es->frames[k], false); !st)
+            throw UsageError(st.error().message);
+          statuses[k].expression_smoothed = true;
+          if (Status st = write_status(stf, statuses[k], *written[k]); !st) throw UsageError(st.error().message);
+          ++rewritten;
+        }
+      }
+      expression_smoothing = {{"sigma_frames", es->sigma_frames},
+                              {"automatic", expression_smooth.sigma_frames < 0},
+                              {"cross_validation_mm", cv_json(es->cv_mm)},
+                              {"frames_rewritten", rewritten},
+                              {"rms_correction_mm", es->rms_correction_mm},
+                              {"max_correction_mm", es->max_correction_mm}};
+    }
   }
   bar.finish();
   int done = 0;
@@ -394,6 +486,7 @@ int cmd_track(const Argv& argv) {
                           {"frames_ok", done},
                           {"frames_failed", failed},
                           {"head_track_smoothing", head_smoothing},
+                          {"expression_smoothing", expression_smoothing},
                           {"frames", list}});
   }
   return failed > 0 ? 2 : 0;

@@ -782,8 +782,8 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   wp.units = meshreel::Unit::Millimetre;
   const std::string base = (dir / "base.obj").string();
   ASSERT_TRUE(meshreel::write_mesh(base, meshreel::test::bent_strip(0.0), wp).ok());
-  const double bends[3] = {0.0004, 0.0008, 0.0012};
-  for (int k = 0; k < 3; ++k) {
+  const double bends[4] = {0.0004, 0.0008, 0.0012, 0.0016};
+  for (int k = 0; k < 4; ++k) {
     meshreel::Mesh scan = meshreel::test::bent_strip(bends[k]);
     scan.F.resize(0, 3);  // point scans
     ASSERT_TRUE(meshreel::write_mesh((dir / "scans" / ("s" + std::to_string(k) + ".ply")).string(), scan, wp).ok());
@@ -792,20 +792,22 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const RunResult r = run_studio("--open '" + base + "' --set register.source='" + base + "' --set register.take='" +
                                  (dir / "scans").string() + "/*.ply' --set register.units=mm --set register.method=graph"
                                  " --set register.start=given --set register.second_pass=on --set register.source_pose=on"
-                                 " --set register.head_smooth_frames=1.5 --press register.track"
+                                 " --set register.head_smooth_frames=1.5 --set register.smooth_expression=auto --press register.track"
                                  " --set compress.max_error_mm=0.5"
                                  " --set compress.save_to='" + out + "' --press compress.run --press compress.save"
                                  " --list-assets --frames 3");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  // The Register tab's second pass and head-track smoothing ran (the job's summary says so).
-  EXPECT_NE(r.output.find("3 of 3 frames tracked (0 failed), then a second pass; head track smoothed"), std::string::npos)
+  // The Register tab's second pass, head-track and expression smoothing ran (the job's summary says so).
+  EXPECT_NE(r.output.find("4 of 4 frames tracked (0 failed), then a second pass; head track smoothed (sigma 1.5"),
+            std::string::npos)
       << r.output;
+  EXPECT_NE(r.output.find("; expression smoothed (sigma "), std::string::npos) << r.output;
   auto file = meshreel::read_3ba(out);
   ASSERT_TRUE(file.ok()) << file.error().message;
   const meshreel::Animation anim = meshreel::decode_animation(*file);
-  ASSERT_EQ(anim.num_frames(), 3);
+  ASSERT_EQ(anim.num_frames(), 4);
   ASSERT_EQ(anim.num_vertices(), meshreel::test::bent_strip(0.0).V.rows());
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 4; ++k) {
     const meshreel::MatrixX3f truth = meshreel::test::bent_strip(bends[k]).V;
     const double rms = std::sqrt((anim.frames[static_cast<size_t>(k)] - truth).rowwise().squaredNorm().mean());
     EXPECT_LT(rms, 1.0) << "frame " << k << ": not on its scan (another frame or unit?)";
@@ -818,6 +820,9 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const RunResult bad_smooth = run_studio("--set register.head_smooth_frames=-2 --frames 1");
   EXPECT_EQ(bad_smooth.exit_code, 1) << bad_smooth.output;
   EXPECT_NE(bad_smooth.output.find("register.head_smooth_frames"), std::string::npos) << bad_smooth.output;
+  const RunResult bad_expr = run_studio("--set register.smooth_expression=lots --frames 1");
+  EXPECT_EQ(bad_expr.exit_code, 1) << bad_expr.output;
+  EXPECT_NE(bad_expr.output.find("register.smooth_expression"), std::string::npos) << bad_expr.output;
   const RunResult bad_pose = run_studio("--set register.source_pose=maybe --frames 1");
   EXPECT_EQ(bad_pose.exit_code, 1) << bad_pose.output;
   EXPECT_NE(bad_pose.output.find("register.source_pose"), std::string::npos) << bad_pose.output;

@@ -343,6 +343,7 @@ std::array<double, 3> jitter_split(const std::vector<MatrixX3f>& frames, const s
 }
 
 struct Knobs {
+  ExpressionSmoothParams expression_smooth;
   double smooth_sigma_frames = 0;  // > 0: a centred Gaussian over each vertex's trajectory after tracking
   // The product's head-track smoothing (0: off): each run also as played, its stabilised frames re-posed.
   double head_smooth_sigma_frames = HeadTrackSmoothParams{}.sigma_frames;
@@ -406,6 +407,8 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"color", [&] { k.color = v != 0; }},
       {"stabilize.scale_mm", [&] { k.stabilize.scale_mm = v; }},
       {"stabilize.iterations", [&] { k.stabilize.iterations = int(v); }},
+      {"stabilize.fine_scale_mm", [&] { k.stabilize.fine_scale_mm = v; }},
+      {"stabilize.min_fine_fraction", [&] { k.stabilize.min_fine_fraction = v; }},
       {"color.light_swing_deg", [&] { k.light_swing_deg = v; }},
       {"color.oracle", [&] { k.oracle = v != 0; }},
       {"color.specular", [&] { k.color_camera.specular = v; }},
@@ -431,6 +434,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
       {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},
+      {"expression_smooth_sigma", [&] { k.expression_smooth.sigma_frames = v; }},
       {"head_smooth_sigma_frames", [&] { k.head_smooth_sigma_frames = v; }},
       {"camera.axial_sigma_base_mm", [&] { k.camera.axial_sigma_base_mm = v; }},
   };
@@ -455,6 +459,8 @@ struct MethodRun {
   std::vector<MatrixX3f> played;
   std::vector<FrameErrors> played_err;
   std::vector<Eigen::Matrix4d> smoothed_poses;
+  std::vector<MatrixX3f> stabilised_raw;  // the stabilised frames before the expression was smoothed
+  std::string smoothing;                  // the widths the automatic smoothing chose, for the tables
 };
 
 constexpr double kSizeBoundMm = 0.5;
@@ -733,8 +739,22 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
         r.err[size_t(f)] = errors(r.V[size_t(f)], truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions);
   }
 
-  for (MethodRun& r : runs) r.stabilised = stabilize_take(source.V, r.V, knobs.stabilize);
-  if (knobs.head_smooth_sigma_frames > 0) {
+  for (MethodRun& r : runs) {
+    r.stabilised = stabilize_take(source.V, r.V, knobs.stabilize);
+    if (r.stabilised) r.stabilised_raw = r.stabilised->frames;
+    if (r.stabilised && knobs.expression_smooth.sigma_frames != 0) {
+      auto sm = smooth_expression(r.stabilised->frames, knobs.expression_smooth);
+      if (sm) {
+        std::string cv;
+        for (const auto& [sg, e] : sm->cv_mm) cv += " " + std::to_string(sg).substr(0, 4) + ":" + std::to_string(e).substr(0, 6);
+        std::fprintf(stderr, "%s expression smoothed (sigma %.2f; cv%s): correction RMS %.3f mm, max %.3f\n", r.name.c_str(),
+                     sm->sigma_frames, cv.c_str(), sm->rms_correction_mm, sm->max_correction_mm);
+        r.stabilised->frames = std::move(sm->frames);
+        r.smoothing = "expression sigma " + std::to_string(sm->sigma_frames).substr(0, 4);
+      }
+    }
+  }
+  if (knobs.head_smooth_sigma_frames != 0) {
     const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
     HeadTrackSmoothParams hp;
     hp.sigma_frames = knobs.head_smooth_sigma_frames;
@@ -743,10 +763,13 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       if (!st) continue;
       auto sm = smooth_head_track(st->T_frame_model, c, hp);
       if (!sm) continue;
-      std::fprintf(stderr, "%s head track smoothed: correction mean %.3f deg %.3f mm, max %.3f deg %.3f mm, kept %d\n",
-                   r.name.c_str(), sm->mean_correction_deg, sm->mean_correction_mm, sm->max_correction_deg,
+      std::string cv;
+      for (const auto& [sg, e] : sm->cv_mm) cv += " " + std::to_string(sg).substr(0, 4) + ":" + std::to_string(e).substr(0, 6);
+      std::fprintf(stderr, "%s head track smoothed (sigma %.2f; cv%s): correction mean %.3f deg %.3f mm, max %.3f deg %.3f mm, kept %d\n",
+                   r.name.c_str(), sm->sigma_frames, cv.c_str(), sm->mean_correction_deg, sm->mean_correction_mm, sm->max_correction_deg,
                    sm->max_correction_mm, sm->kept);
       r.smoothed_poses = sm->T_frame_model;
+      r.smoothing += std::string(r.smoothing.empty() ? "" : ", ") + "head track sigma " + std::to_string(sm->sigma_frames).substr(0, 4);
       for (int f = 0; f < frames; ++f) {
         r.played.push_back(apply(sm->T_frame_model[size_t(f)], st->frames[size_t(f)]));
         r.played_err.push_back(errors(r.played.back(), truth_frames[size_t(f)], visible_frames[size_t(f)], region, nregions));
@@ -772,7 +795,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   row(best.name, best.err, best.V, nullptr);
   for (const MethodRun& r : runs) {
     row(r.name, r.err, r.V, &r);
-    if (!r.played.empty()) row(r.name + ", as played (head track smoothed)", r.played_err, r.played, nullptr);
+    if (!r.played.empty()) row(r.name + ", as played (" + r.smoothing + ")", r.played_err, r.played, nullptr);
   }
   {
     const char* sep = "";
@@ -827,7 +850,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
   // true one, and the stabilised frames against the true expression in the model's frame, beside the
   // unstabilised frames' error against the true camera-frame positions (stabilising must not add error).
   std::printf("\nHead stabilisation of the tracked frames (robust Kabsch onto the base model):\n\n");
-  std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS | unstabilised visible RMS | tracker's own pose: deg / mm (mean / worst) | stabilised by it |\n|---|---|---|---|---|---|---|\n");
+  std::printf("| method | rotation error deg (mean / worst) | translation error mm (mean / worst) | stabilised visible RMS (expression smoothed) | stabilised, not smoothed | unstabilised visible RMS | tracker's own pose: deg / mm (mean / worst) | stabilised by it |\n|---|---|---|---|---|---|---|---|\n");
   if (auto st = stabilize_take(source.V, truth_frames, knobs.stabilize)) {
     // The stabiliser's own limit: the true frames in, where only the expression can pull the fit.
     double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0;
@@ -837,17 +860,17 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       rot_max = std::max(rot_max, e.rotation_deg), tr_max = std::max(tr_max, e.translation_mm);
       stab += errors(st->frames[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
     }
-    std::printf("| the true frames | %.3f / %.3f | %.3f / %.3f | %.3f | 0 | - | - |\n", rot / frames, rot_max, tr / frames,
+    std::printf("| the true frames | %.3f / %.3f | %.3f / %.3f | %.3f | - | 0 | - | - |\n", rot / frames, rot_max, tr / frames,
                 tr_max, stab / frames);
   }
   for (const MethodRun& r : runs) {
     const auto& st = r.stabilised;
     if (!st) {
-      std::printf("| %s | %s | | | | | |\n", r.name.c_str(), st.error().message.c_str());
+      std::printf("| %s | %s | | | | | | |\n", r.name.c_str(), st.error().message.c_str());
       continue;
     }
     double rot = 0, rot_max = 0, tr = 0, tr_max = 0, stab = 0, unstab = 0;
-    double own_rot = 0, own_rot_max = 0, own_tr = 0, own_tr_max = 0, own_stab = 0;
+    double own_rot = 0, own_rot_max = 0, own_tr = 0, own_tr_max = 0, own_stab = 0, stab_raw = 0;
     for (int f = 0; f < frames; ++f) {
       const PoseError o = pose_error(r.pose[size_t(f)], truth_poses[size_t(f)], centre);
       own_stab += errors(apply(r.pose[size_t(f)].inverse(), r.V[size_t(f)]), truth_model_frames[size_t(f)],
@@ -858,10 +881,11 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       rot += e.rotation_deg, tr += e.translation_mm;
       rot_max = std::max(rot_max, e.rotation_deg), tr_max = std::max(tr_max, e.translation_mm);
       stab += errors(st->frames[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
+      stab_raw += errors(r.stabilised_raw[size_t(f)], truth_model_frames[size_t(f)], visible_frames[size_t(f)], region, nregions).vis_rms;
       unstab += r.err[size_t(f)].vis_rms;
     }
-    std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f | %.3f / %.3f, %.3f / %.3f | %.3f |\n", r.name.c_str(),
-                rot / frames, rot_max, tr / frames, tr_max, stab / frames, unstab / frames, own_rot / frames, own_rot_max,
+    std::printf("| %s | %.3f / %.3f | %.3f / %.3f | %.3f | %.3f | %.3f | %.3f / %.3f, %.3f / %.3f | %.3f |\n", r.name.c_str(),
+                rot / frames, rot_max, tr / frames, tr_max, stab / frames, stab_raw / frames, unstab / frames, own_rot / frames, own_rot_max,
                 own_tr / frames, own_tr_max, own_stab / frames);
   }
   // The v1 file of the take at a 0.5 mm bound (issue 17): as seen (camera frame) and split into the head
@@ -947,7 +971,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     if (truth_jitter > 1e-3 && graph->played.empty())
       std::snprintf(jit, sizeof jit, "%.2fx", jitter(graph->V) / truth_jitter);
     else if (truth_jitter > 1e-3)
-      std::snprintf(jit, sizeof jit, "%.2fx (as played, the head track smoothed: %.2fx)", jitter(graph->V) / truth_jitter,
+      std::snprintf(jit, sizeof jit, "%.2fx (as played, the head track and the expression smoothed: %.2fx)", jitter(graph->V) / truth_jitter,
                     jitter(graph->played) / truth_jitter);
     std::printf("Graph: worse than rigid tracking on %s of %d frames (by up to %.3f mm); worse than the best rigid "
                 "alignment on %d (by up to %.3f mm); mean %s the best rigid alignment's mean; jitter %s the "

@@ -349,6 +349,16 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
   EXPECT_EQ(report["head_track_smoothing"]["frames_smoothed"], 4) << report.dump(2);
   EXPECT_LT(report["head_track_smoothing"]["max_correction_deg"].get<double>(), 0.1) << report.dump(2);
   EXPECT_TRUE(report["frames"][2]["head_pose_own_mm"].is_array()) << report.dump(2);
+  // The expression is smoothed after the take too (automatic width) and every frame rewritten, which its
+  // status file records so that a resumed run does not smooth it twice.
+  EXPECT_GT(report["expression_smoothing"]["sigma_frames"].get<double>(), 0) << report.dump(2);
+  EXPECT_EQ(report["expression_smoothing"]["frames_rewritten"], 4) << report.dump(2);
+  EXPECT_EQ(report["expression_smoothing"]["cross_validation_mm"].size(), 4u) << report.dump(2);
+  {
+    std::ifstream st(d / "out" / "f1.status");
+    const std::string text((std::istreambuf_iterator<char>(st)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("expression_smoothed 1"), std::string::npos) << text;
+  }
   {
     // Resumed with smoothing off, every frame's .head is its own estimate again (kept in the status file).
     const RunResult again = run("track --source " + (d / "base.obj").string() + " --targets " + (d / "frames").string() +
@@ -359,6 +369,7 @@ TEST(Cli, TrackStabilizeWritesFramesInTheModelFrameAndTheHeadPose) {
     const auto report2 = nlohmann::json::parse(in2, nullptr, false);
     ASSERT_FALSE(report2.is_discarded());
     EXPECT_TRUE(report2["head_track_smoothing"].is_null()) << report2.dump(2);
+    EXPECT_EQ(report2["expression_smoothing"]["frames_rewritten"], 0) << "smoothed twice: " << report2.dump(2);
     for (int k = 0; k < 4; ++k) {
       EXPECT_TRUE(report2["frames"][k]["resumed"].get<bool>()) << k;
       EXPECT_EQ(report2["frames"][k]["head_pose_mm"], report["frames"][k]["head_pose_own_mm"]) << k;

@@ -390,17 +390,31 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     tip("remove the head's rigid motion from every frame: the animation comes out in the base model's frame\n"
         "(what an animator expects, and fewer PCA components), the head's pose per frame kept as its own\n"
         "track (Play shows it on request; .3ba v1 and glTF carry it)");
-    ImGui::BeginDisabled(!settings.stabilize);
-    {
-      float s = static_cast<float>(settings.head_smooth.sigma_frames);
+    // A smoothing width: automatic (the cross-validated choice, -1) or frames (0: off).
+    const auto sigma_field = [&](const char* label, const char* auto_id, double& sigma) {
+      bool automatic = sigma < 0;
+      if (ImGui::Checkbox(auto_id, &automatic)) sigma = automatic ? -1.0 : 1.0;
+      ImGui::SameLine();
+      ImGui::BeginDisabled(automatic);
+      float s = automatic ? 0.0f : static_cast<float>(sigma);
       ImGui::SetNextItemWidth(120);
-      if (ImGui::DragFloat("smooth the head track (frames)", &s, 0.05f, 0.0f, 10.0f, "%.1f"))
-        settings.head_smooth.sigma_frames = std::max(0.0f, s);
-    }
+      if (ImGui::DragFloat(label, &s, 0.05f, 0.0f, 10.0f, automatic ? "auto" : "%.1f") && !automatic)
+        sigma = std::max(0.0f, s);
+      ImGui::EndDisabled();
+    };
+    ImGui::BeginDisabled(!settings.stabilize);
+    sigma_field("smooth the head track (frames)", "auto##head_smooth", settings.head_smooth.sigma_frames);
     ImGui::EndDisabled();
     tip("after the take, each frame's head pose becomes a local quadratic fit of the poses around it (sigma in\n"
-        "frames; 0: off): a head moves smoothly, and the per-frame estimate's noise is most of a take's jitter.\n"
-        "The stabilised face is not touched; failed frames keep their pose");
+        "frames; 0: off; auto: the width that best predicts each frame from its neighbours, by cross-validation):\n"
+        "a head moves smoothly, and the per-frame estimate's noise is most of a take's jitter. Failed frames keep\n"
+        "their pose");
+    ImGui::BeginDisabled(!settings.stabilize);
+    sigma_field("smooth the expression (frames)", "auto##expression_smooth", settings.expression_smooth.sigma_frames);
+    ImGui::EndDisabled();
+    tip("after the take, each vertex's path through the stabilised frames becomes the same local quadratic fit:\n"
+        "the sensor's noise stops making the face shimmer, while an expression that rises and falls keeps its\n"
+        "path (auto: chosen by cross-validation over every vertex)");
     ImGui::BeginDisabled(settings.plan.method != RegisterMethod::Graph);
     ImGui::Checkbox("second pass over the take", &settings.second_pass);
     ImGui::EndDisabled();

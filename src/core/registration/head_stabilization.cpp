@@ -5,10 +5,61 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "meshreel/kabsch.h"
 
 namespace meshreel {
+
+namespace {
+
+// The local quadratic fit (LOESS, Cleveland 1979) at frame f of the frames lo..hi, Gaussian-weighted in frames,
+// as weights: the fit's value at f is sum_k a[k - lo] y(k) (the fit is linear in the y). Empty where fewer than
+// three frames or a singular system cannot hold a quadratic.
+std::vector<double> loess_weights(int lo, int hi, int f, double sigma) {
+  if (hi - lo < 2) return {};
+  Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+  for (int k = lo; k <= hi; ++k) {
+    const double d = k - f, w = std::exp(-0.5 * d * d / (sigma * sigma));
+    const Eigen::Vector3d b(1.0, d, d * d);
+    N += w * b * b.transpose();
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12)) return {};
+  // a_k = w_k e0^T N^-1 b_k.
+  const Eigen::Vector3d r = ldlt.solve(Eigen::Vector3d::UnitX());
+  std::vector<double> a(size_t(hi - lo + 1));
+  for (int k = lo; k <= hi; ++k) {
+    const double d = k - f, w = std::exp(-0.5 * d * d / (sigma * sigma));
+    a[size_t(k - lo)] = w * r.dot(Eigen::Vector3d(1.0, d, d * d));
+  }
+  return a;
+}
+
+// The piece of valid frames around f, within h frames each side.
+template <class Ok>
+std::pair<int, int> valid_window(int f, int h, int n, const Ok& ok) {
+  int lo = f, hi = f;
+  while (lo > std::max(0, f - h) && ok(lo - 1)) --lo;
+  while (hi < std::min(n - 1, f + h) && ok(hi + 1)) ++hi;
+  return {lo, hi};
+}
+
+// The automatic width: the candidate whose pass(sigma, nullptr) (leave-one-out cross-validation error) is
+// lowest, each score kept in cv; 0 where none could be scored (too few frames).
+template <class Pass>
+double choose_sigma(const std::vector<double>& candidates, const Pass& pass, std::vector<std::pair<double, double>>& cv) {
+  double best = std::numeric_limits<double>::infinity(), chosen = 0;
+  for (double sigma : candidates) {
+    if (!(sigma > 0)) continue;
+    const double e = pass(sigma, nullptr);
+    cv.push_back({sigma, e});
+    if (e < best) best = e, chosen = sigma;
+  }
+  return chosen;
+}
+
+}  // namespace
 
 HeadStabilizer::HeadStabilizer(MatrixX3f rest, StabilizeParams params)
     : rest_(rest.cast<double>()), params_(params) {}
@@ -98,66 +149,135 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
   if (!valid.empty() && valid.size() != T.size())
     return Error{"smooth head track: " + std::to_string(valid.size()) + " validity flags for " +
                  std::to_string(T.size()) + " poses"};
-  if (!(p.sigma_frames >= 0) || !(p.window_sigmas > 0) || !(p.max_correction_deg >= 0) ||
-      !(p.max_correction_mm >= 0))
-    return Error{"smooth head track: sigma_frames, window_sigmas and the correction limits must be positive"};
+  if (!(p.sigma_frames >= 0 || p.sigma_frames == -1) || !(p.window_sigmas > 0) || !(p.max_correction_deg >= 0) ||
+      !(p.max_correction_mm >= 0) || !(p.cv_radius_mm >= 0))
+    return Error{"smooth head track: sigma_frames (-1: automatic), window_sigmas, cv_radius_mm and the correction "
+                 "limits must be positive"};
   if (!c.allFinite()) return Error{"smooth head track: the centre is not finite"};
   for (size_t k = 0; k < T.size(); ++k)
     if (!T[k].allFinite()) return Error{"smooth head track: frame " + std::to_string(k) + "'s pose is not finite"};
+  const int n = int(T.size());
+  const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
+  const double deg = 180.0 / 3.14159265358979323846;
+  // One pass at one sigma: the smoothed track, and the leave-one-out cross-validation score (the mean squared
+  // error of predicting each frame's pose from the others around it, the rotation counted as the motion of a
+  // point p.cv_radius_mm from the centre), what the automatic choice compares.
+  const auto pass = [&](double sigma, HeadTrackSmoothResult* res) {
+    const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
+    double cv = 0;
+    int cv_n = 0, smoothed = 0;
+    for (int f = 0; f < n; ++f) {
+      if (!ok(f)) continue;
+      const auto [lo, hi] = valid_window(f, h, n, ok);
+      const Eigen::Matrix3d Rf = T[size_t(f)].topLeftCorner<3, 3>();
+      const Eigen::Vector3d cf = Rf * c + T[size_t(f)].topRightCorner<3, 1>();
+      // Each component of the rotation's tangent vector at Rf and of the centre's position, fitted alone
+      // (frame f's own rotation is 0 there).
+      const std::vector<double> wts = loess_weights(lo, hi, f, sigma);
+      if (wts.empty()) continue;  // fewer than three frames cannot hold a quadratic: the frame's own pose
+      Eigen::Matrix<double, 1, 6> a = Eigen::Matrix<double, 1, 6>::Zero();
+      for (int k = lo; k <= hi; ++k) {
+        const Eigen::AngleAxisd aa(Rf.transpose() * T[size_t(k)].topLeftCorner<3, 3>());
+        Eigen::Matrix<double, 1, 6> y;
+        y << (aa.angle() * aa.axis()).transpose(),
+            (T[size_t(k)].topLeftCorner<3, 3>() * c + T[size_t(k)].topRightCorner<3, 1>()).transpose();
+        a += wts[size_t(k - lo)] * y;
+      }
+      const Eigen::Vector3d r = a.head<3>().transpose(), pc = a.tail<3>().transpose();
+      const double self = wts[size_t(f - lo)];
+      if (self < 1.0 - 1e-9) {
+        const double d2 = (p.cv_radius_mm * r).squaredNorm() + (pc - cf).squaredNorm();
+        cv += d2 / ((1.0 - self) * (1.0 - self));
+        ++cv_n;
+      }
+      if (!res) continue;
+      const Eigen::Matrix3d R =
+          r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix()) : Rf;
+      const double dr = r.norm() * deg;
+      const double dt = (pc - cf).norm();
+      if (dr > p.max_correction_deg || dt > p.max_correction_mm) {
+        ++res->kept;
+        continue;
+      }
+      Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
+      S.topLeftCorner<3, 3>() = R;
+      S.topRightCorner<3, 1>() = pc - R * c;
+      res->T_frame_model[size_t(f)] = S;
+      res->mean_correction_deg += dr, res->mean_correction_mm += dt;
+      ++smoothed;
+      res->max_correction_deg = std::max(res->max_correction_deg, dr);
+      res->max_correction_mm = std::max(res->max_correction_mm, dt);
+    }
+    if (res) {
+      res->smoothed = smoothed;
+      if (smoothed > 0) res->mean_correction_deg /= smoothed, res->mean_correction_mm /= smoothed;
+    }
+    return cv_n > 0 ? std::sqrt(cv / cv_n) : std::numeric_limits<double>::infinity();
+  };
   HeadTrackSmoothResult out;
   out.T_frame_model = T;
-  const int n = int(T.size());
   if (p.sigma_frames == 0 || n < 3) return out;
-  const int h = std::max(1, int(std::ceil(p.window_sigmas * p.sigma_frames)));
-  const double deg = 180.0 / 3.14159265358979323846;
-  int smoothed = 0;
-  const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
-  for (int f = 0; f < n; ++f) {
-    if (!ok(f)) continue;
-    // The piece of valid frames around f, within reach.
-    int lo = f, hi = f;
-    while (lo > std::max(0, f - h) && ok(lo - 1)) --lo;
-    while (hi < std::min(n - 1, f + h) && ok(hi + 1)) ++hi;
-    if (hi - lo < 2) continue;  // fewer than three frames cannot hold a quadratic: the frame's own pose
+  out.sigma_frames = p.sigma_frames;
+  if (p.sigma_frames < 0) out.sigma_frames = choose_sigma(p.auto_sigmas_frames, pass, out.cv_mm);
+  if (out.sigma_frames > 0) pass(out.sigma_frames, &out);
+  return out;
+}
 
-    const Eigen::Matrix3d Rf = T[size_t(f)].topLeftCorner<3, 3>();
-    // Weighted least squares of y(k) = a + b (k - f) + q (k - f)^2, per component of the rotation's tangent
-    // vector at Rf and of the centre's position; the answer is a (the fit at k = f).
-    Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
-    Eigen::Matrix<double, 3, 6> rhs = Eigen::Matrix<double, 3, 6>::Zero();
-    for (int k = lo; k <= hi; ++k) {
-      const double d = k - f, w = std::exp(-0.5 * d * d / (p.sigma_frames * p.sigma_frames));
-      const Eigen::Vector3d basis(1.0, d, d * d);
-      const Eigen::AngleAxisd aa(Rf.transpose() * T[size_t(k)].topLeftCorner<3, 3>());
-      Eigen::Matrix<double, 1, 6> y;
-      y << (aa.angle() * aa.axis()).transpose(),
-          (T[size_t(k)].topLeftCorner<3, 3>() * c + T[size_t(k)].topRightCorner<3, 1>()).transpose();
-      N += w * basis * basis.transpose();
-      rhs += w * basis * y;
-    }
-    const Eigen::LDLT<Eigen::Matrix3d> ldlt(N);
-    if (ldlt.info() != Eigen::Success) continue;
-    const Eigen::Matrix<double, 1, 6> a = ldlt.solve(rhs).row(0);
-    const Eigen::Vector3d r = a.head<3>().transpose(), pc = a.tail<3>().transpose();
-    const Eigen::Matrix3d R = r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix())
-                                           : Rf;
-    const double dr = r.norm() * deg;
-    const double dt = (pc - (Rf * c + T[size_t(f)].topRightCorner<3, 1>())).norm();
-    if (dr > p.max_correction_deg || dt > p.max_correction_mm) {
-      ++out.kept;
-      continue;
-    }
-    Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
-    S.topLeftCorner<3, 3>() = R;
-    S.topRightCorner<3, 1>() = pc - R * c;
-    out.T_frame_model[size_t(f)] = S;
-    out.mean_correction_deg += dr, out.mean_correction_mm += dt;
-    ++smoothed;
-    out.max_correction_deg = std::max(out.max_correction_deg, dr);
-    out.max_correction_mm = std::max(out.max_correction_mm, dt);
+Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>& frames,
+                                                   const ExpressionSmoothParams& p, const std::vector<uint8_t>& valid) {
+  if (!valid.empty() && valid.size() != frames.size())
+    return Error{"smooth expression: " + std::to_string(valid.size()) + " validity flags for " +
+                 std::to_string(frames.size()) + " frames"};
+  if (!(p.sigma_frames >= 0 || p.sigma_frames == -1) || !(p.window_sigmas > 0))
+    return Error{"smooth expression: sigma_frames (-1: automatic) and window_sigmas must be positive"};
+  const int n = int(frames.size());
+  const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
+  Eigen::Index nv = -1;
+  for (int k = 0; k < n; ++k) {
+    if (!ok(k)) continue;
+    if (nv < 0) nv = frames[size_t(k)].rows();
+    if (frames[size_t(k)].rows() != nv)
+      return Error{"smooth expression: frame " + std::to_string(k) + " has " + std::to_string(frames[size_t(k)].rows()) +
+                   " vertices, the first " + std::to_string(nv)};
+    if (!frames[size_t(k)].allFinite()) return Error{"smooth expression: frame " + std::to_string(k) + " is not finite"};
   }
-  out.smoothed = smoothed;
-  if (smoothed > 0) out.mean_correction_deg /= smoothed, out.mean_correction_mm /= smoothed;
+  // One pass at one sigma: the smoothed frames (into res), and the leave-one-out cross-validation score: the
+  // RMS over vertices and frames of (y_f - fit_f) / (1 - a_ff), each frame's error when predicted from the
+  // frames around it without itself (a linear smoother's closed form), what the automatic choice compares.
+  const auto pass = [&](double sigma, ExpressionSmoothResult* res) {
+    const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
+    double acc = 0, cv = 0;
+    int64_t count = 0, cv_n = 0;
+    for (int f = 0; f < n; ++f) {
+      if (!ok(f)) continue;
+      const auto [lo, hi] = valid_window(f, h, n, ok);
+      const std::vector<double> a = loess_weights(lo, hi, f, sigma);
+      if (a.empty()) continue;
+      MatrixX3d y = MatrixX3d::Zero(nv, 3);
+      for (int k = lo; k <= hi; ++k) y += a[size_t(k - lo)] * frames[size_t(k)].cast<double>();
+      const MatrixX3d d = y - frames[size_t(f)].cast<double>();
+      const double self = a[size_t(f - lo)];
+      if (self < 1.0 - 1e-9) {
+        cv += d.squaredNorm() / ((1.0 - self) * (1.0 - self));
+        cv_n += nv;
+      }
+      if (!res) continue;
+      const Eigen::VectorXd moved = d.rowwise().norm();
+      acc += moved.squaredNorm();
+      count += nv;
+      res->max_correction_mm = std::max(res->max_correction_mm, moved.size() ? moved.maxCoeff() : 0.0);
+      res->frames[size_t(f)] = y.cast<float>();
+      ++res->smoothed;
+    }
+    if (res) res->rms_correction_mm = count ? std::sqrt(acc / double(count)) : 0.0;
+    return cv_n > 0 ? std::sqrt(cv / double(cv_n)) : std::numeric_limits<double>::infinity();
+  };
+  ExpressionSmoothResult out;
+  out.frames = frames;
+  if (p.sigma_frames == 0 || n < 3 || nv <= 0) return out;
+  out.sigma_frames = p.sigma_frames;
+  if (p.sigma_frames < 0) out.sigma_frames = choose_sigma(p.auto_sigmas_frames, pass, out.cv_mm);
+  if (out.sigma_frames > 0) pass(out.sigma_frames, &out);
   return out;
 }
 

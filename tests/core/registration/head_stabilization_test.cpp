@@ -250,12 +250,161 @@ TEST(HeadTrackSmoothing, BadInputIsAnError) {
   std::vector<Eigen::Matrix4d> track(5, Eigen::Matrix4d::Identity());
   EXPECT_FALSE(smooth_head_track(track, c, {}, std::vector<uint8_t>(4, 1)));
   HeadTrackSmoothParams p;
-  p.sigma_frames = -1;
+  p.sigma_frames = -2;  // -1 is automatic; other negative widths are not widths
   EXPECT_FALSE(smooth_head_track(track, c, p));
   track[2](0, 3) = std::nan("");
   auto r = smooth_head_track(track, c);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("frame 2"), std::string::npos) << r.error().message;
+}
+
+TEST(HeadTrackSmoothing, TheAutomaticWidthFollowsHowFastTheHeadMoves) {
+  // The same pose noise on a slow turn (a 120-frame period) and a fast shake (a 10-frame period): the
+  // cross-validation takes a wider window for the slow one, and on each the automatic track is no further
+  // from the truth than the narrowest fixed width's.
+  const Eigen::Vector3d c(0, 0, 800);
+  const auto run = [&](double period, std::vector<Eigen::Matrix4d>& truth, std::vector<Eigen::Matrix4d>& noisy) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> n(0, 1);
+    for (int k = 0; k < 120; ++k) {
+      const double ph = 2 * 3.14159265358979323846 * k / period;
+      const Eigen::Vector3d at(5 * std::sin(ph), 0, 800);
+      truth.push_back(head_pose(10 * std::sin(ph), 0, at, c));
+      noisy.push_back(head_pose(10 * std::sin(ph) + 0.05 * n(rng), 0.05 * n(rng),
+                                at + 0.05 * Eigen::Vector3d(n(rng), n(rng), n(rng)), c));
+    }
+  };
+  std::vector<Eigen::Matrix4d> slow_truth, slow, fast_truth, fast;
+  run(120, slow_truth, slow);
+  run(10, fast_truth, fast);
+  auto a = smooth_head_track(slow, c), b = smooth_head_track(fast, c);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->cv_mm.size(), 4u);
+  EXPECT_GT(a->sigma_frames, b->sigma_frames) << "slow " << a->sigma_frames << ", fast " << b->sigma_frames;
+  HeadTrackSmoothParams one;
+  one.sigma_frames = 1;
+  auto a1 = smooth_head_track(slow, c, one), b1 = smooth_head_track(fast, c, one);
+  ASSERT_TRUE(a1 && b1);
+  EXPECT_LE(track_error(a->T_frame_model, slow_truth, c).first, track_error(a1->T_frame_model, slow_truth, c).first);
+  EXPECT_LE(track_error(b->T_frame_model, fast_truth, c).first, 1.001 * track_error(b1->T_frame_model, fast_truth, c).first);
+}
+
+// A face of n vertices whose expression rises and falls once (a Gaussian bump in time peaking at frame 30,
+// `width` frames wide, up to 3 mm per vertex), and the same with 0.1 mm of noise per coordinate and frame.
+void expression_take(int frames, double width, std::vector<MatrixX3f>& truth, std::vector<MatrixX3f>& noisy) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int nv = 300;
+  MatrixX3f rest(nv, 3), dir(nv, 3);
+  for (int i = 0; i < nv; ++i) {
+    rest.row(i) << float(50 * u(rng)), float(50 * u(rng)), float(10 * u(rng));
+    dir.row(i) << float(3 * u(rng)), float(3 * u(rng)), float(3 * u(rng));
+  }
+  for (int k = 0; k < frames; ++k) {
+    const double b = std::exp(-0.5 * (k - 30) * (k - 30) / (width * width));
+    MatrixX3f V = rest + float(b) * dir;
+    truth.push_back(V);
+    for (int i = 0; i < nv; ++i)
+      for (int j = 0; j < 3; ++j) V(i, j) += float(0.1 * n(rng));
+    noisy.push_back(V);
+  }
+}
+
+double take_rms(const std::vector<MatrixX3f>& a, const std::vector<MatrixX3f>& b) {
+  double s = 0;
+  int64_t n = 0;
+  for (size_t k = 0; k < a.size(); ++k) s += (a[k] - b[k]).rowwise().squaredNorm().sum(), n += a[k].rows();
+  return std::sqrt(s / double(n));
+}
+
+double take_jitter(const std::vector<MatrixX3f>& a) {
+  double s = 0;
+  int64_t n = 0;
+  for (size_t k = 1; k + 1 < a.size(); ++k) s += (a[k + 1] - 2 * a[k] + a[k - 1]).rowwise().squaredNorm().sum(), n += a[k].rows();
+  return std::sqrt(s / double(n));
+}
+
+TEST(ExpressionSmoothing, DampsNoiseAndKeepsTheExpression) {
+  // An expression over ~16 frames under sensor-like noise: the automatic width brings the frames nearer the
+  // true expression and takes most of the jitter out, without flattening the peak.
+  std::vector<MatrixX3f> truth, noisy;
+  expression_take(60, 4.0, truth, noisy);
+  auto r = smooth_expression(noisy);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_GT(r->sigma_frames, 0);
+  EXPECT_EQ(r->smoothed, 60);
+  EXPECT_LT(take_rms(r->frames, truth), 0.6 * take_rms(noisy, truth));
+  EXPECT_LT(take_jitter(r->frames), 0.3 * take_jitter(noisy)) << "truth's " << take_jitter(truth);
+  const double peak = (truth[30] - truth[0]).rowwise().norm().mean();
+  const double kept = (r->frames[30] - r->frames[0]).rowwise().norm().mean();
+  EXPECT_GT(kept, 0.95 * peak) << "the peak was flattened";
+  // A path that is a quadratic in time is what the local fit models: it comes back as it went in, the ends too.
+  std::vector<MatrixX3f> quad;
+  for (int k = 0; k < 20; ++k) quad.push_back(truth[0] + float(0.01 * k * k - 0.1 * k) * (truth[30] - truth[0]));
+  ExpressionSmoothParams wide;
+  wide.sigma_frames = 3;
+  auto q = smooth_expression(quad, wide);
+  ASSERT_TRUE(q);
+  EXPECT_LT(take_rms(q->frames, quad), 1e-4);
+  // Sigma 0 is off.
+  ExpressionSmoothParams off;
+  off.sigma_frames = 0;
+  auto same = smooth_expression(noisy, off);
+  ASSERT_TRUE(same);
+  EXPECT_EQ(same->smoothed, 0);
+  EXPECT_EQ(take_rms(same->frames, noisy), 0.0);
+}
+
+TEST(ExpressionSmoothing, TheAutomaticWidthFollowsHowFastTheFaceMoves) {
+  // The same noise on a slow expression (~30 frames) and a quick one (~4 frames, a blink): the quick one gets
+  // the narrower window, and on it the automatic choice is no worse than the narrowest width.
+  std::vector<MatrixX3f> slow_truth, slow, quick_truth, quick;
+  expression_take(60, 8.0, slow_truth, slow);
+  expression_take(60, 1.0, quick_truth, quick);
+  auto a = smooth_expression(slow), b = smooth_expression(quick);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->cv_mm.size(), 4u);
+  EXPECT_GT(a->sigma_frames, b->sigma_frames) << "slow " << a->sigma_frames << ", quick " << b->sigma_frames;
+  ExpressionSmoothParams one;
+  one.sigma_frames = 1;
+  auto b1 = smooth_expression(quick, one);
+  ASSERT_TRUE(b1);
+  EXPECT_LE(take_rms(b->frames, quick_truth), 1.001 * take_rms(b1->frames, quick_truth));
+}
+
+TEST(ExpressionSmoothing, FailedFramesSplitTheTakeAndBadInputIsAnError) {
+  std::vector<MatrixX3f> truth, noisy;
+  expression_take(30, 4.0, truth, noisy);
+  std::vector<uint8_t> valid(30, 1);
+  valid[10] = 0;
+  noisy[10] = noisy[9];  // a failed frame holds the last good shape
+  ExpressionSmoothParams p;
+  p.sigma_frames = 1.5;
+  auto r = smooth_expression(noisy, p, valid);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(take_rms({r->frames[10]}, {noisy[10]}), 0.0) << "a failed frame is not a measurement to change";
+  EXPECT_EQ(r->smoothed, 29);
+  // Frame 9's window ends at the failed frame: it is fitted from 0..9 alone, so frame 10's copy of it does not
+  // pull it (the same as the take cut there).
+  std::vector<MatrixX3f> head(noisy.begin(), noisy.begin() + 10);
+  auto cut = smooth_expression(head, p);
+  ASSERT_TRUE(cut);
+  EXPECT_LT(take_rms({r->frames[9]}, {cut->frames[9]}), 1e-5);
+  EXPECT_FALSE(smooth_expression(noisy, p, std::vector<uint8_t>(29, 1)));
+  p.sigma_frames = -3;
+  EXPECT_FALSE(smooth_expression(noisy, p));
+  p.sigma_frames = 1;
+  auto other = noisy;
+  other[4] = MatrixX3f::Zero(7, 3);
+  auto e = smooth_expression(other, p);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("frame 4"), std::string::npos) << e.error().message;
+  other = noisy;
+  other[6](2, 1) = std::nanf("");
+  e = smooth_expression(other, p);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("frame 6"), std::string::npos) << e.error().message;
 }
 
 }  // namespace
