@@ -435,6 +435,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
       {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},
       {"expression_smooth_sigma", [&] { k.expression_smooth.sigma_frames = v; }},
+
       {"head_smooth_sigma_frames", [&] { k.head_smooth_sigma_frames = v; }},
       {"camera.axial_sigma_base_mm", [&] { k.camera.axial_sigma_base_mm = v; }},
   };
@@ -758,6 +759,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     const Eigen::Vector3d c = source.V.cast<double>().colwise().mean().transpose();
     HeadTrackSmoothParams hp;
     hp.sigma_frames = knobs.head_smooth_sigma_frames;
+
     for (MethodRun& r : runs) {
       const auto& st = r.stabilised;
       if (!st) continue;

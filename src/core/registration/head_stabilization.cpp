@@ -14,13 +14,20 @@ namespace meshreel {
 namespace {
 
 // The local quadratic fit (LOESS, Cleveland 1979) at frame f of the frames lo..hi, Gaussian-weighted in frames,
-// as weights: the fit's value at f is sum_k a[k - lo] y(k) (the fit is linear in the y). Empty where fewer than
-// three frames or a singular system cannot hold a quadratic.
-std::vector<double> loess_weights(int lo, int hi, int f, double sigma) {
-  if (hi - lo < 2) return {};
+// as weights: the fit's value at f is sum_k a[k - lo] y(k) (the fit is linear in the y). The frames within
+// `exclude` of f weigh nothing (cross-validation: f predicted without itself and its nearest neighbours; -1:
+// every frame counts). Empty where fewer than three frames or a singular system cannot hold a quadratic.
+std::vector<double> loess_weights(int lo, int hi, int f, double sigma, int exclude = -1) {
+  int used = 0;
+  for (int k = lo; k <= hi; ++k) used += std::abs(k - f) > exclude;
+  if (used < 3) return {};
+  const auto weight = [&](int k) {
+    const double d = k - f;
+    return std::abs(k - f) > exclude ? std::exp(-0.5 * d * d / (sigma * sigma)) : 0.0;
+  };
   Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
   for (int k = lo; k <= hi; ++k) {
-    const double d = k - f, w = std::exp(-0.5 * d * d / (sigma * sigma));
+    const double d = k - f, w = weight(k);
     const Eigen::Vector3d b(1.0, d, d * d);
     N += w * b * b.transpose();
   }
@@ -30,7 +37,7 @@ std::vector<double> loess_weights(int lo, int hi, int f, double sigma) {
   const Eigen::Vector3d r = ldlt.solve(Eigen::Vector3d::UnitX());
   std::vector<double> a(size_t(hi - lo + 1));
   for (int k = lo; k <= hi; ++k) {
-    const double d = k - f, w = std::exp(-0.5 * d * d / (sigma * sigma));
+    const double d = k - f, w = weight(k);
     a[size_t(k - lo)] = w * r.dot(Eigen::Vector3d(1.0, d, d * d));
   }
   return a;
@@ -159,9 +166,10 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
   const int n = int(T.size());
   const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
   const double deg = 180.0 / 3.14159265358979323846;
-  // One pass at one sigma: the smoothed track, and the leave-one-out cross-validation score (the mean squared
-  // error of predicting each frame's pose from the others around it, the rotation counted as the motion of a
-  // point p.cv_radius_mm from the centre), what the automatic choice compares.
+  // One pass at one sigma: the smoothed track (into res), or (res null) the leave-one-out cross-validation
+  // score, what the automatic choice compares: the RMS error of predicting each frame's pose by the fit of the
+  // poses around it without its own, the rotation counted as the motion of a point p.cv_radius_mm from the
+  // centre.
   const auto pass = [&](double sigma, HeadTrackSmoothResult* res) {
     const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
     double cv = 0;
@@ -173,7 +181,8 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
       const Eigen::Vector3d cf = Rf * c + T[size_t(f)].topRightCorner<3, 1>();
       // Each component of the rotation's tangent vector at Rf and of the centre's position, fitted alone
       // (frame f's own rotation is 0 there).
-      const std::vector<double> wts = loess_weights(lo, hi, f, sigma);
+      // Scoring (no result wanted): the fit without the frames near f, its error against f's own pose.
+      const std::vector<double> wts = loess_weights(lo, hi, f, sigma, res ? -1 : 0);
       if (wts.empty()) continue;  // fewer than three frames cannot hold a quadratic: the frame's own pose
       Eigen::Matrix<double, 1, 6> a = Eigen::Matrix<double, 1, 6>::Zero();
       for (int k = lo; k <= hi; ++k) {
@@ -184,13 +193,11 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
         a += wts[size_t(k - lo)] * y;
       }
       const Eigen::Vector3d r = a.head<3>().transpose(), pc = a.tail<3>().transpose();
-      const double self = wts[size_t(f - lo)];
-      if (self < 1.0 - 1e-9) {
-        const double d2 = (p.cv_radius_mm * r).squaredNorm() + (pc - cf).squaredNorm();
-        cv += d2 / ((1.0 - self) * (1.0 - self));
+      if (!res) {
+        cv += (p.cv_radius_mm * r).squaredNorm() + (pc - cf).squaredNorm();
         ++cv_n;
+        continue;
       }
-      if (!res) continue;
       const Eigen::Matrix3d R =
           r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix()) : Rf;
       const double dr = r.norm() * deg;
@@ -241,9 +248,12 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
                    " vertices, the first " + std::to_string(nv)};
     if (!frames[size_t(k)].allFinite()) return Error{"smooth expression: frame " + std::to_string(k) + " is not finite"};
   }
-  // One pass at one sigma: the smoothed frames (into res), and the leave-one-out cross-validation score: the
-  // RMS over vertices and frames of (y_f - fit_f) / (1 - a_ff), each frame's error when predicted from the
-  // frames around it without itself (a linear smoother's closed form), what the automatic choice compares.
+  // One pass at one sigma: the smoothed frames (into res), or (res null) the leave-one-out cross-validation
+  // score, what the automatic choice compares: the RMS over vertices and frames of each frame's error when
+  // predicted by the fit of the frames around it without itself. Leaving out its neighbours too (for the
+  // tracker's noise, which the temporal term correlates from frame to frame) chose narrower widths still on
+  // the moderate take (tracking_bench, 2026-12-24), and a width per vertex gained 0.001 mm there and on the
+  // strong take: one width per take.
   const auto pass = [&](double sigma, ExpressionSmoothResult* res) {
     const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
     double acc = 0, cv = 0;
@@ -251,17 +261,17 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
     for (int f = 0; f < n; ++f) {
       if (!ok(f)) continue;
       const auto [lo, hi] = valid_window(f, h, n, ok);
-      const std::vector<double> a = loess_weights(lo, hi, f, sigma);
+      // Scoring (no result wanted): the fit without the frames near f, its error against frame f.
+      const std::vector<double> a = loess_weights(lo, hi, f, sigma, res ? -1 : 0);
       if (a.empty()) continue;
       MatrixX3d y = MatrixX3d::Zero(nv, 3);
       for (int k = lo; k <= hi; ++k) y += a[size_t(k - lo)] * frames[size_t(k)].cast<double>();
       const MatrixX3d d = y - frames[size_t(f)].cast<double>();
-      const double self = a[size_t(f - lo)];
-      if (self < 1.0 - 1e-9) {
-        cv += d.squaredNorm() / ((1.0 - self) * (1.0 - self));
+      if (!res) {
+        cv += d.squaredNorm();
         cv_n += nv;
+        continue;
       }
-      if (!res) continue;
       const Eigen::VectorXd moved = d.rowwise().norm();
       acc += moved.squaredNorm();
       count += nv;
