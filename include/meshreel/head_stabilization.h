@@ -79,7 +79,9 @@ Expected<StabilizeResult> stabilize_take(const MatrixX3f& rest, const std::vecto
 // frames: unbiased for a head that turns at a steady or steadily changing rate, and at the take's ends.
 // Rotations are fitted in the tangent space at the frame's own rotation, translations as the path of the
 // model's centre. The expression (the stabilised frames) is not touched: re-posed frames are the smoothed
-// pose applied to them.
+// pose applied to them. By default the width is chosen per take: a slow turn takes a wide window, a head
+// that moves fast a narrow one (docs/registration.md: 3 frames on the 300-frame turning take, 1-1.5 on the
+// 20-frame takes).
 struct HeadTrackSmoothParams {
   // Gaussian weight's width; 0 turns smoothing off; -1: automatic, the one of auto_sigmas_frames with the
   // lowest leave-one-out cross-validation error (each frame's pose predicted from the frames around it).
