@@ -981,6 +981,21 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
                 rigid ? std::to_string(worse_than_rigid).c_str() : "(rigid not run)", frames, worst_rigid_excess,
                 worse_than_best, worst_excess, ratio, jit);
   }
+  if (graph && rigid && !graph->played_err.empty() && !rigid->played_err.empty()) {
+    // The same per frame as the product plays both (each stabilised, smoothed and re-posed by its own head
+    // track), against the best rigid alignment too.
+    int worse = 0, worse_best = 0;
+    double excess = 0, excess_best = 0;
+    for (int f = 0; f < frames; ++f) {
+      const double g = graph->played_err[size_t(f)].vis_rms, q = rigid->played_err[size_t(f)].vis_rms;
+      const double b = best.err[size_t(f)].vis_rms;
+      worse += g > q, worse_best += g > b;
+      excess = std::max(excess, g - q), excess_best = std::max(excess_best, g - b);
+    }
+    std::printf("Graph as played: worse than rigid tracking as played on %d of %d frames (by up to %.3f mm); worse "
+                "than the best rigid alignment on %d (by up to %.3f mm).\n",
+                worse, frames, excess, worse_best, excess_best);
+  }
   if (rigid) {
     double d = 0;
     for (int f = 0; f < frames; ++f) d += rigid->err[size_t(f)].vis_rms - best.err[size_t(f)].vis_rms;
