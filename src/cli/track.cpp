@@ -252,7 +252,14 @@ int cmd_track(const Argv& argv) {
   // status file last (what --resume trusts).
   // The stabilised frames of this run, for smoothing the expression after the take (held in memory: a take
   // too long to hold is not smoothed, and says so).
-  const bool smooth_expr = stabilize && expression_smooth.sigma_frames != 0;
+  // A take too long to hold (over 4 GiB of vertices) is not smoothed, and says so before it starts.
+  constexpr double kMaxHeldBytes = 4.0 * 1024 * 1024 * 1024;
+  const double held_bytes = double(std::max<int64_t>(0, frame_count)) * double(src->mesh.num_vertices()) * 12.0;
+  const bool smooth_expr = stabilize && expression_smooth.sigma_frames != 0 && held_bytes <= kMaxHeldBytes;
+  if (stabilize && expression_smooth.sigma_frames != 0 && !smooth_expr)
+    std::printf("%s: the expression will not be smoothed: %lld frames of %lld vertices are more than 4 GiB to hold; "
+                "split the take, or pass --smooth-expression 0 to silence this\n",
+                out_dir->c_str(), static_cast<long long>(frame_count), static_cast<long long>(src->mesh.num_vertices()));
   std::vector<MatrixX3f> expr(smooth_expr ? static_cast<size_t>(std::max<int64_t>(0, frame_count)) : 0);
   std::vector<std::optional<TrackState>> written(expr.size());  // the state in each frame's status file
   const auto emit = [&](FrameStatus& fst, const TrackFrameResult& r, HeadStabilizer& stab, size_t k) {
@@ -413,49 +420,42 @@ int cmd_track(const Argv& argv) {
     // again would smooth twice); frames without a shape split the take.
     std::vector<uint8_t> valid(statuses.size(), 0), rewrite(statuses.size(), 0);
     const int64_t nv = src->mesh.num_vertices();
-    constexpr double kMaxHeldBytes = 4.0 * 1024 * 1024 * 1024;
-    if (double(statuses.size()) * double(nv) * 12.0 > kMaxHeldBytes) {
-      std::printf("%s: the expression is not smoothed: %zu frames of %lld vertices are more than 4 GiB to hold; "
-                  "split the take or pass --smooth-expression 0\n",
-                  out_dir->c_str(), statuses.size(), static_cast<long long>(nv));
-    } else {
-      for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
-        if (!statuses[k].ok) continue;
-        if (expr[k].rows() == 0) {
-          const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
-          auto m = read_mesh(obj, rp);
-          if (!m) throw UsageError(m.error().message);
-          if (m->mesh.num_vertices() != nv)
-            throw UsageError(obj + ": " + std::to_string(m->mesh.num_vertices()) + " vertices, the source " +
-                             std::to_string(nv) + " (not this take's frame)");
-          expr[k] = m->mesh.V;
-        }
-        valid[k] = 1;
-        rewrite[k] = !(statuses[k].skipped && statuses[k].expression_smoothed);
+    for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
+      if (!statuses[k].ok) continue;
+      if (expr[k].rows() == 0) {
+        const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
+        auto m = read_mesh(obj, rp);
+        if (!m) throw UsageError(m.error().message);
+        if (m->mesh.num_vertices() != nv)
+          throw UsageError(obj + ": " + std::to_string(m->mesh.num_vertices()) + " vertices, the source " +
+                           std::to_string(nv) + " (not this take's frame)");
+        expr[k] = m->mesh.V;
       }
-      bar.update(1.0, "smoothing the expression");
-      auto es = smooth_expression(expr, expression_smooth, valid);
-      if (!es) throw UsageError(es.error().message);
-      int rewritten = 0;
-      if (es->sigma_frames > 0) {
-        for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
-          if (!valid[k] || !rewrite[k] || !written[k]) continue;
-          const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
-          const std::string stf = (fs::path(*out_dir) / (statuses[k].name + ".status")).string();
-          if (Status st = write_like_source(obj, *src_path, *src, es->frames[k], false); !st)
-            throw UsageError(st.error().message);
-          statuses[k].expression_smoothed = true;
-          if (Status st = write_status(stf, statuses[k], *written[k]); !st) throw UsageError(st.error().message);
-          ++rewritten;
-        }
-      }
-      expression_smoothing = {{"sigma_frames", es->sigma_frames},
-                              {"automatic", expression_smooth.sigma_frames < 0},
-                              {"cross_validation_mm", cv_json(es->cv_mm)},
-                              {"frames_rewritten", rewritten},
-                              {"rms_correction_mm", es->rms_correction_mm},
-                              {"max_correction_mm", es->max_correction_mm}};
+      valid[k] = 1;
+      rewrite[k] = !(statuses[k].skipped && statuses[k].expression_smoothed);
     }
+    bar.update(1.0, "smoothing the expression");
+    auto es = smooth_expression(expr, expression_smooth, valid);
+    if (!es) throw UsageError(es.error().message);
+    int rewritten = 0;
+    if (es->sigma_frames > 0) {
+      for (size_t k = 0; k < statuses.size() && k < expr.size(); ++k) {
+        if (!valid[k] || !rewrite[k] || !written[k]) continue;
+        const std::string obj = (fs::path(*out_dir) / (statuses[k].name + ".obj")).string();
+        const std::string stf = (fs::path(*out_dir) / (statuses[k].name + ".status")).string();
+        if (Status st = write_like_source(obj, *src_path, *src, es->frames[k], false); !st)
+          throw UsageError(st.error().message);
+        statuses[k].expression_smoothed = true;
+        if (Status st = write_status(stf, statuses[k], *written[k]); !st) throw UsageError(st.error().message);
+        ++rewritten;
+      }
+    }
+    expression_smoothing = {{"sigma_frames", es->sigma_frames},
+                            {"automatic", expression_smooth.sigma_frames < 0},
+                            {"cross_validation_mm", cv_json(es->cv_mm)},
+                            {"frames_rewritten", rewritten},
+                            {"rms_correction_mm", es->rms_correction_mm},
+                            {"max_correction_mm", es->max_correction_mm}};
   }
   bar.finish();
   int done = 0;
