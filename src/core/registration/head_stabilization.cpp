@@ -14,16 +14,14 @@ namespace meshreel {
 namespace {
 
 // The local quadratic fit (LOESS, Cleveland 1979) at frame f of the frames lo..hi, Gaussian-weighted in frames,
-// as weights: the fit's value at f is sum_k a[k - lo] y(k) (the fit is linear in the y). The frames within
-// `exclude` of f weigh nothing (cross-validation: f predicted without itself and its nearest neighbours; -1:
-// every frame counts). Empty where fewer than three frames or a singular system cannot hold a quadratic.
-std::vector<double> loess_weights(int lo, int hi, int f, double sigma, int exclude = -1) {
-  int used = 0;
-  for (int k = lo; k <= hi; ++k) used += std::abs(k - f) > exclude;
-  if (used < 3) return {};
+// as weights: the fit's value at f is sum_k a[k - lo] y(k) (the fit is linear in the y). without_f: frame f
+// itself weighs nothing (the leave-one-out cross-validation's prediction of f). Empty where fewer than three
+// frames or a singular system cannot hold a quadratic.
+std::vector<double> loess_weights(int lo, int hi, int f, double sigma, bool without_f = false) {
+  if (hi - lo + 1 - int(without_f) < 3) return {};
   const auto weight = [&](int k) {
     const double d = k - f;
-    return std::abs(k - f) > exclude ? std::exp(-0.5 * d * d / (sigma * sigma)) : 0.0;
+    return without_f && k == f ? 0.0 : std::exp(-0.5 * d * d / (sigma * sigma));
   };
   Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
   for (int k = lo; k <= hi; ++k) {
@@ -180,9 +178,8 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
       const Eigen::Matrix3d Rf = T[size_t(f)].topLeftCorner<3, 3>();
       const Eigen::Vector3d cf = Rf * c + T[size_t(f)].topRightCorner<3, 1>();
       // Each component of the rotation's tangent vector at Rf and of the centre's position, fitted alone
-      // (frame f's own rotation is 0 there).
-      // Scoring (no result wanted): the fit without the frames near f, its error against f's own pose.
-      const std::vector<double> wts = loess_weights(lo, hi, f, sigma, res ? -1 : 0);
+      // (frame f's own rotation is 0 there). Scoring (no result wanted): the fit without frame f.
+      const std::vector<double> wts = loess_weights(lo, hi, f, sigma, !res);
       if (wts.empty()) continue;  // fewer than three frames cannot hold a quadratic: the frame's own pose
       Eigen::Matrix<double, 1, 6> a = Eigen::Matrix<double, 1, 6>::Zero();
       for (int k = lo; k <= hi; ++k) {
@@ -261,8 +258,8 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
     for (int f = 0; f < n; ++f) {
       if (!ok(f)) continue;
       const auto [lo, hi] = valid_window(f, h, n, ok);
-      // Scoring (no result wanted): the fit without the frames near f, its error against frame f.
-      const std::vector<double> a = loess_weights(lo, hi, f, sigma, res ? -1 : 0);
+      // Scoring (no result wanted): the fit without frame f, its error against frame f.
+      const std::vector<double> a = loess_weights(lo, hi, f, sigma, !res);
       if (a.empty()) continue;
       MatrixX3d y = MatrixX3d::Zero(nv, 3);
       for (int k = lo; k <= hi; ++k) y += a[size_t(k - lo)] * frames[size_t(k)].cast<double>();
