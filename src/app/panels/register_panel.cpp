@@ -397,20 +397,20 @@ void RegisterPanel::Draw(PanelContext& ctx) {
       ImGui::SameLine();
       ImGui::BeginDisabled(automatic);
       float s = automatic ? 0.0f : static_cast<float>(sigma);
-      ImGui::SetNextItemWidth(120);
-      if (ImGui::DragFloat(label, &s, 0.05f, 0.0f, 10.0f, automatic ? "auto" : "%.1f") && !automatic)
+      ImGui::SetNextItemWidth(110);
+      if (ImGui::DragFloat(label, &s, 0.05f, 0.0f, 10.0f, automatic ? "auto" : "%.1f frames") && !automatic)
         sigma = std::max(0.0f, s);
       ImGui::EndDisabled();
     };
     ImGui::BeginDisabled(!settings.stabilize);
-    sigma_field("smooth the head track (frames)", "auto##head_smooth", settings.head_smooth.sigma_frames);
+    sigma_field("smooth head track", "auto##head_smooth", settings.head_smooth.sigma_frames);
     ImGui::EndDisabled();
     tip("after the take, each frame's head pose becomes a local quadratic fit of the poses around it (sigma in\n"
         "frames; 0: off; auto: the width that best predicts each frame from its neighbours, by cross-validation):\n"
         "a head moves smoothly, and the per-frame estimate's noise is most of a take's jitter. Failed frames keep\n"
         "their pose");
     ImGui::BeginDisabled(!settings.stabilize);
-    sigma_field("smooth the expression (frames)", "auto##expression_smooth", settings.expression_smooth.sigma_frames);
+    sigma_field("smooth expression", "auto##expression_smooth", settings.expression_smooth.sigma_frames);
     ImGui::EndDisabled();
     tip("after the take, each vertex's path through the stabilised frames becomes the same local quadratic fit:\n"
         "the sensor's noise stops making the face shimmer, while an expression that rises and falls keeps its\n"
