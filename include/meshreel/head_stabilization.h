@@ -91,9 +91,6 @@ struct HeadTrackSmoothParams {
   double window_sigmas = 3.0;      // the window reaches this many sigmas each side
   double max_correction_deg = 2.0; // a smoothed pose further than this from the frame's own keeps its own
   double max_correction_mm = 5.0;  //   (a jump the track should keep: a failed frame's neighbour, a cut)
-  // Below those, a correction over this many times the take's RMS one (the rotation counted at cv_radius_mm)
-  // is cut to that size: the fit not following a sudden move, not noise; 0: no cut.
-  double max_correction_sigmas = 3.0;
 };
 
 struct HeadTrackSmoothResult {
@@ -102,7 +99,6 @@ struct HeadTrackSmoothResult {
   double mean_correction_mm = 0, max_correction_mm = 0;    //   (at the model's centre)
   int smoothed = 0;                                         // frames whose pose was replaced
   int kept = 0;                                             // frames whose own pose was kept (too far)
-  int clamped = 0;                                          // frames whose correction was cut
   double sigma_frames = 0;                                  // what was used (the automatic choice)
   std::vector<std::pair<double, double>> cv_mm;             // automatic: (sigma, cross-validation RMS, mm)
 };
@@ -127,9 +123,6 @@ struct ExpressionSmoothParams {
   double sigma_frames = -1.0;
   std::vector<double> auto_sigmas_frames = {1.0, 1.5, 2.0, 3.0};
   double window_sigmas = 3.0;      // the window reaches this many sigmas each side
-  // A vertex's correction over this many times the take's RMS correction is cut to that size: the fit not
-  // following a sudden move (a quadratic cannot bend at a kink), not noise; 0: no cut.
-  double max_correction_sigmas = 3.0;
 };
 
 struct ExpressionSmoothResult {
@@ -137,7 +130,6 @@ struct ExpressionSmoothResult {
   double sigma_frames = 0;         // what was used
   int smoothed = 0;                // frames replaced
   double rms_correction_mm = 0, max_correction_mm = 0;  // smoothed against each frame's own vertices
-  int64_t clamped = 0;                                  // vertex positions whose correction was cut
   std::vector<std::pair<double, double>> cv_mm;         // automatic: (sigma, cross-validation RMS, mm)
 };
 

@@ -409,7 +409,6 @@ int cmd_track(const Argv& argv) {
                       {"cross_validation_mm", cv_json(sm->cv_mm)},
                       {"frames_smoothed", sm->smoothed},
                       {"frames_kept", sm->kept},
-                      {"frames_cut", sm->clamped},
                       {"mean_correction_deg", sm->mean_correction_deg},
                       {"max_correction_deg", sm->max_correction_deg},
                       {"mean_correction_mm", sm->mean_correction_mm},
@@ -455,7 +454,6 @@ int cmd_track(const Argv& argv) {
                             {"automatic", expression_smooth.sigma_frames < 0},
                             {"cross_validation_mm", cv_json(es->cv_mm)},
                             {"frames_rewritten", rewritten},
-                            {"vertices_cut", es->clamped},
                             {"rms_correction_mm", es->rms_correction_mm},
                             {"max_correction_mm", es->max_correction_mm}};
   }

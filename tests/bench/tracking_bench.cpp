@@ -990,9 +990,6 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       const double g = graph->played_err[size_t(f)].vis_rms, q = rigid->played_err[size_t(f)].vis_rms;
       const double b = best.err[size_t(f)].vis_rms;
       worse += g > q, worse_best += g > b;
-      if (g > q + 0.02)
-        std::fprintf(stderr, "%s frame %d as played: graph %.3f (tracked %.3f), rigid %.3f (tracked %.3f)\n",
-                     take.name.c_str(), f, g, graph->err[size_t(f)].vis_rms, q, rigid->err[size_t(f)].vis_rms);
       excess = std::max(excess, g - q), excess_best = std::max(excess_best, g - b);
     }
     std::printf("Graph as played: worse than rigid tracking as played on %d of %d frames (by up to %.3f mm); worse "

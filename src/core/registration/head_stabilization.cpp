@@ -155,7 +155,7 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
     return Error{"smooth head track: " + std::to_string(valid.size()) + " validity flags for " +
                  std::to_string(T.size()) + " poses"};
   if (!(p.sigma_frames >= 0 || p.sigma_frames == -1) || !(p.window_sigmas > 0) || !(p.max_correction_deg >= 0) ||
-      !(p.max_correction_mm >= 0) || !(p.cv_radius_mm >= 0) || !(p.max_correction_sigmas >= 0))
+      !(p.max_correction_mm >= 0) || !(p.cv_radius_mm >= 0))
     return Error{"smooth head track: sigma_frames (-1: automatic), window_sigmas, cv_radius_mm and the correction "
                  "limits must be positive"};
   if (!c.allFinite()) return Error{"smooth head track: the centre is not finite"};
@@ -168,15 +168,10 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
   // score, what the automatic choice compares: the RMS error of predicting each frame's pose by the fit of the
   // poses around it without its own, the rotation counted as the motion of a point p.cv_radius_mm from the
   // centre.
-  struct Fit {
-    int f;
-    Eigen::Vector3d r, pc;  // the fit's rotation (tangent at the frame's own) and the centre's position
-  };
   const auto pass = [&](double sigma, HeadTrackSmoothResult* res) {
     const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
     double cv = 0;
     int cv_n = 0, smoothed = 0;
-    std::vector<Fit> fits;
     for (int f = 0; f < n; ++f) {
       if (!ok(f)) continue;
       const auto [lo, hi] = valid_window(f, h, n, ok);
@@ -200,51 +195,28 @@ Expected<HeadTrackSmoothResult> smooth_head_track(const std::vector<Eigen::Matri
         ++cv_n;
         continue;
       }
+      const Eigen::Matrix3d R =
+          r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(r.norm(), r / r.norm()).toRotationMatrix()) : Rf;
       const double dr = r.norm() * deg;
       const double dt = (pc - cf).norm();
       if (dr > p.max_correction_deg || dt > p.max_correction_mm) {
         ++res->kept;
         continue;
       }
-      fits.push_back({f, r, pc});
-    }
-    if (!res) return cv_n > 0 ? std::sqrt(cv / cv_n) : std::numeric_limits<double>::infinity();
-    // A correction far beyond the take's typical one is the fit not following a sudden move (the quadratic
-    // cannot bend at a kink), not noise: it goes only max_correction_sigmas times the RMS correction (the
-    // rotation counted at cv_radius_mm, as in the scoring).
-    const auto size_of = [&](const Fit& q) {
-      const Eigen::Matrix3d Rf = T[size_t(q.f)].topLeftCorner<3, 3>();
-      const Eigen::Vector3d cf = Rf * c + T[size_t(q.f)].topRightCorner<3, 1>();
-      return std::sqrt((p.cv_radius_mm * q.r).squaredNorm() + (q.pc - cf).squaredNorm());
-    };
-    double rms = 0;
-    for (const Fit& q : fits) rms += size_of(q) * size_of(q);
-    rms = fits.empty() ? 0.0 : std::sqrt(rms / double(fits.size()));
-    const double cap = p.max_correction_sigmas > 0 ? p.max_correction_sigmas * rms : std::numeric_limits<double>::infinity();
-    for (Fit& q : fits) {
-      const Eigen::Matrix3d Rf = T[size_t(q.f)].topLeftCorner<3, 3>();
-      const Eigen::Vector3d cf = Rf * c + T[size_t(q.f)].topRightCorner<3, 1>();
-      const double size = size_of(q);
-      if (size > cap) {
-        const double s = cap / size;
-        q.r *= s, q.pc = cf + s * (q.pc - cf);
-        ++res->clamped;
-      }
-      const Eigen::Matrix3d R =
-          q.r.norm() > 0 ? Eigen::Matrix3d(Rf * Eigen::AngleAxisd(q.r.norm(), q.r / q.r.norm()).toRotationMatrix()) : Rf;
-      const double dr = q.r.norm() * deg, dt = (q.pc - cf).norm();
       Eigen::Matrix4d S = Eigen::Matrix4d::Identity();
       S.topLeftCorner<3, 3>() = R;
-      S.topRightCorner<3, 1>() = q.pc - R * c;
-      res->T_frame_model[size_t(q.f)] = S;
+      S.topRightCorner<3, 1>() = pc - R * c;
+      res->T_frame_model[size_t(f)] = S;
       res->mean_correction_deg += dr, res->mean_correction_mm += dt;
       ++smoothed;
       res->max_correction_deg = std::max(res->max_correction_deg, dr);
       res->max_correction_mm = std::max(res->max_correction_mm, dt);
     }
-    res->smoothed = smoothed;
-    if (smoothed > 0) res->mean_correction_deg /= smoothed, res->mean_correction_mm /= smoothed;
-    return 0.0;
+    if (res) {
+      res->smoothed = smoothed;
+      if (smoothed > 0) res->mean_correction_deg /= smoothed, res->mean_correction_mm /= smoothed;
+    }
+    return cv_n > 0 ? std::sqrt(cv / cv_n) : std::numeric_limits<double>::infinity();
   };
   HeadTrackSmoothResult out;
   out.T_frame_model = T;
@@ -260,9 +232,8 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
   if (!valid.empty() && valid.size() != frames.size())
     return Error{"smooth expression: " + std::to_string(valid.size()) + " validity flags for " +
                  std::to_string(frames.size()) + " frames"};
-  if (!(p.sigma_frames >= 0 || p.sigma_frames == -1) || !(p.window_sigmas > 0) || !(p.max_correction_sigmas >= 0))
-    return Error{"smooth expression: sigma_frames (-1: automatic), window_sigmas and max_correction_sigmas must be "
-                 "positive"};
+  if (!(p.sigma_frames >= 0 || p.sigma_frames == -1) || !(p.window_sigmas > 0))
+    return Error{"smooth expression: sigma_frames (-1: automatic) and window_sigmas must be positive"};
   const int n = int(frames.size());
   const auto ok = [&](int k) { return valid.empty() || valid[size_t(k)] != 0; };
   Eigen::Index nv = -1;
@@ -313,33 +284,7 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
   if (p.sigma_frames == 0 || n < 3 || nv <= 0) return out;
   out.sigma_frames = p.sigma_frames;
   if (p.sigma_frames < 0) out.sigma_frames = choose_sigma(p.auto_sigmas_frames, pass, out.cv_mm);
-  if (!(out.sigma_frames > 0)) return out;
-  pass(out.sigma_frames, &out);
-  if (p.max_correction_sigmas > 0 && out.rms_correction_mm > 0) {
-    // A vertex moved far beyond the take's typical correction is the fit not following a sudden move (a
-    // quadratic cannot bend at a kink: the recorded performance's onset at frame 6 went 0.87 -> 1.82 mm as
-    // played), not noise: it moves only max_correction_sigmas times the RMS correction towards the fit.
-    const float cap = static_cast<float>(p.max_correction_sigmas * out.rms_correction_mm);
-    double acc = 0;
-    out.max_correction_mm = 0;
-    for (int f = 0; f < n; ++f) {
-      if (!ok(f)) continue;
-      MatrixX3f& S = out.frames[size_t(f)];
-      const MatrixX3f& R = frames[size_t(f)];
-      for (Eigen::Index i = 0; i < nv; ++i) {
-        Eigen::RowVector3f d = S.row(i) - R.row(i);
-        const float len = d.norm();
-        if (len > cap) {
-          d *= cap / len;
-          S.row(i) = R.row(i) + d;
-          ++out.clamped;
-        }
-        acc += double(d.squaredNorm());
-        out.max_correction_mm = std::max(out.max_correction_mm, double(d.norm()));
-      }
-    }
-    out.rms_correction_mm = std::sqrt(acc / (double(out.smoothed) * double(nv)));
-  }
+  if (out.sigma_frames > 0) pass(out.sigma_frames, &out);
   return out;
 }
 

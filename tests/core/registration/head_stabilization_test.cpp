@@ -373,38 +373,6 @@ TEST(ExpressionSmoothing, TheAutomaticWidthFollowsHowFastTheFaceMoves) {
   EXPECT_LE(take_rms(b->frames, quick_truth), 1.001 * take_rms(b1->frames, quick_truth));
 }
 
-TEST(ExpressionSmoothing, ASuddenMoveIsNotSmoothedAway) {
-  // The face still under noise, then a part of it starting to move fast at frame 30 (a kink in its path,
-  // which a quadratic cannot follow): the correction there is cut to a few times the take's typical one, so
-  // the onset frames stay near the truth, while the noise elsewhere is smoothed as before.
-  std::mt19937 rng(3);
-  std::normal_distribution<double> n(0, 1);
-  const int nv = 200, frames = 60;
-  std::vector<MatrixX3f> truth, noisy;
-  for (int k = 0; k < frames; ++k) {
-    MatrixX3f V = MatrixX3f::Zero(nv, 3);
-    for (int i = 0; i < nv; ++i) V(i, 0) = float(i);
-    // A fifth of the vertices (a jaw) moves 1 mm a frame from frame 30 on.
-    for (int i = 0; i < nv / 5; ++i) V(i, 2) = float(std::max(0, k - 30));
-    truth.push_back(V);
-    for (int i = 0; i < nv; ++i)
-      for (int j = 0; j < 3; ++j) V(i, j) += float(0.05 * n(rng));
-    noisy.push_back(V);
-  }
-  ExpressionSmoothParams cut, uncut;
-  cut.sigma_frames = uncut.sigma_frames = 3;
-  uncut.max_correction_sigmas = 0;
-  auto a = smooth_expression(noisy, cut), b = smooth_expression(noisy, uncut);
-  ASSERT_TRUE(a && b);
-  EXPECT_GT(a->clamped, 0);
-  EXPECT_EQ(b->clamped, 0);
-  const double onset_cut = take_rms({a->frames[30]}, {truth[30]}), onset_uncut = take_rms({b->frames[30]}, {truth[30]});
-  EXPECT_LT(onset_cut, 0.7 * onset_uncut) << "cut " << onset_cut << ", uncut " << onset_uncut;
-  // Away from the onset both smooth the noise alike.
-  EXPECT_NEAR(take_rms({a->frames[10]}, {truth[10]}), take_rms({b->frames[10]}, {truth[10]}), 1e-3);
-  EXPECT_LT(take_rms({a->frames[10]}, {truth[10]}), 0.6 * take_rms({noisy[10]}, {truth[10]}));
-}
-
 TEST(ExpressionSmoothing, FailedFramesSplitTheTakeAndBadInputIsAnError) {
   std::vector<MatrixX3f> truth, noisy;
   expression_take(30, 4.0, truth, noisy);
@@ -426,10 +394,6 @@ TEST(ExpressionSmoothing, FailedFramesSplitTheTakeAndBadInputIsAnError) {
   EXPECT_FALSE(smooth_expression(noisy, p, std::vector<uint8_t>(29, 1)));
   p.sigma_frames = -3;
   EXPECT_FALSE(smooth_expression(noisy, p));
-  p.sigma_frames = 1;
-  p.max_correction_sigmas = -1;
-  EXPECT_FALSE(smooth_expression(noisy, p));
-  p.max_correction_sigmas = 3;
   p.sigma_frames = 1;
   auto other = noisy;
   other[4] = MatrixX3f::Zero(7, 3);
