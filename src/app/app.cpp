@@ -217,6 +217,8 @@ nlohmann::json App::settings_json() const {
     std::snprintf(b, sizeof b, "%.9g", x);
     return std::string(b);
   };
+  // A smoothing width: "auto" (negative) or frames.
+  auto sigma = [&](double x) { return x < 0 ? std::string("auto") : num(x); };
   nlohmann::json set = {
       {"register.method", method_name(register_.settings.plan.method)},
       {"register.start", start_kind_name(register_.settings.plan.start.kind)},
@@ -228,12 +230,8 @@ nlohmann::json App::settings_json() const {
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
       {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
       {"register.source_pose", register_.settings.track.source_pose_candidate ? "on" : "off"},
-      {"register.head_smooth_frames", register_.settings.head_smooth.sigma_frames < 0
-                                          ? std::string("auto")
-                                          : num(register_.settings.head_smooth.sigma_frames)},
-      {"register.smooth_expression", register_.settings.expression_smooth.sigma_frames < 0
-                                         ? std::string("auto")
-                                         : num(register_.settings.expression_smooth.sigma_frames)},
+      {"register.head_smooth_frames", sigma(register_.settings.head_smooth.sigma_frames)},
+      {"register.smooth_expression", sigma(register_.settings.expression_smooth.sigma_frames)},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
       {"capture.min_depth_mm", num(capture_.min_depth_mm)},

@@ -899,11 +899,12 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       info->second_pass = true;
     }
     std::string smoothing;  // for the summary
+    // Failed frames (holding the last good shape) keep their pose and shape and split the smoothing.
+    std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
+    valid.resize(anim->frames.size(), 0);
     if (settings.stabilize && settings.head_smooth.sigma_frames != 0 && anim->head_poses.size() > 2) {
-      // The head track smoothed over the take; failed frames (holding the last good shape) keep their pose.
+      // The head track smoothed over the take.
       const Eigen::Vector3d centre = source->V.cast<double>().colwise().mean().transpose();
-      std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
-      valid.resize(anim->head_poses.size(), 0);
       auto sm = smooth_head_track(anim->head_poses, centre, settings.head_smooth, valid);
       if (!sm) return JobOutput{{}, Error{take_name + ": " + sm.error().message}, {}};
       anim->head_poses = std::move(sm->T_frame_model);
@@ -913,9 +914,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       smoothing = t;
     }
     if (settings.stabilize && settings.expression_smooth.sigma_frames != 0 && anim->frames.size() > 2) {
-      // Each vertex's path through the stabilised frames; failed frames (holding the last good shape) split it.
-      std::vector<uint8_t> valid(info->ok.begin(), info->ok.end());
-      valid.resize(anim->frames.size(), 0);
+      // Each vertex's path through the stabilised frames.
       auto es = smooth_expression(anim->frames, settings.expression_smooth, valid);
       if (!es) return JobOutput{{}, Error{take_name + ": " + es.error().message}, {}};
       anim->frames = std::move(es->frames);

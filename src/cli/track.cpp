@@ -248,11 +248,8 @@ int cmd_track(const Argv& argv) {
   std::vector<std::optional<TrackState>> states(static_cast<size_t>(std::max<int64_t>(0, frame_count)));  // ok frames'
   ProgressBar bar("track");
   int failed = 0;
-  // A frame's result into its status and files: the OBJ (stabilised unless --no-stabilize), NAME.head, and the
-  // status file last (what --resume trusts).
-  // The stabilised frames of this run, for smoothing the expression after the take (held in memory: a take
-  // too long to hold is not smoothed, and says so).
-  // A take too long to hold (over 4 GiB of vertices) is not smoothed, and says so before it starts.
+  // The stabilised frames of this run are held for smoothing the expression after the take; a take too long
+  // to hold (over 4 GiB of vertices) is not smoothed, and says so before it starts.
   constexpr double kMaxHeldBytes = 4.0 * 1024 * 1024 * 1024;
   const double held_bytes = double(std::max<int64_t>(0, frame_count)) * double(src->mesh.num_vertices()) * 12.0;
   const bool smooth_expr = stabilize && expression_smooth.sigma_frames != 0 && held_bytes <= kMaxHeldBytes;
@@ -262,6 +259,8 @@ int cmd_track(const Argv& argv) {
                 out_dir->c_str(), static_cast<long long>(frame_count), static_cast<long long>(src->mesh.num_vertices()));
   std::vector<MatrixX3f> expr(smooth_expr ? static_cast<size_t>(std::max<int64_t>(0, frame_count)) : 0);
   std::vector<std::optional<TrackState>> written(expr.size());  // the state in each frame's status file
+  // A frame's result into its status and files: the OBJ (stabilised unless --no-stabilize), NAME.head, and the
+  // status file last (what --resume trusts).
   const auto emit = [&](FrameStatus& fst, const TrackFrameResult& r, HeadStabilizer& stab, size_t k) {
     fst.ok = r.ok;
     fst.rms_mm = r.rms_mm;
