@@ -3,7 +3,8 @@
 //
 //   start     given transform, landmark pairs (Kabsch, Arun et al. 1987), centroid onto centroid, or the
 //             automatic search over the 24 axis-aligned orientations (rigid_icp.h)
-//   rigid     ICP from that start (Besl & McKay 1992; point-to-plane, Chen & Medioni 1991)
+//   rigid     ICP from that start (Besl & McKay 1992; point-to-plane, Chen & Medioni 1991); on sensor data
+//             then refined on the measured points under the sensor's noise model (measurement_refit.h)
 //   method    nothing more (rigid), one global affine map, the thesis's RBF warp of control-point corrections,
 //             or the embedded deformation graph (Sumner et al. 2007, as used by Li, Sumner & Pauly 2008)
 //
@@ -24,6 +25,7 @@
 
 #include "meshreel/affine_icp.h"
 #include "meshreel/deformation_graph.h"
+#include "meshreel/measurement_refit.h"
 #include "meshreel/mesh.h"
 #include "meshreel/progress.h"
 #include "meshreel/rbf_deform.h"
@@ -55,6 +57,10 @@ struct RegisterPlan {
   RegisterStart start;
   RegisterMethod method = RegisterMethod::Rigid;
   RigidIcpParams rigid;           // the rigid stage, run for every method
+  // The rigid stage's last step on a depth frame (an organized target with a noise model): the pose refined
+  // on the measured points (measurement_refit.h). Off: the ICP's pose as it is.
+  bool refine_on_measurements = true;
+  MeasurementRefitParams measurement_refit;
   AffineIcpParams affine;
   RbfDeformParams rbf;
   DeformationGraphParams graph;
@@ -71,7 +77,8 @@ struct RegisterResult {
   std::string start;              // how the rigid stage was started, in words
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  // rigid stage (affine: the affine map), mm
   MatrixX3f V;                    // the source in the target frame after the stages run so far (mm)
-  RigidIcpResult rigid;           // the rigid stage's own result
+  RigidIcpResult rigid;           // the rigid stage's own result (its T_target_source the refined pose)
+  MeasurementRefitResult measurement_refit;  // the rigid stage's refinement (iterations 0: not run)
   // The last stage run (the rigid stage for Method::Rigid):
   bool converged = false;
   int iterations = 0;             // all stages

@@ -32,6 +32,9 @@ Registers the source mesh (the base model) onto the target (a scan): a rigid sta
   (with neither, the start orientation is searched automatically over the 24 axis-aligned rotations)
   --max-iterations N    rigid ICP iterations (default 200)
   --metric p2p|p2plane  rigid ICP metric (default p2plane)
+  --no-measurement-refit
+                        keep the ICP's pose; by default a depth image's rigid stage ends with the pose
+                        refined on the measured points under the sensor's noise model
   --correspondence C    kdtree (default), brute, projective (depth-image targets)
   --max-dist-mm D       reject pairs farther than D mm (default: adaptive only)
   --node-spacing-mm D   deformation graph node spacing (default 18)
@@ -53,7 +56,7 @@ int cmd_register(const Argv& argv) {
             {"source", "target", "method", "units", "source-units", "target-units", "intrinsics", "depth-scale", "init",
              "landmarks", "max-iterations", "metric", "correspondence", "max-dist-mm", "node-spacing-mm", "evidence-z", "denoise-mm", "color", "out",
              "transform-out", "report"},
-            {"help", "no-color"});
+            {"help", "no-color", "no-measurement-refit"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

@@ -136,6 +136,8 @@ RegisterPlan plan_from_args(const Args& args, RegisterMethod method) {
   if (!(plan.graph.node_spacing_mm > 0)) throw UsageError("--node-spacing-mm must be > 0");
   // Colour is used where the target has it (and the source a texture); --no-color is depth alone.
   if (args.flag("no-color")) plan.graph.texture.w_texture = 0;
+  // On by default where it applies (a denoised depth image); off: the ICP's pose as it is.
+  if (args.flag("no-measurement-refit")) plan.refine_on_measurements = false;
   if (auto e = args.get("evidence-z")) {
     const auto z = parse_evidence_z(*e);
     if (!z) throw UsageError("--evidence-z must be A:B with 0 <= A < B (or 0:0: off), got '" + *e + "'");
@@ -198,7 +200,15 @@ nlohmann::ordered_json result_json(const RegisterResult& r) {
             {"rms_mm", r.rigid.rms_mm},
             {"inlier_fraction", r.rigid.inlier_fraction},
             {"message", r.rigid.message},
-            {"rms_history_mm", r.rigid.rms_history_mm}}},
+            {"rms_history_mm", r.rigid.rms_history_mm},
+            {"measurement_refit",
+             {{"iterations", r.measurement_refit.iterations},
+              {"converged", r.measurement_refit.converged},
+              {"pairs", r.measurement_refit.pairs},
+              {"noise_scale", r.measurement_refit.noise_scale},
+              {"moved_mm", r.measurement_refit.moved_mm},
+              {"undetermined_motions", r.measurement_refit.free_directions},
+              {"message", r.measurement_refit.message}}}}},
           {"converged", r.converged},
           {"iterations", r.iterations},
           {"rms_mm", r.rms_mm},

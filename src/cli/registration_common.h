@@ -32,7 +32,8 @@ LoadedTarget load_target(const std::string& path, const Args& args);
 capture::TakeParams take_params(const Args& args);
 
 // The plan's stages from the command line (--max-iterations, --metric, --correspondence, --max-dist-mm,
-// --node-spacing-mm); the start is the automatic orientation search until the caller sets another.
+// --node-spacing-mm, --no-color, --no-measurement-refit, --evidence-z); the start is the automatic orientation
+// search until the caller sets another.
 RegisterPlan plan_from_args(const Args& args, RegisterMethod method);
 
 // Writes V (mm, one row per source vertex) in the source file's unit. An OBJ source is copied line by line with

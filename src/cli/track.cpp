@@ -47,6 +47,8 @@ and DIR/<frame>.status for every frame.
   --intrinsics F        fx,fy,cx,cy of depth-image targets (pixels); --depth-scale S depth units per metre
   --init T.txt          start transform for the first frame (else automatic orientation)
   --node-spacing-mm D   deformation graph node spacing (default 18)
+  --no-measurement-refit  keep each frame's ICP pose; by default a depth frame's rigid step ends with the
+                        pose refined on the measured points under the sensor's noise model
   --no-color            depth alone: no texture term even where the take has colour (a take folder or an
                         RGB-D layout with colour, and a source with UVs and a texture, use it by default)
   --evidence-z A:B      graph: a node keeps none of its change where the rigid answer's misfit to the
@@ -187,7 +189,7 @@ int cmd_track(const Argv& argv) {
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight",
              "head-smooth-frames", "smooth-expression"},
-            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose"});
+            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-measurement-refit"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;

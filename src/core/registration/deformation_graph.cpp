@@ -25,6 +25,7 @@
 
 #include "meshreel/deformation_graph.h"
 #include "meshreel/kabsch.h"
+#include "meshreel/measurement_refit.h"
 #include "meshreel/rigid_icp.h"
 #include "meshreel/virtual_color_camera.h"
 #include "registration/correspondence.h"
@@ -424,6 +425,21 @@ void DeformationGraphSolver::Impl::apply_shares() {
         }
         const RigidFit kf = fit_rigid(S, T, held.confidence.cast<double>());
         C = kf.valid ? kf.T_target_source : Eigen::Matrix4d::Identity();
+      }
+      // Then refined on the measured points as the rigid stage is (measurement_refit.h), each pair weighted by
+      // its closest vertex's held share, from that ICP's answer: ICP's pairs keep it off the parts that moved,
+      // the refinement takes the denoising's bias off what is left. The moderate take's head pose 0.044 ->
+      // 0.029 deg, its stabilised frames 0.433 -> 0.423 mm; but the sliding take's translation 0.092 -> 0.136
+      // mm (docs/registration.md).
+      if (target->organized && target->has_noise_model() && C.allFinite()) {
+        Mesh shape;
+        shape.V = Vref;
+        shape.F = F;
+        VectorXf w = VectorXf::Zero(V0.rows());
+        for (Eigen::Index k = 0; k < n; ++k) w[idx[static_cast<size_t>(k)]] = held.confidence[k];
+        const MeasurementRefitResult m =
+            refine_pose_on_measurements(*target, shape, scan_ok ? C : Eigen::Matrix4d::Identity(), {}, &w);
+        if (m.iterations > 0 && m.moved_mm <= kMaxPoseRefitShiftMm) C = m.T_target_source;
       }
       if (C.allFinite()) {
         result.T_reference_correction = C;

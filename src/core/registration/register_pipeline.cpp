@@ -99,6 +99,20 @@ MatrixX3f transform_points(const MatrixX3f& V, const Eigen::Matrix4d& T) {
       .cast<float>();
 }
 
+// Where the rigid stage's pose is refined on the measured points: a depth frame (viewing rays from the camera's
+// centre) that was denoised (it keeps the measurements and a noise model).
+static bool refines_on_measurements(const RegistrationTarget& target, const RegisterPlan& plan) {
+  return plan.refine_on_measurements && target.organized && target.has_noise_model();
+}
+
+// A tracking frame's rigid step (ICP of `shape`, already placed, from the identity) refined as the rigid stage is.
+static void refine_step_on_measurements(const RegistrationTarget& target, const Mesh& shape, const RegisterPlan& plan,
+                                        RigidIcpResult& step) {
+  if (!refines_on_measurements(target, plan) || !step.T_target_source.allFinite()) return;
+  const MeasurementRefitResult m = refine_pose_on_measurements(target, shape, step.T_target_source, plan.measurement_refit);
+  if (m.iterations > 0) step.T_target_source = m.T_target_source;
+}
+
 // ---- RegisterSession --------------------------------------------------------------------------------------
 
 struct RegisterSession::Impl {
@@ -118,7 +132,12 @@ struct RegisterSession::Impl {
   // Moves the result on from the rigid stage to the method's.
   Status begin_method() {
     result.rigid = rigid.result();
-    result.T_target_source = result.rigid.T_target_source;
+    if (refines_on_measurements(*target, plan)) {
+      result.measurement_refit =
+          refine_pose_on_measurements(*target, source, result.rigid.T_target_source, plan.measurement_refit);
+      if (result.measurement_refit.iterations > 0) result.rigid.T_target_source = result.measurement_refit.T_target_source;
+    }
+    result.T_target_source = result.T_pose = result.rigid.T_target_source;
     result.V = transform_points(source.V, result.T_target_source);
     take_outcome(result, result.rigid, 0);
     moved = source;
@@ -383,8 +402,11 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     if (warm_graph) prev_shape.V = replay.result().V;
     RigidIcpParams ip = params_.plan.rigid;
     ip.max_iterations = std::min(ip.max_iterations, params_.warm_rigid_iterations);
-    const RigidIcpResult rr =
+    RigidIcpResult rr =
         align_rigid(target, registration_source(prev_shape), Eigen::Matrix4d::Identity(), ip, sub(0.0, 0.2));
+    // Refined for the graph too, though the shape moved is the last frame's deformed one: unrefined, the still
+    // take's graph stayed at ICP's 0.065 mm where the refined chain gives 0.042 (docs/registration.md).
+    refine_step_on_measurements(target, prev_shape, params_.plan, rr);
     out.state = prev;
     out.state.T_pose = rr.T_target_source * prev.T_pose;
     if (warm_graph) {
@@ -441,8 +463,8 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
             Mesh posed = source_;
             posed.N.resize(0, 3);
             posed.V = transform_points(source_.V, out.state.T_pose);
-            const RigidIcpResult rs =
-                align_rigid(target, registration_source(posed), Eigen::Matrix4d::Identity(), ip);
+            RigidIcpResult rs = align_rigid(target, registration_source(posed), Eigen::Matrix4d::Identity(), ip);
+            refine_step_on_measurements(target, posed, params_.plan, rs);
             if (rs.T_target_source.allFinite() && rs.iterations > 0) {
               TrackState candidate = out.state;
               candidate.T_pose = rs.T_target_source * out.state.T_pose;

@@ -102,20 +102,32 @@ void rigid_then_graph(const Face& f, const Scan& s, RegisterPlan& plan, std::opt
 TEST(TrackingQuality, RigidStageRecoversTheHeadPoseOnANoisyScan) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
-  // Full size (a Kinect's 640 x 480). At 320 x 240 this face-only scan is 0.18 mm off with the default
-  // denoising radius (7.5 mm) and 0.07 mm at 15 mm (the radius the old default of 5 px gave there), but on
-  // the demo's 320 x 240 recording of the whole head that radius biased the rigid fit by a millimetre
-  // (TargetParams::denoise_radius_auto_mm).
-  const Scan s = scan_of(*f, f->source.V, camera_pose(*f, 12, -6, {8, -5, 10}), 3, true);
-  RegisterPlan plan;  // the defaults: automatic start, point-to-plane ICP
-  auto r = register_mesh(s.target, f->source, plan);
-  ASSERT_TRUE(r) << r.error().message;
-  // The best rigid answer is exact here (the face is undeformed): the rigid stage's error is its bias and
-  // noise alone; ~1.2 mm of axial noise per pixel averages down to about a tenth of a millimetre. It is the
-  // noise's draw, not convergence (started from the true pose the same): over three poses (this one, facing
-  // the camera, turned the other way) and three seeds 0.031-0.131 mm, mean 0.084; 0.131 in this one.
-  std::printf("rigid stage on the undeformed face: %.3f mm visible RMS\n", visible_rms(r->V, s));
-  EXPECT_LT(visible_rms(r->V, s), 0.15) << r->message;
+  // Full size (a Kinect's 640 x 480), three poses and noise draws. The best rigid answer is exact here (the
+  // face is undeformed), so the rigid stage's error is its own. ICP alone, on the denoised points, was 0.031 to
+  // 0.131 mm off over nine such draws (mean 0.084; 0.038 with the noise off: the quadric's bias); refined on
+  // the measured points under the sensor's noise model (measurement_refit.h) 0.036 to 0.075 (mean 0.054).
+  struct Draw { double yaw, pitch; Eigen::Vector3d shift; uint64_t seed; };
+  const Draw draws[] = {{12, -6, {8, -5, 10}, 3}, {0, 0, {0, 0, 0}, 5}, {-12, 6, {-8, 5, -10}, 5}};
+  double sum_icp = 0, sum_refined = 0;
+  for (const Draw& d : draws) {
+    const Scan s = scan_of(*f, f->source.V, camera_pose(*f, d.yaw, d.pitch, d.shift), d.seed, true);
+    RegisterPlan plan;  // the defaults: automatic start, point-to-plane ICP, refined on the measurements
+    auto r = register_mesh(s.target, f->source, plan);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_GT(r->measurement_refit.iterations, 0) << r->measurement_refit.message;
+    plan.refine_on_measurements = false;
+    auto icp = register_mesh(s.target, f->source, plan);
+    ASSERT_TRUE(icp) << icp.error().message;
+    EXPECT_EQ(icp->measurement_refit.iterations, 0);
+    const double e = visible_rms(r->V, s), e_icp = visible_rms(icp->V, s);
+    std::printf("rigid stage on the undeformed face (yaw %g, seed %d): %.3f mm visible RMS (ICP alone %.3f; %s)\n",
+                d.yaw, int(d.seed), e, e_icp, r->measurement_refit.message.c_str());
+    // Issue 15's bound for the rigid stage: within 0.1 mm of the best rigid alignment on a neutral face.
+    EXPECT_LT(e, 0.1) << r->measurement_refit.message;
+    sum_icp += e_icp;
+    sum_refined += e;
+  }
+  EXPECT_LT(sum_refined, 0.85 * sum_icp) << "the refinement should gain on average";
 }
 
 TEST(TrackingQuality, GraphOnAnUndeformedScanStaysWithTheRigidAnswer) {
