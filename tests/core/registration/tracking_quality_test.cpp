@@ -183,7 +183,8 @@ TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
   EXPECT_GT(graph->nodes_free, 0);
   EXPECT_GT(graph->nodes_held, 0);
   EXPECT_LT(e_graph, 0.8 * e_rigid) << "rigid " << e_rigid << " mm, graph " << e_graph << " mm";
-  // Measured: rigid stage 0.023 deg and 0.344 mm (the smile pulls it down), graph 0.050 deg and 0.062 mm.
+  // Measured: rigid stage 0.146 deg and 0.206 mm (the smile pulls it), graph 0.046 deg and 0.080 mm (0.049 mm
+  // before the held parts' refit was refined on the measured points, docs/registration.md).
   EXPECT_LT(p_graph.translation_mm, 0.5 * p_rigid.translation_mm);
   EXPECT_LT(p_graph.rotation_deg, 0.1);
   EXPECT_LT(p_graph.translation_mm, 0.15);
