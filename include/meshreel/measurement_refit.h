@@ -14,9 +14,9 @@
 // r_i / (s sigma_i), s the noise's scale estimated from the residuals each iteration (the model gives the
 // shape of the noise, the data its size), so a sensor noisier or cleaner than the model is weighed the same.
 //
-// Measured on virtual Kinect frames of the neutral ICT face at 800 mm (640 x 480, nine poses and noise
+// Measured on virtual Kinect frames of the neutral ICT face at 800 mm (640 x 480, three poses x three noise
 // draws; docs/registration.md): the rigid stage 0.084 mm mean / 0.131 worst visible RMS from the truth,
-// refined 0.054 / 0.085. The closest point on the triangles matters (the closest vertex's tangent plane
+// refined 0.054 / 0.075. The closest point on the triangles matters (the closest vertex's tangent plane
 // stands off a curved face between vertices: 0.074 / 0.101) and so does the weight (uniform: 0.060 / 0.115;
 // sigma_z alone, without the projection onto the normal: 0.081 / 0.141).
 #pragma once
