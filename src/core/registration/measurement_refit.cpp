@@ -75,6 +75,12 @@ MeasurementRefitResult refine_pose_on_measurements(const RegistrationTarget& tar
     out.message = "the start pose is not finite";
     return out;
   }
+  // A rigid motion only (a scaled or affine start would be inverted wrongly below).
+  const Eigen::Matrix3d R0 = T_target_source.topLeftCorner<3, 3>();
+  if (!(R0.transpose() * R0).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || R0.determinant() < 0) {
+    out.message = "the start pose is not a rotation and translation";
+    return out;
+  }
   if (vertex_weight && vertex_weight->size() != nv) {
     out.message = "vertex weights: " + std::to_string(vertex_weight->size()) + " for " + std::to_string(nv) +
                   " vertices";

@@ -102,7 +102,7 @@ MatrixX3f transform_points(const MatrixX3f& V, const Eigen::Matrix4d& T) {
 // Where the rigid stage's pose is refined on the measured points: a depth frame (viewing rays from the camera's
 // centre) that was denoised (it keeps the measurements and a noise model).
 static bool refines_on_measurements(const RegistrationTarget& target, const RegisterPlan& plan) {
-  return plan.refine_on_measurements && target.organized && target.has_noise_model();
+  return plan.refine_on_measurements && !plan.rigid.estimate_scale && target.organized && target.has_noise_model();
 }
 
 // A tracking frame's rigid step (ICP of `shape`, already placed, from the identity) refined as the rigid stage is.

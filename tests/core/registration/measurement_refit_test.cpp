@@ -66,6 +66,11 @@ TEST(MeasurementRefit, BadInputIsAMessageAndTheStartPose) {
   r = refine_pose_on_measurements(target, m, nan);
   EXPECT_EQ(r.iterations, 0);
   EXPECT_NE(r.message.find("not finite"), std::string::npos) << r.message;
+  Eigen::Matrix4d scaled = T_true;
+  scaled.topLeftCorner<3, 3>() *= 1.1;
+  r = refine_pose_on_measurements(target, m, scaled);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_NE(r.message.find("not a rotation"), std::string::npos) << r.message;
   // The source far from every measurement: no pairs, the start kept.
   Eigen::Matrix4d away = T_true;
   away(2, 3) += 500;
