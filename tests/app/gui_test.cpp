@@ -826,8 +826,39 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
   const RunResult bad_pose = run_studio("--set register.source_pose=maybe --frames 1");
   EXPECT_EQ(bad_pose.exit_code, 1) << bad_pose.output;
   EXPECT_NE(bad_pose.output.find("register.source_pose"), std::string::npos) << bad_pose.output;
+  const RunResult bad_refit = run_studio("--set register.measurement_refit=perhaps --frames 1");
+  EXPECT_EQ(bad_refit.exit_code, 1) << bad_refit.output;
+  EXPECT_NE(bad_refit.output.find("register.measurement_refit"), std::string::npos) << bad_refit.output;
   const RunResult nothing = run_studio("--press compress.run --frames 1");
   EXPECT_EQ(nothing.exit_code, 1) << nothing.output;
+}
+
+// The Register tab's "refine pose on measurements" (docs/registration.md): on by default, switched off by
+// --set as by its checkbox, and kept with the session's project, so a reopened session tracks as it did.
+TEST(StudioGui, MeasurementRefitSettingTravelsWithTheProject) {
+  if (!have_display()) GTEST_SKIP() << "no DISPLAY";
+  const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "measurement_refit";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto setting_in = [](const fs::path& project) {
+    std::ifstream f(project / meshreel::kProjectManifestName);
+    std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    text.erase(std::remove_if(text.begin(), text.end(), [](char c) { return c == ' ' || c == '\n'; }), text.end());
+    for (const char* v : {"on", "off"})
+      if (text.find(std::string("\"register.measurement_refit\":\"") + v + "\"") != std::string::npos) return std::string(v);
+    return std::string("missing");
+  };
+  const fs::path by_default = dir / "default.mrproj", off = dir / "off.mrproj", again = dir / "again.mrproj";
+  RunResult r = run_studio("--save-project '" + by_default.string() + "' --frames 2", project_env(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(setting_in(by_default), "on");
+  r = run_studio("--set register.measurement_refit=off --save-project '" + off.string() + "' --frames 2", project_env(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(setting_in(off), "off");
+  // Reopened and saved again: still off.
+  r = run_studio("--open-project '" + off.string() + "' --save-project '" + again.string() + "' --frames 2", project_env(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(setting_in(again), "off");
 }
 
 namespace {
