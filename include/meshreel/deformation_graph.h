@@ -31,6 +31,7 @@
 
 #include <Eigen/Core>
 
+#include "meshreel/measurement_refit.h"
 #include "meshreel/mesh.h"
 #include "meshreel/progress.h"
 #include "meshreel/registration_target.h"
@@ -88,6 +89,11 @@ struct DeformationGraphParams {
   // explain the face alike are told apart by noise; the reference (in tracking, the chained pose) is then the
   // steadier one.
   double rigid_alternative_margin = 0.1;
+  // The evidence test's refit of the held parts ends with the pose refined on the measured points
+  // (measurement_refit.h) where the target is a depth frame with a noise model; empty: its ICP as it is. The
+  // pipeline sets it from RegisterPlan::refine_on_measurements and measurement_refit, so one switch covers
+  // every refinement.
+  std::optional<MeasurementRefitParams> held_pose_refit = MeasurementRefitParams{};
   // E_texture (texture_term.h): 2D reprojection constraints from optical flow between the source's texture
   // rendered at the current estimate and the target's colour image, sum_c (e_c^T W_c e_c) scaled like E_fit
   // (w_fit * #nodes / #constraints, times texture.w_texture), re-made every step, on through the whole

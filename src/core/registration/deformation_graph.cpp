@@ -25,7 +25,6 @@
 
 #include "meshreel/deformation_graph.h"
 #include "meshreel/kabsch.h"
-#include "meshreel/measurement_refit.h"
 #include "meshreel/rigid_icp.h"
 #include "meshreel/virtual_color_camera.h"
 #include "registration/correspondence.h"
@@ -431,14 +430,14 @@ void DeformationGraphSolver::Impl::apply_shares() {
       // the refinement takes the denoising's bias off what is left. The moderate take's head pose 0.044 ->
       // 0.029 deg, its stabilised frames 0.433 -> 0.423 mm; but the sliding take's translation 0.092 -> 0.136
       // mm (docs/registration.md).
-      if (target->organized && target->has_noise_model() && C.allFinite()) {
+      if (p.held_pose_refit && target->organized && target->has_noise_model() && C.allFinite()) {
         Mesh shape;
         shape.V = Vref;
         shape.F = F;
         VectorXf w = VectorXf::Zero(V0.rows());
         for (Eigen::Index k = 0; k < n; ++k) w[idx[static_cast<size_t>(k)]] = held.confidence[k];
         const MeasurementRefitResult m =
-            refine_pose_on_measurements(*target, shape, scan_ok ? C : Eigen::Matrix4d::Identity(), {}, &w);
+            refine_pose_on_measurements(*target, shape, scan_ok ? C : Eigen::Matrix4d::Identity(), *p.held_pose_refit, &w);
         if (m.iterations > 0 && m.moved_mm <= kMaxPoseRefitShiftMm) C = m.T_target_source;
       }
       if (C.allFinite()) {

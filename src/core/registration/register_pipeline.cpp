@@ -19,8 +19,16 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 // A frame after the first (or the second pass): the graph's schedule from warm_stiffness_factor times its floor
 // (the shape is already close), E_temporal at w_temporal.
+// The plan's graph parameters with its one switch for the pose refinement on the measurements.
+DeformationGraphParams graph_params(const RegisterPlan& plan) {
+  DeformationGraphParams gp = plan.graph;
+  gp.held_pose_refit.reset();
+  if (plan.refine_on_measurements) gp.held_pose_refit = plan.measurement_refit;
+  return gp;
+}
+
 DeformationGraphParams warm_graph_params(const TrackParams& params, double w_temporal) {
-  DeformationGraphParams gp = params.plan.graph;
+  DeformationGraphParams gp = graph_params(params.plan);
   gp.w_rigid_start = std::max(gp.w_rigid_end, params.warm_stiffness_factor * gp.w_rigid_end);
   gp.w_smooth_start = std::max(gp.w_smooth_end, params.warm_stiffness_factor * gp.w_smooth_end);
   gp.w_temporal = w_temporal;
@@ -149,9 +157,9 @@ struct RegisterSession::Impl {
       case RegisterMethod::Affine: st = affine.init(*target, source_cloud, result.T_target_source, plan.affine); break;
       case RegisterMethod::Rbf: st = rbf.init(*target, moved, plan.rbf); break;
       case RegisterMethod::Graph:
-        st = graph.init(*target, moved, plan.graph, plan.graph_initial_node_params);
+        st = graph.init(*target, moved, graph_params(plan), plan.graph_initial_node_params);
         // A warm start whose node count does not fit this source (another mesh, other params) starts cold.
-        if (!st && plan.graph_initial_node_params.size() > 0) st = graph.init(*target, moved, plan.graph);
+        if (!st && plan.graph_initial_node_params.size() > 0) st = graph.init(*target, moved, graph_params(plan));
         break;
     }
     if (!st) {
