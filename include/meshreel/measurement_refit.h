@@ -73,8 +73,8 @@ struct MeasurementRefitResult {
   std::string message;
 };
 
-// `source` in its own frame, `T_target_source` the start (a converged ICP; rotation and translation only). A target without raw
-// measurements (RegistrationTarget::has_noise_model) is refined on its points as they are. The viewing rays
+// `source` in its own frame, `T_target_source` the start (a converged ICP; rotation and translation only). A
+// target without raw measurements (RegistrationTarget::has_noise_model) is refined on its points as they are. The viewing rays
 // start at the camera's centre, the origin of an organized target's frame; an unorganized target has no rays,
 // and every pair gets the same sigma. `vertex_weight` (optional, #V, 0..1) scales the pairs that land next to
 // each vertex: e.g. how sure a caller is that a part did not deform.

@@ -640,8 +640,6 @@ std::shared_ptr<const RegistrationInfo> RegisterSession::info() const {
   info->converged = r.converged;
   info->rms_history_mm = r.rms_history_mm;
   info->message = r.message;
-  // What the rigid stage's last step did on a depth image (its pose refined on the measured points).
-  if (r.measurement_refit.iterations > 0) info->message += "; rigid pose " + r.measurement_refit.message;
   info->start = r.start;
   return info;
 }

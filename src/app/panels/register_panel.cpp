@@ -263,9 +263,9 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     ImGui::SetNextItemWidth(140.0f);
     ImGui::InputDouble("RMS change tol mm", &rigid.rms_change_tolerance_mm, 0, 0, "%.1e");
     ImGui::Checkbox("refine pose on measurements", &settings.plan.refine_on_measurements);
-    tip("on a depth image: after ICP, the pose is refined on the measured points (not the denoised ones),\n"
-        "each weighted by the sensor's noise along the surface's normal; the neutral face lands about\n"
-        "a third nearer the true pose (docs/registration.md)");
+    tip("tracking a recording or a folder of depth images: after ICP, each frame's pose is refined on the\n"
+        "measured points (not the denoised ones), each weighted by the sensor's noise along the surface's\n"
+        "normal; the neutral face lands about a third nearer its true pose (docs/registration.md)");
     switch (settings.plan.method) {
       case RegisterMethod::Rigid: break;
       case RegisterMethod::Affine:
