@@ -712,6 +712,54 @@ std::shared_ptr<const PointCloud> display_cloud(const PointCloud& cloud, const E
   return out;
 }
 
+// A store take's frames read again as depth frames: its recording or image folder, with the depth range and
+// sensor settings it was made with, denoised as the Register tab denoises a recording. Empty, with the reason
+// in `why`, where the take names no recording the app can read (a live sensor's frames, scans, the virtual
+// sensor) or the file is not there any more.
+struct TakeRecording {
+  std::string spec;
+  capture::TakeParams params;
+};
+std::optional<TakeRecording> recording_of(const TakeFrames& take, const RegisterSettings& settings, std::string& why) {
+  if (!take.generation) {
+    why = "its frames came from no recording the workbench can read again";
+    return std::nullopt;
+  }
+  const capture::SourceSpec& src = take.generation->source;
+  if (src.kind != capture::SourceKind::OniFile && src.kind != capture::SourceKind::Images) {
+    why = "its frames came from a live or virtual sensor, not a recording";
+    return std::nullopt;
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(src.location, ec)) {
+    why = "its recording " + src.location + " is not there any more";
+    return std::nullopt;
+  }
+  TakeRecording r;
+  r.spec = src.location;
+  r.params.intrinsics = src.intrinsics;
+  if (src.depth_units_per_metre) r.params.depth_units_per_metre = *src.depth_units_per_metre;
+  r.params.color_from_depth_mm = src.color_from_depth_mm;
+  r.params.min_depth_mm = take.generation->min_depth_mm;
+  if (take.generation->max_depth_mm > 0) r.params.max_depth_mm = take.generation->max_depth_mm;
+  r.params.fps = take.fps;
+  // Depth data is denoised (automatic radius) unless the field asks for a radius of its own.
+  r.params.target = settings.target.denoise_radius_mm > 0 ? settings.target : TargetParams{};
+  return r;
+}
+
+// The base model and the start as they are in the store's (view) frame, turned into a depth camera's frame
+// (view_from_camera() is its own inverse), so a start set up on the store's frames means the same there.
+void into_camera_frame(Mesh& source, RegisterStart& start) {
+  const Eigen::Matrix4d C = kViewFromCamera;
+  source.V = transform_points(source.V, C);
+  if (source.N.rows() == source.V.rows()) source.N = transform_points(source.N, C);
+  start.T_target_source_mm = C * start.T_target_source_mm * C;
+  const Eigen::Matrix3d R = C.topLeftCorner<3, 3>();
+  if (start.source_landmarks_mm.rows() > 0) start.source_landmarks_mm = start.source_landmarks_mm * R.transpose();
+  if (start.target_landmarks_mm.rows() > 0) start.target_landmarks_mm = start.target_landmarks_mm * R.transpose();
+}
+
 }  // namespace
 
 JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, RegisterSettings settings, std::string name,
@@ -728,11 +776,37 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     Eigen::Matrix4d T_view_take = Eigen::Matrix4d::Identity();
     double fps = 30.0;
     std::string take_name;
+    // A store take made from a recording is tracked from that recording: the depth frames as the sensor gave
+    // them, denoised, with the noise model and viewing rays that the evidence test and the pose refinement
+    // need. Its point clouds (the grid mesh's points, not denoised) left the graph 0.775 mm from the truth on
+    // the moderate benchmark take, against 0.433 from the depth frames (tracking_bench --set
+    // target.as_store_cloud=1, docs/benchmarks.md). The store's frames are still what is shown beside it.
+    std::optional<TakeRecording> recording;
+    std::string frames_from;  // for the summary
     if (take.store) {
       total = static_cast<int64_t>(take.store->frames.size());
       fps = take.store->fps;
       take_name = take.store->source;
       if (total == 0) return JobOutput{{}, Error{name + ": the take holds no frames"}, {}};
+      std::string why;
+      recording = recording_of(*take.store, settings, why);
+      if (recording) {
+        auto r = capture::open_take(recording->spec, recording->params);
+        if (!r) {
+          why = r.error().message;
+        } else if ((*r)->frame_count() < total) {
+          why = recording->spec + " holds " + std::to_string((*r)->frame_count()) + " frames, the take " +
+                std::to_string(total);
+        } else {
+          reader = std::move(*r);
+          T_view_take = kViewFromCamera;
+          frames_from = "; frames read from the recording " + recording->spec + " (depth frames, denoised)";
+        }
+        if (!reader) recording.reset();
+      }
+      if (!recording)
+        frames_from = "; the take's point clouds tracked as they are, without denoising or the sensor's noise "
+                      "model (" + why + ")";
     } else {
       capture::TakeParams tp = take.params;
       auto r = capture::open_take(take.spec, tp);
@@ -754,7 +828,9 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     TrackParams tp = settings.track;
     tp.plan = settings.plan;
     // Tracking runs in the take's own frame; the result is brought into the view frame.
-    Tracker tracker(*source, tp);
+    Mesh tracked_source = *source;
+    if (recording) into_camera_frame(tracked_source, tp.plan.start);
+    Tracker tracker(tracked_source, tp);
     auto anim = std::make_shared<Animation>();
     anim->topology = *source;
     anim->topology.N.resize(0, 3);
@@ -786,7 +862,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       }
       std::string frame_name;
       RegistrationTarget target;
-      if (take.store) {
+      if (take.store && !reader) {
         frame_name = "frame " + std::to_string(k);
         auto t = make_target(*take.store->frames[static_cast<size_t>(k)], settings.target);
         if (!t) return JobOutput{{}, Error{take_name + ": " + frame_name + ": " + t.error().message}, {}};
@@ -796,9 +872,14 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         auto f = reader->next();
         if (!f) return JobOutput{{}, f.error(), {}};
         if (!*f) break;  // a recording that ends early
-        frame_name = (*f)->name;
         target = std::move((*f)->target);
-        shown->frames.push_back(display_cloud(target.cloud, T_view_take, 8000));
+        if (take.store) {
+          frame_name = "frame " + std::to_string(k);
+          shown->frames.push_back(take.store->frames[static_cast<size_t>(k)]);
+        } else {
+          frame_name = (*f)->name;
+          shown->frames.push_back(display_cloud(target.cloud, T_view_take, 8000));
+        }
       }
       const TrackFrameResult r = tracker.track(target, [&](double f, std::string_view s) {
         return report(progress, k0 + (k1 - k0) * f, stage + ": " + std::string(s));
@@ -810,7 +891,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       }
       // A failed frame holds the last good shape (or the base model placed by the start, for a first frame
       // that failed), so the animation keeps one frame per scan.
-      MatrixX3f V = r.ok ? r.V : last_good ? *last_good : (r.V.rows() == source->V.rows() ? r.V : source->V);
+      MatrixX3f V = r.ok ? r.V : last_good ? *last_good : (r.V.rows() == source->V.rows() ? r.V : tracked_source.V);
       if (r.ok) last_good = r.V;
       V = transform_points(V, T_view_take);
       MatrixX3f V_model;
@@ -846,8 +927,8 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
       // The second pass (retrack_frame): every good frame again, tied to its neighbours' first-pass maps. A
       // frame whose second pass fails keeps its first-pass shape; a cancel keeps what both passes made.
       std::unique_ptr<capture::TakeReader> again;
-      if (!take.store) {
-        auto r = capture::open_take(take.spec, take.params);
+      if (reader) {
+        auto r = recording ? capture::open_take(recording->spec, recording->params) : capture::open_take(take.spec, take.params);
         if (!r) return JobOutput{{}, r.error(), {}};
         again = std::move(*r);
       }
@@ -861,7 +942,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
           break;
         }
         RegistrationTarget target;
-        if (take.store) {
+        if (!again) {
           if (!states[k]) continue;
           auto t = make_target(*take.store->frames[k], settings.target);
           if (!t) return JobOutput{{}, Error{take_name + ": frame " + std::to_string(k) + ": " + t.error().message}, {}};
@@ -876,7 +957,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
         const TrackState* before = k > 0 && states[k - 1] ? &*states[k - 1] : nullptr;
         const TrackState* after = k + 1 < n && states[k + 1] ? &*states[k + 1] : nullptr;
         if (!before || !after) continue;  // the ends of the take stay as tracked
-        const TrackFrameResult r = retrack_frame(*source, tp, target, *states[k], before, after, [&](double f, std::string_view s) {
+        const TrackFrameResult r = retrack_frame(tracked_source, tp, target, *states[k], before, after, [&](double f, std::string_view s) {
           return report(progress, k0 + (k1 - k0) * f, stage + ": " + std::string(s));
         });
         if (r.message == "cancelled") {
@@ -934,7 +1015,7 @@ JobFn make_track_job(std::shared_ptr<const Mesh> source, TakeInput take, Registe
     std::snprintf(text, sizeof text, "%zu of %lld frames tracked (%d failed)%s", anim->frames.size(),
                   static_cast<long long>(total), info->frames_failed, info->second_pass ? ", then a second pass" : "");
     JobOutput out;
-    out.summary = text + smoothing;
+    out.summary = text + smoothing + frames_from;
     {
       // The first failures, with their reasons, so the log says what went wrong without the plot.
       std::lock_guard lock(live->mutex);

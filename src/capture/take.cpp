@@ -65,6 +65,7 @@ class RecordingTake final : public TakeReader {
     path_ = path;
     OpenParams op;
     op.intrinsics = params.intrinsics;
+    op.color_from_depth_mm = params.color_from_depth_mm;
     auto src = open_oni_file(path, op);
     if (!src) return src.error();
     src_ = std::move(*src);

@@ -10,6 +10,7 @@ target_link_libraries(meshreel_app_tests PRIVATE meshreel_app_model meshreel_ren
 # synthetic.h: the registration tests' shapes (the bent strip the Track job tests follow).
 target_include_directories(meshreel_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/core/registration)
 meshreel_path_definitions(meshreel_app_tests
+  MESHREEL_REPO_DIR "${PROJECT_SOURCE_DIR}"
   MESHREEL_APP_TEST_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHREEL_CLI_EXE "$<TARGET_FILE:meshreel>")
 add_dependencies(meshreel_app_tests meshreel)  # the Register tab = CLI test runs the CLI

@@ -428,6 +428,65 @@ TEST(Commands, TrackJobStabilisesTheHeadByDefault) {
   }
 }
 
+// A take Capture's Generate meshes made from a recording holds point clouds (the grid mesh's points, not
+// denoised, without the depth image's layout). Tracking it reads the recording again: the depth frames,
+// denoised, with the sensor's noise model, so the evidence test holds a still face where the clouds alone let
+// the graph fit the noise. The bundled recording holds the neutral face still for its first 10 frames. Where
+// the recording is gone, the take's clouds are tracked as they are, and the summary says so.
+TEST(Commands, TrackJobReadsAStoreTakeAgainFromItsRecording) {
+  const std::string oni = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_face_expressions.oni";
+  const std::string base = std::string(MESHREEL_REPO_DIR) + "/data/ict-face/ict_neutral.obj";
+  auto model = read_mesh(base);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  TakeGeneration gen;
+  auto spec = capture::parse_source_spec("oni:" + oni);
+  ASSERT_TRUE(spec.ok()) << spec.error().message;
+  gen.source = *spec;
+  gen.mesh = capture::ScanMesh::Grid;
+  gen.max_depth_mm = 800;  // the face, not the wall behind it
+  gen.max_frames = 2;
+  std::vector<double> fractions;
+  auto store = generate_take(gen, {});
+  ASSERT_TRUE(store.ok()) << store.error().message;
+  ASSERT_EQ((*store)->frames.size(), 2u);
+  auto source = std::make_shared<Mesh>(model->mesh);
+  RegisterSettings s;
+  s.plan.method = RegisterMethod::Graph;
+  s.plan.graph.node_spacing_mm = 30;  // as the click-through test: fewer nodes, a shorter test
+  // The still frames' motion from frame to frame in the model's frame (the head pose taken out).
+  auto still_motion = [&](const TakeInput& in, std::string& summary) {
+    auto live = std::make_shared<TrackLive>();
+    JobOutput out = run_direct(make_track_job(source, in, s, "still", live), fractions);
+    EXPECT_FALSE(out.error) << out.error->message;
+    if (out.error) return -1.0;
+    summary = out.summary;
+    Workspace ws;
+    out.apply(ws);
+    const Animation* anim = ws.assets().at(0).animation();
+    EXPECT_NE(anim, nullptr);
+    if (!anim || anim->num_frames() != 2) return -1.0;
+    return double(std::sqrt((anim->frames[1] - anim->frames[0]).rowwise().squaredNorm().mean()));
+  };
+  TakeInput in;
+  in.store = *store;
+  std::string summary;
+  const double reread = still_motion(in, summary);
+  EXPECT_NE(summary.find("2 of 2 frames tracked (0 failed)"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("frames read from the recording " + oni), std::string::npos) << summary;
+  // The same take whose recording has moved away: its clouds, as they are.
+  auto moved = std::make_shared<TakeFrames>(**store);
+  moved->generation->source.location = oni + ".moved";
+  in.store = moved;
+  std::string summary_clouds;
+  const double clouds = still_motion(in, summary_clouds);
+  EXPECT_NE(summary_clouds.find("2 of 2 frames tracked (0 failed)"), std::string::npos) << summary_clouds;
+  EXPECT_NE(summary_clouds.find("point clouds tracked as they are"), std::string::npos) << summary_clouds;
+  EXPECT_NE(summary_clouds.find(oni + ".moved is not there any more"), std::string::npos) << summary_clouds;
+  std::printf("still frames' motion: %.3f mm from the recording, %.3f mm from the clouds\n", reread, clouds);
+  EXPECT_GE(reread, 0.0);
+  EXPECT_LT(reread, 0.6 * clouds) << "the recording's noise model holds a still face";
+}
+
 TEST(Commands, TrackJobCancelKeepsTheFramesDoneAndBadTakesAreClearErrors) {
   auto source = std::make_shared<Mesh>(bent_bumpy(0.0));
   RegisterSettings s;

@@ -633,6 +633,9 @@ TEST(StudioGui, RecordGenerateTrackCompressSaveAndPlay) {
       "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("frames tracked (0 failed)"), std::string::npos) << r.output;
+  // The take asset is tracked from the recording it was generated from (denoised depth frames with the
+  // sensor's noise model), not from its point clouds.
+  EXPECT_NE(r.output.find("frames read from the recording " + oni), std::string::npos) << r.output;
   // The whole session as a project: opened again, the same assets come back (the take made again from the
   // recording it refers to, the compressed animation from its .3ba bytes).
   {

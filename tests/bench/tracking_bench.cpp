@@ -39,6 +39,8 @@
 #include "meshreel/codec_v1.h"
 #include "meshreel/compressed_animation.h"
 #include "meshreel/depth_frame.h"
+#include "meshreel/depth_mesh.h"
+#include "meshreel/mesh.h"
 #include "meshreel/head_stabilization.h"
 #include "meshreel/ict_sequence.h"
 #include "meshreel/kabsch.h"
@@ -364,7 +366,19 @@ struct Knobs {
   TrackParams track;
   TargetParams target;
   VirtualDepthCameraParams camera;
+  // The target as the workbench made a take in its store from a recording (before it read the recording
+  // again): the grid mesh's points and normals as an unorganized cloud, not denoised.
+  bool as_store_cloud = false;
 };
+
+// A depth frame's grid mesh as a point cloud with its normals (Knobs::as_store_cloud).
+PointCloud grid_cloud(const OrganizedPointCloud& organized) {
+  const Mesh m = grid_mesh(organized);
+  PointCloud c;
+  c.P = m.V;
+  c.N = m.N.rows() == m.V.rows() ? m.N : vertex_normals(m.V, m.F);
+  return c;
+}
 
 // --set NAME=VALUE: the parameters an experiment may change.
 bool set_knob(Knobs& k, const std::string& spec) {
@@ -423,6 +437,9 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"rigid.refine_on_measurements", [&] { k.track.plan.refine_on_measurements = v != 0; }},
       {"rigid.refit_huber_k", [&] { k.track.plan.measurement_refit.huber_k = v; }},
       {"rigid.refit_gate_sigma", [&] { k.track.plan.measurement_refit.gate_sigma = v; }},
+      {"target.as_store_cloud", [&] { k.as_store_cloud = v != 0; }},
+      {"rigid.refit_tolerance_mm", [&] { k.track.plan.measurement_refit.tolerance_mm = v; }},
+      {"rigid.refit_max_iterations", [&] { k.track.plan.measurement_refit.max_iterations = int(v); }},
       {"rigid.adaptive_sigma", [&] { r.correspondence.adaptive_rejection_sigma = v; }},
       {"rigid.max_dist_mm", [&] { r.correspondence.max_correspondence_dist_mm = v; }},
       {"rigid.point_to_point", [&] { r.metric = v != 0 ? IcpMetric::PointToPoint : IcpMetric::PointToPlane; }},
@@ -637,7 +654,9 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
     cp.seed = 1000 + uint64_t(f);
     const VirtualDepthResult scan = render_depth(X, F_subject, Eigen::Isometry3d(T_cam_model), cp);
     const std::clock_t ct0 = std::clock();
-    auto target = make_target(back_project(scan.frame), knobs.target);
+    const OrganizedPointCloud organized = back_project(scan.frame);
+    auto target = knobs.as_store_cloud ? make_target(grid_cloud(organized), TargetParams{.denoise_radius_mm = 0.0})
+                                       : make_target(organized, knobs.target);
     target_cpu += double(std::clock() - ct0) / CLOCKS_PER_SEC;
     if (target && knobs.color) {
       VirtualColorCameraParams cc = knobs.color_camera;
@@ -678,7 +697,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       best.err.push_back(errors(Vb, truth, visible, region, nregions));
       best.V.push_back(Vb);
     }
-    std::fprintf(stderr, "%s frame %3d: %6lld pts, best rigid %.3f", take.name.c_str(), f, (long long)target->size(),
+    std::fprintf(stderr, "%s frame %3d: %6lld pts, best rigid %.4f", take.name.c_str(), f, (long long)target->size(),
                  best.err.back().vis_rms);
     for (size_t m = 0; m < runs.size(); ++m) {
       if (knobs.single && f > 0) trackers[m] = Tracker(source, track_params[m]);
@@ -691,7 +710,7 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       runs[m].V.push_back(V);
       runs[m].pose.push_back(r.state.T_pose);
       if (knobs.second_pass) runs[m].state.push_back(r.ok ? std::optional<TrackState>(r.state) : std::nullopt);
-      std::fprintf(stderr, " | %s %.3f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
+      std::fprintf(stderr, " | %s %.4f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
                    runs[m].cpu.back(), r.ok ? "" : ", FAILED");
     }
     std::fprintf(stderr, "\n");

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "meshreel/depth_frame.h"
 #include "meshreel/registration_target.h"
 #include "meshreel/status.h"
@@ -33,6 +35,9 @@ struct TakeParams {
   double max_depth_mm = 1.0e7;                 // ... and farther (a wall behind the face)
   TargetParams target;                         // denoising (automatic: on for depth data, off for scans)
   double fps = 30.0;                           // the rate of image and scan takes (recordings know theirs)
+  // Recordings: the colour camera's pose in the depth camera's frame (OpenParams::color_from_depth_mm), as
+  // the source spec that made a take in the workbench's store gave it; empty: the recording's default.
+  std::optional<Eigen::Isometry3d> color_from_depth_mm;
 };
 
 struct TakeFrame {

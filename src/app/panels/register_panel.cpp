@@ -263,7 +263,7 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     ImGui::SetNextItemWidth(140.0f);
     ImGui::InputDouble("RMS change tol mm", &rigid.rms_change_tolerance_mm, 0, 0, "%.1e");
     ImGui::Checkbox("refine pose on measurements", &settings.plan.refine_on_measurements);
-    tip("tracking a recording or a folder of depth images: after ICP, each frame's pose is refined on the\n"
+    tip("tracking a recording, a folder of depth images or a take made from one: after ICP, each frame's pose is refined on the\n"
         "measured points (not the denoised ones), each weighted by the sensor's noise along the surface's\n"
         "normal; the neutral face lands about a third nearer its true pose (docs/registration.md)");
     switch (settings.plan.method) {
