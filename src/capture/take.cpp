@@ -53,6 +53,8 @@ Expected<RegistrationTarget> depth_target(const DepthFrame& f, const TakeParams&
   BackProjectParams bp;
   bp.min_depth_mm = std::max(p.min_depth_mm, 1.0);
   bp.max_depth_mm = p.max_depth_mm;
+  if (auto far = subject_far_depth_mm(f, bp.min_depth_mm, bp.max_depth_mm, p.background_gap_mm))
+    bp.max_depth_mm = std::min(bp.max_depth_mm, *far);
   auto t = make_depth_target(f, bp, p.target);
   if (!t) return Error{what + ": " + t.error().message};
   return t;

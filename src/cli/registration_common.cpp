@@ -105,6 +105,8 @@ capture::TakeParams take_params(const Args& args) {
   tp.min_depth_mm = args.get_double("min-depth-mm", tp.min_depth_mm);
   tp.max_depth_mm = args.get_double("max-depth-mm", tp.max_depth_mm);
   if (!(tp.max_depth_mm > tp.min_depth_mm)) throw UsageError("--max-depth-mm must be larger than --min-depth-mm");
+  tp.background_gap_mm = args.get_double("background-gap-mm", tp.background_gap_mm);
+  if (!(tp.background_gap_mm >= 0)) throw UsageError("--background-gap-mm must be >= 0 (0: keep the background)");
   tp.fps = args.get_double("fps", tp.fps);
   if (!(tp.fps > 0)) throw UsageError("--fps must be > 0");
   tp.target = target_params(args);

@@ -85,6 +85,9 @@ and DIR/<frame>.status for every frame.
                         default: on for depth images (7.5 mm, whatever the resolution), off for meshes
   --min-depth-mm D, --max-depth-mm D
                         depth data: drop readings outside [D, D] (e.g. the wall behind the face)
+  --background-gap-mm G depth data: the subject ends at the first empty depth interval G mm deep behind
+                        the nearest surface, and what lies behind it (a wall) is dropped, per frame
+                        (default 50; 0: keep it)
   --fps F               frame rate of an image or scan take (default 30; recordings know theirs)
   --units U             unit of the mesh files (mm, cm, m); --source-units/--target-units
 Exit code 0 when every frame registered, 2 when some frames failed (see the report), 1 on errors.
@@ -187,7 +190,7 @@ int cmd_track(const Argv& argv) {
   Args args(argv,
             {"source", "targets", "method", "out-dir", "report", "max-rms-mm", "min-inliers", "intrinsics",
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
-             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "fps", "second-pass-weight",
+             "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "background-gap-mm", "fps", "second-pass-weight",
              "head-smooth-frames", "smooth-expression"},
             {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-measurement-refit"});
   if (args.flag("help")) {

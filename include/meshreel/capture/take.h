@@ -33,6 +33,10 @@ struct TakeParams {
   double depth_units_per_metre = 1000.0;       // depth images (TUM: 5000)
   double min_depth_mm = 0.0;                   // depth data: points nearer than this are dropped
   double max_depth_mm = 1.0e7;                 // ... and farther (a wall behind the face)
+  // Depth data: the subject ends at the first empty depth interval this deep behind the nearest surface
+  // (subject_far_depth_mm, per frame), and what lies behind it, a wall or the room, is dropped; 0: kept.
+  // The bundled recording's wall 250 mm behind the face: kept, 13 of its 29 frames failed to track.
+  double background_gap_mm = 50.0;
   TargetParams target;                         // denoising (automatic: on for depth data, off for scans)
   double fps = 30.0;                           // the rate of image and scan takes (recordings know theirs)
   // Recordings: the colour camera's pose in the depth camera's frame (OpenParams::color_from_depth_mm), as

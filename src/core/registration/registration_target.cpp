@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numeric>
 
 #include "meshreel/depth_target.h"
@@ -386,6 +388,59 @@ std::vector<Pair> find_pairs(const RegistrationTarget& target, const MatrixX3d& 
 }
 
 }  // namespace detail
+std::optional<double> subject_far_depth_mm(const DepthFrame& frame, double min_depth_mm, double max_depth_mm,
+                                           double gap_mm, double min_subject_share) {
+  constexpr double kBinMm = 5.0;
+  if (!(gap_mm > 0) || !(max_depth_mm > min_depth_mm) || frame.depth.empty() || !(frame.depth_units_per_metre > 0))
+    return std::nullopt;
+  // Bins over the readings' own span (a 1e7 mm far limit must not make 2 million bins).
+  const double mm_per_unit = 1000.0 / frame.depth_units_per_metre;
+  double lo = std::numeric_limits<double>::infinity(), hi = 0;
+  for (uint16_t d : frame.depth) {
+    const double z = d * mm_per_unit;
+    if (d == 0 || z < min_depth_mm || z > max_depth_mm) continue;
+    lo = std::min(lo, z);
+    hi = std::max(hi, z);
+  }
+  if (!(hi > lo)) return std::nullopt;
+  const auto nbins = static_cast<size_t>((hi - lo) / kBinMm) + 1;  // <= 65536 * mm_per_unit / 5
+  std::vector<int64_t> count(nbins, 0);
+  int64_t total = 0;
+  for (uint16_t d : frame.depth) {
+    const double z = d * mm_per_unit;
+    if (d == 0 || z < min_depth_mm || z > max_depth_mm) continue;
+    ++count[std::min(nbins - 1, static_cast<size_t>((z - lo) / kBinMm))];
+    ++total;
+  }
+  const double empty_below = 2e-4 * double(total);
+  const auto gap_bins = static_cast<size_t>(std::ceil(gap_mm / kBinMm));
+  // Surfaces in turn from the nearest: a run of occupied bins ends at the first gap; the first whose share
+  // of the readings is large enough is the subject (a speck of dust or a stray hair in front is not).
+  size_t b = 0;
+  while (b < nbins) {
+    while (b < nbins && double(count[b]) < empty_below) ++b;
+    int64_t in_surface = 0;
+    size_t empty_run = 0, end = b;
+    for (; end < nbins && empty_run < gap_bins; ++end) {
+      if (double(count[end]) < empty_below) {
+        ++empty_run;
+      } else {
+        empty_run = 0;
+      }
+      in_surface += count[end];
+    }
+    if (empty_run < gap_bins) return std::nullopt;  // this surface reaches the far limit
+    // The background starts where the bins fill again. The near-empty bins before it stay: the subject's
+    // grazing rim is thin in depth too, and the few mixed pixels there are what registration rejects anyway.
+    size_t background = end;
+    while (background < nbins && double(count[background]) < empty_below) ++background;
+    // Just short of the bin's near edge: back-projection keeps a reading at its far limit.
+    if (double(in_surface) >= min_subject_share * double(total)) return lo + kBinMm * double(background) - 1e-3;
+    b = end;
+  }
+  return std::nullopt;
+}
+
 Expected<RegistrationTarget> make_depth_target(const DepthFrame& frame, const BackProjectParams& back_projection,
                                                const TargetParams& params) {
   auto t = make_target(back_project(frame, back_projection), params);

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "meshreel/depth_frame.h"
+#include "meshreel/depth_target.h"
 
 namespace meshreel {
 namespace {
@@ -174,6 +175,72 @@ TEST(BackProject, SmallAndDegenerateFrames) {
   broken.intrinsics.height = 4;
   broken.depth.assign(3, 1000);  // wrong size
   EXPECT_EQ(back_project(broken).cloud.size(), 0);
+}
+
+}  // namespace
+}  // namespace meshreel
+
+namespace meshreel {
+namespace {
+
+// A head-sized dome (radius 90 mm, nearest point at 650 mm) in a 320 x 240 frame, optionally before a wall,
+// with flying pixels along the dome's rim spread over the gap between them and a speck of dust in front.
+DepthFrame dome_before_wall(double wall_mm, bool flying, bool speck) {
+  DepthFrame f;
+  f.intrinsics = CameraIntrinsics{320, 240, 262.5, 262.5, 159.5, 119.5};
+  f.depth.assign(320 * 240, 0);
+  const double R = 90, z0 = 650;
+  uint32_t rng = 12345;
+  for (int v = 0; v < 240; ++v)
+    for (int u = 0; u < 320; ++u) {
+      // The dome's lateral radius at this pixel, at the depth of its centre.
+      const double x = (u - 159.5) / 262.5 * (z0 + R), y = (v - 119.5) / 262.5 * (z0 + R);
+      const double r2 = x * x + y * y;
+      double z = 0;
+      if (r2 < R * R) z = z0 + R - std::sqrt(R * R - r2);
+      else if (wall_mm > 0) z = wall_mm;
+      if (flying && r2 >= R * R && r2 < (R + 3) * (R + 3) && wall_mm > 0) {
+        rng = rng * 1664525u + 1013904223u;
+        if (rng % 3 == 0) z = z0 + R + (wall_mm - z0 - R) * double(rng % 1000) / 1000.0;  // a mixed pixel
+      }
+      if (speck && u >= 10 && u < 12 && v >= 10 && v < 12) z = 400;
+      f.depth[size_t(v) * 320 + size_t(u)] = static_cast<uint16_t>(std::lround(z));
+    }
+  return f;
+}
+
+TEST(SubjectDepth, TheWallBehindAFaceIsCutAtTheGap) {
+  // The dome reaches 740 mm at its rim; the wall is at 990.
+  const auto cut = subject_far_depth_mm(dome_before_wall(990, true, true), 1, 1e7, 50);
+  ASSERT_TRUE(cut.has_value());
+  EXPECT_GT(*cut, 745.0) << "the whole dome is kept";
+  EXPECT_LT(*cut, 990.0) << "the wall is cut";
+  // Back-projected within the cut: no wall point is left, the dome's points all are.
+  BackProjectParams bp;
+  bp.max_depth_mm = *cut;
+  const OrganizedPointCloud all = back_project(dome_before_wall(990, false, false));
+  const OrganizedPointCloud kept = back_project(dome_before_wall(990, false, false), bp);
+  int64_t dome = 0;
+  for (Eigen::Index i = 0; i < all.cloud.P.rows(); ++i) dome += all.cloud.P(i, 2) < 745;
+  EXPECT_EQ(kept.cloud.P.rows(), dome);
+  EXPECT_LT(kept.cloud.P.col(2).maxCoeff(), 745.0f);
+  // With the flying pixels: they stay (a few hundred, rejected by registration), the wall does not.
+  bp.max_depth_mm = *cut;
+  const OrganizedPointCloud flying = back_project(dome_before_wall(990, true, true), bp);
+  EXPECT_LT(flying.cloud.P.rows(), dome + 1000);
+  EXPECT_LT(flying.cloud.P.col(2).maxCoeff(), 990.0f);
+}
+
+TEST(SubjectDepth, NoGapNoCutAndOffIsOff) {
+  EXPECT_FALSE(subject_far_depth_mm(dome_before_wall(0, false, false), 1, 1e7, 50)) << "nothing behind: no cut";
+  // A wall 30 mm behind the rim is no gap of 50 mm: the subject reaches it.
+  EXPECT_FALSE(subject_far_depth_mm(dome_before_wall(770, false, false), 1, 1e7, 50));
+  EXPECT_FALSE(subject_far_depth_mm(dome_before_wall(990, false, false), 1, 1e7, 0)) << "0: off";
+  DepthFrame empty = dome_before_wall(0, false, false);
+  std::fill(empty.depth.begin(), empty.depth.end(), uint16_t(0));
+  EXPECT_FALSE(subject_far_depth_mm(empty, 1, 1e7, 50));
+  // The far limit already cuts the wall: nothing more to find.
+  EXPECT_FALSE(subject_far_depth_mm(dome_before_wall(990, false, false), 1, 800, 50));
 }
 
 }  // namespace
