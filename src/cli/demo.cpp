@@ -21,6 +21,7 @@
 #include "meshreel/depth_fusion.h"
 #include "meshreel/depth_target.h"
 #include "meshreel/gltf_export.h"
+#include "meshreel/head_stabilization.h"
 #include "meshreel/io/atomic_file.h"
 #include "meshreel/io/mesh_io.h"
 #include "meshreel/io/three_ba.h"
@@ -207,6 +208,7 @@ struct FrameRow {
   int64_t sensor_frame = -1;
   TrackFrameResult result;
   TruthError truth;
+  TruthError played;  // the frame as played: stabilised, head track and expression smoothed, re-posed
 };
 
 nlohmann::ordered_json row_json(const FrameRow& r) {
@@ -218,6 +220,7 @@ nlohmann::ordered_json row_json(const FrameRow& r) {
           {"iterations", r.result.iterations},
           {"seconds", r.result.seconds},
           {"truth_rms_mm", number_or_null(r.truth.tracked_rms_mm)},
+          {"played_truth_rms_mm", number_or_null(r.played.tracked_rms_mm)},
           {"best_rigid_rms_mm", number_or_null(r.truth.best_rigid_rms_mm)},
           {"visible_vertices", r.truth.visible},
           {"start", r.result.start},
@@ -393,6 +396,31 @@ int cmd_demo(const Argv& argv) {
       row.truth = truth_error(row.result.V, base.V, truth.frames[k]);
     }
   }
+  std::string played_note;
+  // As played: what `meshreel track` and the Register tab make of the tracked frames by default (the head's
+  // pose split off, the head track and the expression smoothed over the take, each frame re-posed), against
+  // the same truth.
+  if (truth.available && rows.size() > 2) {
+    std::vector<MatrixX3f> seen;
+    std::vector<uint8_t> valid;
+    for (const FrameRow& r : rows) {
+      seen.push_back(r.result.ok && r.result.V.rows() == base.V.rows() ? r.result.V : seen.empty() ? base.V : seen.back());
+      valid.push_back(r.result.ok ? 1 : 0);
+    }
+    auto st = stabilize_take(base.V, seen);
+    if (!st) throw UsageError(recording + ": " + st.error().message);
+    const Eigen::Vector3d centre = base.V.cast<double>().colwise().mean().transpose();
+    auto head = smooth_head_track(st->T_frame_model, centre, {}, valid);
+    if (!head) throw UsageError(recording + ": " + head.error().message);
+    auto face = smooth_expression(st->frames, {}, valid);
+    if (!face) throw UsageError(recording + ": " + face.error().message);
+    char note[96];
+    std::snprintf(note, sizeof note, "the head track smoothed at sigma %.1f frames, the expression at %.1f",
+                  head->sigma_frames, face->sigma_frames);
+    played_note = note;
+    for (size_t k = 0; k < rows.size(); ++k)
+      rows[k].played = truth_error(transform_points(face->frames[k], head->T_frame_model[k]), base.V, truth.frames[k]);
+  }
   const double t_track = seconds_since(tt);
 
   // 3. Compression (v1) and the check that the file reads back as the encoder decoded it.
@@ -451,9 +479,9 @@ int cmd_demo(const Argv& argv) {
         "rigid fit %.2f mm\n",
         rigid_only.tracked_rms_mm, scan_row.truth.tracked_rms_mm, scan_row.truth.best_rigid_rms_mm);
   std::printf(
-      "\n   frame  sensor  status      RMS fit  inliers  truth error   best rigid   (mm; the truth over the "
-      "vertices the camera sees)\n");
-  double sum_tracked = 0, sum_rigid = 0;
+      "\n   frame  sensor  status      RMS fit  inliers  truth error    as played   best rigid   (mm; the truth over "
+      "the vertices the camera sees)\n");
+  double sum_tracked = 0, sum_rigid = 0, sum_played = 0;
   int n_truth = 0;
   // The static scan combines the still frames: their sensor frames, where known.
   std::string still_sensor_frames = "-";
@@ -468,10 +496,10 @@ int cmd_demo(const Argv& argv) {
   auto print_row = [&](const FrameRow& r) {
     std::string sensor = r.sensor_frame >= 0 ? std::to_string(r.sensor_frame) : "-";
     if (&r == &scan_row) sensor = still_sensor_frames;
-    std::printf("   %5s  %6s  %-6s  %s  %6.0f%%  %s  %s\n", r.name.c_str(), sensor.c_str(),
+    std::printf("   %5s  %6s  %-6s  %s  %6.0f%%  %s  %s  %s\n", r.name.c_str(), sensor.c_str(),
                 r.result.ok ? "ok" : "FAILED", mm_cell(r.result.rms_mm).c_str(),
                 100.0 * r.result.inlier_fraction, mm_cell(r.truth.tracked_rms_mm).c_str(),
-                mm_cell(r.truth.best_rigid_rms_mm).c_str());
+                mm_cell(r.played.tracked_rms_mm).c_str(), mm_cell(r.truth.best_rigid_rms_mm).c_str());
   };
   print_row(scan_row);
   nlohmann::ordered_json frames_json = nlohmann::ordered_json::array();
@@ -481,14 +509,16 @@ int cmd_demo(const Argv& argv) {
     if (std::isfinite(r.truth.tracked_rms_mm) && std::isfinite(r.truth.best_rigid_rms_mm)) {
       sum_tracked += r.truth.tracked_rms_mm;
       sum_rigid += r.truth.best_rigid_rms_mm;
+      sum_played += std::isfinite(r.played.tracked_rms_mm) ? r.played.tracked_rms_mm : kNaN;
       ++n_truth;
     }
   }
   const double mean_tracked = n_truth ? sum_tracked / n_truth : kNaN,
-               mean_rigid = n_truth ? sum_rigid / n_truth : kNaN;
+               mean_rigid = n_truth ? sum_rigid / n_truth : kNaN, mean_played = n_truth ? sum_played / n_truth : kNaN;
   if (n_truth > 0)
-    std::printf("   %5s  %6s  %-6s  %11s  %7s  %s  %s   (over %d frames)\n", "mean", "", "", "", "",
-                mm_cell(mean_tracked).c_str(), mm_cell(mean_rigid).c_str(), n_truth);
+    std::printf("   %5s  %6s  %-6s  %11s  %7s  %s  %s  %s   (over %d frames)\n", "mean", "", "", "", "",
+                mm_cell(mean_tracked).c_str(), mm_cell(mean_played).c_str(), mm_cell(mean_rigid).c_str(), n_truth);
+  if (!played_note.empty()) std::printf("   as played: %s\n", played_note.c_str());
   const double bpfv = 8.0 * double(enc->bytes.size()) / double(anim.num_frames() * anim.num_vertices());
   std::printf(
       "\n4. compress %s: %d components, %zu bytes (%.3f bpfv, %.0fx smaller than float32 frames), max error "
@@ -518,6 +548,8 @@ int cmd_demo(const Argv& argv) {
         {"note", truth.note},
         {"rigid_stage_rms_mm", number_or_null(rigid_only.tracked_rms_mm)},
         {"mean_truth_rms_mm", number_or_null(mean_tracked)},
+        {"mean_played_truth_rms_mm", number_or_null(mean_played)},
+        {"played", played_note},
         {"mean_best_rigid_rms_mm", number_or_null(mean_rigid)},
         {"frames_measured", n_truth}}},
       {"tracking",

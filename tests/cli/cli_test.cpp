@@ -178,13 +178,19 @@ TEST(Cli, DemoRunsOnTheBundledSample) {
   const std::string shapes = std::string(MESHREEL_SHARED_DATA_DIR) + "/ict-facekit/ict_expressions_f32.bin";
   if (fs::exists(shapes)) {
     ASSERT_TRUE(report["ground_truth"]["available"].get<bool>()) << report["ground_truth"].dump();
-    double tracked = 0, rigid = 0;
+    double tracked = 0, rigid = 0, played = 0;
     for (const auto& f : frames) {
       ASSERT_TRUE(f["truth_rms_mm"].is_number() && f["best_rigid_rms_mm"].is_number()) << f.dump();
       EXPECT_TRUE(std::isfinite(f["truth_rms_mm"].get<double>())) << f.dump();
+      ASSERT_TRUE(f["played_truth_rms_mm"].is_number()) << f.dump();
       tracked += f["truth_rms_mm"].get<double>();
       rigid += f["best_rigid_rms_mm"].get<double>();
+      played += f["played_truth_rms_mm"].get<double>();
     }
+    // As played (stabilised, the head track and the expression smoothed, re-posed: what track and the
+    // Register tab make by default), the frames stay as near the truth (measured 0.92 against 0.90 mm mean;
+    // the smoothing spreads the jaw's 3-frame onset over the frames beside it).
+    EXPECT_LT(played, 1.15 * tracked) << r.out;
     // The base model is where the face is: the rigid stage lands within a millimetre of the truth on the
     // static scan (0.39 mm measured), and no tracked frame strays off the face.
     EXPECT_LT(report["ground_truth"]["rigid_stage_rms_mm"].get<double>(), 1.0) << r.out;
