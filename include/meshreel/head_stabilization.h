@@ -123,6 +123,14 @@ struct ExpressionSmoothParams {
   double sigma_frames = -1.0;
   std::vector<double> auto_sigmas_frames = {1.0, 1.5, 2.0, 3.0};
   double window_sigmas = 3.0;      // the window reaches this many sigmas each side
+  // Keeping onsets (a kink in a vertex's path, a jaw that opens within 3 frames): where the centred fit's
+  // misfit over its window exceeds this many times the vertex's noise (the 25th percentile of that misfit over
+  // the take), and the one-sided fit with the smaller misfit predicts the frame and puts it beyond 3 sigma of
+  // the centred value, that value moves towards it (all the way from 6 sigma). 0: always centred, the
+  // default: it sharpens the bundled recording's onsets (0.92 -> 0.90 mm as played) but makes the recorded
+  // performance's stabilised v1 file 0.87x the unstabilised one instead of 0.60x (docs/registration.md, "Keeping
+  // the onsets"); `meshreel track --keep-onsets` sets 4.
+  double kink_ratio = 0.0;
 };
 
 struct ExpressionSmoothResult {
@@ -130,6 +138,7 @@ struct ExpressionSmoothResult {
   double sigma_frames = 0;         // what was used
   int smoothed = 0;                // frames replaced
   double rms_correction_mm = 0, max_correction_mm = 0;  // smoothed against each frame's own vertices
+  int64_t one_sided = 0;                                // vertex-frames fitted one-sided (kink_ratio)
   std::vector<std::pair<double, double>> cv_mm;         // automatic: (sigma, cross-validation RMS, mm)
 };
 

@@ -81,6 +81,10 @@ and DIR/<frame>.status for every frame.
                         track's over every vertex), which damps the sensor noise's jitter while an
                         expression keeps its path; the frames are rewritten. A resumed run smooths the
                         frames it tracked, with the earlier run's smoothed frames as their neighbours
+  --keep-onsets         smoothing the expression, keep a sudden onset (a jaw that opens within 3 frames)
+                        where it is instead of spreading it onto the frames beside it: a one-sided fit
+                        there (the bundled recording 0.92 -> 0.90 mm as played; the recorded performance's
+                        stabilised file 0.87x the unstabilised one instead of 0.60x; default off)
   --denoise-mm R        smooth the target's depth noise first (MLS quadric fit, radius R mm; 0: off);
                         default: on for depth images (7.5 mm, whatever the resolution), off for meshes
   --min-depth-mm D, --max-depth-mm D
@@ -192,7 +196,8 @@ int cmd_track(const Argv& argv) {
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "background-gap-mm", "fps", "second-pass-weight",
              "head-smooth-frames", "smooth-expression"},
-            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-measurement-refit"});
+            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-measurement-refit",
+             "keep-onsets"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
     return 0;
@@ -225,6 +230,7 @@ int cmd_track(const Argv& argv) {
   smooth.sigma_frames = sigma_option("head-smooth-frames", smooth.sigma_frames);
   ExpressionSmoothParams expression_smooth;
   expression_smooth.sigma_frames = sigma_option("smooth-expression", expression_smooth.sigma_frames);
+  if (args.flag("keep-onsets")) expression_smooth.kink_ratio = 4.0;
   if (!(tp.max_rms_mm > 0)) throw UsageError("--max-rms-mm must be > 0");
   if (!(tp.min_inlier_fraction >= 0 && tp.min_inlier_fraction <= 1)) throw UsageError("--min-inliers must be in [0, 1]");
   const bool resume = args.flag("resume");
@@ -459,7 +465,8 @@ int cmd_track(const Argv& argv) {
                             {"cross_validation_mm", cv_json(es->cv_mm)},
                             {"frames_rewritten", rewritten},
                             {"rms_correction_mm", es->rms_correction_mm},
-                            {"max_correction_mm", es->max_correction_mm}};
+                            {"max_correction_mm", es->max_correction_mm},
+                            {"one_sided_vertex_frames", es->one_sided}};
   }
   bar.finish();
   int done = 0;

@@ -454,6 +454,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"target.denoise_mm", [&] { k.target.denoise_radius_mm = v; }},
       {"camera.noise", [&] { k.camera.noise = v != 0; }},
       {"smooth_sigma_frames", [&] { k.smooth_sigma_frames = v; }},
+      {"expression_kink_ratio", [&] { k.expression_smooth.kink_ratio = v; }},
       {"expression_smooth_sigma", [&] { k.expression_smooth.sigma_frames = v; }},
 
       {"head_smooth_sigma_frames", [&] { k.head_smooth_sigma_frames = v; }},

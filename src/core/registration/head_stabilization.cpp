@@ -251,10 +251,93 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
   // tracker's noise, which the temporal term correlates from frame to frame) chose narrower widths still on
   // the moderate take (tracking_bench, 2026-12-24), and a width per vertex gained 0.001 mm there and on the
   // strong take: one width per take.
+  // An expression's onset is a kink in its vertices' paths (a jaw that opens within 3 frames after holding
+  // still), which no quadratic follows: the centred fit pulls the still frame beside it towards the motion.
+  // Where a vertex's centred fit leaves a misfit over its window above kink_ratio times that vertex's noise,
+  // and the one-sided fit (the frames up to f, or from f) with the smaller misfit puts f's value further from
+  // the centred one than their noise explains, the one-sided value replaces it.
+  // The one-sided value's share: none where the two values lie within 3 sigma of their noise, all of it from
+  // 6 sigma, a linear share between, so that neighbouring vertices either side of the threshold do not part
+  // (a hard switch made the turning take's first 100 frames shake 1.17x the truth's as played).
+  constexpr double kKinkZStart = 3.0, kKinkZFull = 6.0;
+  struct Window {
+    int lo = 0, hi = -1;
+    std::vector<double> w;
+    Eigen::Matrix3d Ninv = Eigen::Matrix3d::Zero();
+    double dof = 0;  // the misfit's expected sum over the window is dof * sigma^2 per coordinate
+    double var = 0;  // the value at f has variance var * sigma^2 per coordinate
+    bool ok = false;
+  };
+  const auto window = [&](int lo, int hi, int f, double sigma) {
+    Window W;
+    W.lo = lo, W.hi = hi;
+    if (hi - lo + 1 < 4) return W;  // a quadratic through 3 frames leaves no misfit to compare
+    Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
+    for (int k = lo; k <= hi; ++k) {
+      const double d = k - f, w = std::exp(-0.5 * d * d / (sigma * sigma));
+      W.w.push_back(w);
+      const Eigen::Vector3d b(1.0, d, d * d);
+      N += w * b * b.transpose();
+    }
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(N);
+    if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-9)) return W;
+    W.Ninv = ldlt.solve(Eigen::Matrix3d::Identity());
+    for (int k = lo; k <= hi; ++k) {
+      const double d = k - f, w = W.w[size_t(k - lo)];
+      const Eigen::Vector3d b(1.0, d, d * d);
+      W.dof += w - w * w * b.dot(W.Ninv * b);
+      const double a = w * W.Ninv.row(0).dot(b);
+      W.var += a * a;
+    }
+    W.ok = W.dof > 1e-6;
+    return W;
+  };
+  // Vertex v's fit over a window: its value at f and its misfit per coordinate (an estimate of sigma^2).
+  const auto fit = [&](const Window& W, int f, Eigen::Index v, Eigen::RowVector3d& value) {
+    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();  // sum w b y^T
+    for (int k = W.lo; k <= W.hi; ++k) {
+      const double d = k - f;
+      S += W.w[size_t(k - W.lo)] * Eigen::Vector3d(1.0, d, d * d) * frames[size_t(k)].row(v).cast<double>();
+    }
+    const Eigen::Matrix3d C = W.Ninv * S;
+    double rss = 0;
+    for (int k = W.lo; k <= W.hi; ++k) {
+      const double d = k - f;
+      rss += W.w[size_t(k - W.lo)] *
+             (frames[size_t(k)].row(v).cast<double>() - Eigen::RowVector3d(1.0, d, d * d) * C).squaredNorm();
+    }
+    value = C.row(0);
+    return rss / (3.0 * W.dof);
+  };
   const auto pass = [&](double sigma, ExpressionSmoothResult* res) {
     const int h = std::max(1, int(std::ceil(p.window_sigmas * sigma)));
     double acc = 0, cv = 0;
     int64_t count = 0, cv_n = 0;
+    // Each vertex's noise: the 25th percentile of its centred fit's misfit over (up to 64 of) the take's
+    // frames, low enough that the frames whose windows hold an onset (most of the bundled recording's, with
+    // six onsets in 29 frames) do not raise it; a median kept half the smear there. Per vertex, because the
+    // noise differs: the parts the evidence test held barely move, the parts the graph follows carry its noise
+    // (with one noise per take the moderate take lost 0.006 mm as played, docs/registration.md).
+    std::vector<float> typical;
+    if (res && p.kink_ratio > 0) {
+      const int step = std::max(1, (n + 63) / 64);
+      std::vector<std::vector<float>> m(static_cast<size_t>(nv));
+      for (int f = 0; f < n; f += step) {
+        if (!ok(f)) continue;
+        const auto [lo, hi] = valid_window(f, h, n, ok);
+        const Window W = window(lo, hi, f, sigma);
+        if (!W.ok) continue;
+        Eigen::RowVector3d value;
+        for (Eigen::Index v = 0; v < nv; ++v) m[size_t(v)].push_back(float(fit(W, f, v, value)));
+      }
+      typical.assign(static_cast<size_t>(nv), 0.0f);
+      for (Eigen::Index v = 0; v < nv; ++v) {
+        std::vector<float>& x = m[size_t(v)];
+        if (x.size() < 3) continue;  // too few frames to tell a kink from the noise
+        std::nth_element(x.begin(), x.begin() + std::ptrdiff_t(x.size() / 4), x.end());
+        typical[size_t(v)] = x[x.size() / 4];
+      }
+    }
     for (int f = 0; f < n; ++f) {
       if (!ok(f)) continue;
       const auto [lo, hi] = valid_window(f, h, n, ok);
@@ -263,6 +346,48 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
       if (a.empty()) continue;
       MatrixX3d y = MatrixX3d::Zero(nv, 3);
       for (int k = lo; k <= hi; ++k) y += a[size_t(k - lo)] * frames[size_t(k)].cast<double>();
+      if (res && !typical.empty()) {
+        const Window C = window(lo, hi, f, sigma), L = window(lo, f, f, sigma), R = window(f, hi, f, sigma);
+        // Each side's prediction of f without f (the glitch test below).
+        const std::vector<double> left_loo = loess_weights(lo, f, f, sigma, true);
+        const std::vector<double> right_loo = loess_weights(f, hi, f, sigma, true);
+        if (C.ok && (L.ok || R.ok)) {
+          for (Eigen::Index v = 0; v < nv; ++v) {
+            Eigen::RowVector3d centred, left, right;
+            const double noise = typical[size_t(v)];
+            if (!(noise > 0)) continue;
+            const double mc = fit(C, f, v, centred);
+            if (!(mc > p.kink_ratio * noise)) continue;
+            const double ml = L.ok ? fit(L, f, v, left) : std::numeric_limits<double>::infinity();
+            const double mr = R.ok ? fit(R, f, v, right) : std::numeric_limits<double>::infinity();
+            if (std::min(ml, mr) >= mc) continue;
+            // Only where the centred value lies outside what the one-sided one's noise explains (3 sigma):
+            // beside an onset, a window that holds it misfits while its value at f is still right.
+            const Window& S = ml <= mr ? L : R;
+            const Eigen::RowVector3d& side = ml <= mr ? left : right;
+            const double z = (centred - side).norm() / std::sqrt(3.0 * noise * (S.var + C.var));
+            if (z <= kKinkZStart) continue;
+            // A kink, not a glitch: frame f belongs to its side's smooth piece, so that side's fit without f
+            // predicts it within the noise. A glitch (a frame the tracker got wrong, out and back) agrees
+            // with neither side and is what the centred fit rightly smooths away.
+            {
+              const std::vector<double>& a = ml <= mr ? left_loo : right_loo;
+              const int a_lo = ml <= mr ? lo : f;
+              if (a.empty()) continue;
+              Eigen::RowVector3d pred = Eigen::RowVector3d::Zero();
+              double aa = 0;
+              for (int k = 0; k < int(a.size()); ++k) {
+                pred += a[size_t(k)] * frames[size_t(a_lo + k)].row(v).cast<double>();
+                aa += a[size_t(k)] * a[size_t(k)];
+              }
+              if ((pred - frames[size_t(f)].row(v).cast<double>()).squaredNorm() > 9.0 * 3.0 * noise * (1.0 + aa)) continue;
+            }
+            const double share = std::min(1.0, (z - kKinkZStart) / (kKinkZFull - kKinkZStart));
+            y.row(v) = centred + share * (side - centred);
+            ++res->one_sided;
+          }
+        }
+      }
       const MatrixX3d d = y - frames[size_t(f)].cast<double>();
       if (!res) {
         cv += d.squaredNorm();

@@ -373,6 +373,58 @@ TEST(ExpressionSmoothing, TheAutomaticWidthFollowsHowFastTheFaceMoves) {
   EXPECT_LE(take_rms(b->frames, quick_truth), 1.001 * take_rms(b1->frames, quick_truth));
 }
 
+TEST(ExpressionSmoothing, AnOnsetStaysWhereItIs) {
+  // The bundled recording's jaw: the face holds still for 20 frames, opens within 3 and stays open, under
+  // the same noise. A centred quadratic pulls the last still frames towards the opening and the first open
+  // ones back; the one-sided fit (kink_ratio, track --keep-onsets) keeps the onset where it is and smooths
+  // the rest as before.
+  std::vector<MatrixX3f> truth, noisy, unused;
+  expression_take(40, 4.0, truth, unused);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n(0, 1);
+  const MatrixX3f rest = truth[0], dir = (truth[30] - truth[0]) * 3.0f;
+  truth.clear();
+  for (int k = 0; k < 40; ++k) {
+    const double b = std::clamp((k - 20) / 3.0, 0.0, 1.0);
+    MatrixX3f V = rest + float(b) * dir;
+    truth.push_back(V);
+    for (Eigen::Index i = 0; i < V.rows(); ++i)
+      for (int j = 0; j < 3; ++j) V(i, j) += float(0.1 * n(rng));
+    noisy.push_back(V);
+  }
+  ExpressionSmoothParams p;
+  p.sigma_frames = 1.5;
+  ExpressionSmoothParams centred = p;
+  EXPECT_EQ(centred.kink_ratio, 0.0) << "off by default (docs/registration.md, \"Keeping the onsets\")";
+  p.kink_ratio = 4;  // what meshreel track --keep-onsets sets
+  auto kept = smooth_expression(noisy, p), pulled = smooth_expression(noisy, centred);
+  ASSERT_TRUE(kept && pulled);
+  EXPECT_GT(kept->one_sided, 0);
+  EXPECT_EQ(pulled->one_sided, 0);
+  // The kinks, frames 20 (the last still one) and 23 (the first fully open one), measured 0.35 mm from the
+  // truth against 0.90 centred and 0.17 not smoothed (the one-sided value's share ramps in, and vertices whose
+  // side does not predict the frame keep the centred one); the frames around them as the centred fit leaves
+  // them (its value there lies within the one-sided fit's noise).
+  for (int k = 16; k < 28; ++k) {
+    const double e_kept = take_rms({kept->frames[size_t(k)]}, {truth[size_t(k)]});
+    const double e_pulled = take_rms({pulled->frames[size_t(k)]}, {truth[size_t(k)]});
+    const double e_raw = take_rms({noisy[size_t(k)]}, {truth[size_t(k)]});
+    if (k == 20 || k == 23) {
+      EXPECT_LT(e_kept, 0.5 * e_pulled) << "frame " << k;
+      EXPECT_LT(e_kept, 2.5 * e_raw) << "frame " << k;
+    } else {
+      EXPECT_LT(e_kept, 1.02 * e_pulled) << "frame " << k;
+    }
+  }
+  // Away from the onset it smooths as before: the still and the open stretches' noise is damped alike.
+  std::vector<MatrixX3f> a(kept->frames.begin(), kept->frames.begin() + 15), b(pulled->frames.begin(), pulled->frames.begin() + 15),
+      t(truth.begin(), truth.begin() + 15), raw(noisy.begin(), noisy.begin() + 15);
+  EXPECT_LT(take_rms(a, t), 1.05 * take_rms(b, t));
+  EXPECT_LT(take_rms(a, t), 0.7 * take_rms(raw, t));
+  // The whole take: nearer the truth than the centred fit.
+  EXPECT_LT(take_rms(kept->frames, truth), take_rms(pulled->frames, truth));
+}
+
 TEST(ExpressionSmoothing, FailedFramesSplitTheTakeAndBadInputIsAnError) {
   std::vector<MatrixX3f> truth, noisy;
   expression_take(30, 4.0, truth, noisy);
