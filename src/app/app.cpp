@@ -233,6 +233,8 @@ nlohmann::json App::settings_json() const {
       {"register.measurement_refit", register_.settings.plan.refine_on_measurements ? "on" : "off"},
       {"register.head_smooth_frames", sigma(register_.settings.head_smooth.sigma_frames)},
       {"register.smooth_expression", sigma(register_.settings.expression_smooth.sigma_frames)},
+      {"register.keep_onsets", register_.settings.expression_smooth.kink_ratio > 0 ? "on" : "off"},
+      {"register.background_gap_mm", num(register_.settings.background_gap_mm)},
       {"register.color", register_.settings.plan.graph.texture.w_texture > 0 ? "on" : "off"},
       {"compress.codec", compress_.codec == Codec::V1 ? "v1" : "legacy"},
       {"capture.min_depth_mm", num(capture_.min_depth_mm)},
@@ -1136,6 +1138,9 @@ bool App::apply_set(const AutomationStep& step) {
   } else if (key == "register.denoise_mm") {
     if (!number(x, 0.0)) return false;
     register_.settings.target.denoise_radius_mm = x;
+  } else if (key == "register.background_gap_mm") {
+    if (!number(x, 0.0)) return false;
+    register_.settings.background_gap_mm = x;
   } else if (key == "register.max_depth_mm") {
     if (!number(x, 1.0)) return false;
     register_.take_max_depth_mm = x;
@@ -1177,7 +1182,8 @@ bool App::apply_set(const AutomationStep& step) {
   } else if (key == "compress.export_to") {
     compress_.export_path = v;
   } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize" || key == "register.color" ||
-             key == "register.second_pass" || key == "register.source_pose" || key == "register.measurement_refit") {
+             key == "register.second_pass" || key == "register.source_pose" || key == "register.measurement_refit" ||
+             key == "register.keep_onsets") {
     if (v != "on" && v != "off") {
       log_.error(key + ": '" + v + "' is not on or off");
       return false;
@@ -1188,6 +1194,7 @@ bool App::apply_set(const AutomationStep& step) {
     else if (key == "register.second_pass") register_.settings.second_pass = v == "on";
     else if (key == "register.source_pose") register_.settings.track.source_pose_candidate = v == "on";
     else if (key == "register.measurement_refit") register_.settings.plan.refine_on_measurements = v == "on";
+    else if (key == "register.keep_onsets") register_.settings.expression_smooth.kink_ratio = v == "on" ? 4.0 : 0.0;
     else register_.settings.stabilize = v == "on";
   } else {
     log_.error(key + ": not a field");  // parse_options knows the same list

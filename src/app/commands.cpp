@@ -743,6 +743,7 @@ std::optional<TakeRecording> recording_of(const TakeFrames& take, const Register
   r.params.min_depth_mm = take.generation->min_depth_mm;
   if (take.generation->max_depth_mm > 0) r.params.max_depth_mm = take.generation->max_depth_mm;
   r.params.fps = take.fps;
+  r.params.background_gap_mm = settings.background_gap_mm;
   // Depth data is denoised (automatic radius) unless the field asks for a radius of its own.
   r.params.target = settings.target.denoise_radius_mm > 0 ? settings.target : TargetParams{};
   return r;

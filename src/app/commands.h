@@ -101,6 +101,9 @@ struct RegisterSettings {
   // With stabilising: each vertex's path through the stabilised frames smoothed after the take
   // (smooth_expression), as `meshreel track` does.
   ExpressionSmoothParams expression_smooth;
+  // Depth takes: the background behind the subject dropped per frame (capture::TakeParams::background_gap_mm;
+  // 0: kept), for a recording picked here and for a take asset read again from its recording.
+  double background_gap_mm = capture::TakeParams{}.background_gap_mm;
   // Tracking with the graph: a second pass over the whole take after the first (retrack_frame: each frame tied
   // to its neighbours' first-pass maps), which damps the sensor noise's jitter at twice the time.
   bool second_pass = false;

@@ -838,7 +838,7 @@ TEST(StudioGui, TrackAGlobOfScansFromTheCommandLine) {
 
 // The Register tab's "refine pose on measurements" (docs/registration.md): on by default, switched off by
 // --set as by its checkbox, and kept with the session's project, so a reopened session tracks as it did.
-TEST(StudioGui, MeasurementRefitSettingTravelsWithTheProject) {
+TEST(StudioGui, TrackingSettingsTravelWithTheProject) {
   if (!have_display()) GTEST_SKIP() << "no DISPLAY";
   const fs::path dir = fs::path(MESHREEL_GUI_TEST_OUT_DIR) / "measurement_refit";
   fs::remove_all(dir);
@@ -862,6 +862,26 @@ TEST(StudioGui, MeasurementRefitSettingTravelsWithTheProject) {
   r = run_studio("--open-project '" + off.string() + "' --save-project '" + again.string() + "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(setting_in(again), "off");
+  // The background cut and the onset keeping travel the same way: 50 mm and off by default.
+  const auto manifest = [](const fs::path& project) {
+    std::ifstream f(project / meshreel::kProjectManifestName);
+    std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    text.erase(std::remove_if(text.begin(), text.end(), [](char c) { return c == ' ' || c == '\n'; }), text.end());
+    return text;
+  };
+  EXPECT_NE(manifest(by_default).find("\"register.keep_onsets\":\"off\""), std::string::npos);
+  EXPECT_NE(manifest(by_default).find("\"register.background_gap_mm\":\"50"), std::string::npos) << manifest(by_default);
+  const fs::path set = dir / "set.mrproj", set_again = dir / "set_again.mrproj";
+  r = run_studio("--set register.keep_onsets=on --set register.background_gap_mm=80 --save-project '" + set.string() +
+                 "' --frames 2", project_env(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = run_studio("--open-project '" + set.string() + "' --save-project '" + set_again.string() + "' --frames 2", project_env(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(manifest(set_again).find("\"register.keep_onsets\":\"on\""), std::string::npos) << manifest(set_again);
+  EXPECT_NE(manifest(set_again).find("\"register.background_gap_mm\":\"80"), std::string::npos) << manifest(set_again);
+  r = run_studio("--set register.background_gap_mm=-5 --frames 1", project_env(dir));
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("register.background_gap_mm"), std::string::npos) << r.output;
 }
 
 namespace {

@@ -126,6 +126,7 @@ std::optional<uint64_t> RegisterPanel::start_track(PanelContext& ctx) {
     in.params.depth_units_per_metre = take_units_per_metre;
     in.params.min_depth_mm = take_min_depth_mm;
     in.params.max_depth_mm = take_max_depth_mm;
+    in.params.background_gap_mm = settings.background_gap_mm;
     in.params.fps = take_fps;
     // Depth data is denoised by default (automatic radius); scans only when the field asks for it.
     in.params.target = settings.target.denoise_radius_mm > 0 ? settings.target : TargetParams{};
@@ -230,6 +231,11 @@ void RegisterPanel::Draw(PanelContext& ctx) {
       ImGui::InputDouble("max depth mm", &take_max_depth_mm, 0, 0, "%.0f");
       tip("depth data: readings farther than this are dropped (the wall behind the face)");
     }
+    ImGui::SetNextItemWidth(100.0f);
+    if (ImGui::InputDouble("background gap mm", &settings.background_gap_mm, 0, 0, "%.0f"))
+      settings.background_gap_mm = std::max(0.0, settings.background_gap_mm);
+    tip("depth data and take assets: per frame, the subject ends at the first empty depth interval this deep\n"
+        "behind the nearest surface, and what lies behind it (a wall, the room) is dropped; 0: keep it");
   }
 
   int method = static_cast<int>(settings.plan.method);
@@ -419,6 +425,13 @@ void RegisterPanel::Draw(PanelContext& ctx) {
     tip("after the take, each vertex's path through the stabilised frames becomes the same local quadratic fit:\n"
         "the sensor's noise stops making the face shimmer, while an expression that rises and falls keeps its\n"
         "path (auto: chosen by cross-validation over every vertex)");
+    ImGui::BeginDisabled(!settings.stabilize || settings.expression_smooth.sigma_frames == 0);
+    bool keep_onsets = settings.expression_smooth.kink_ratio > 0;
+    if (ImGui::Checkbox("keep onsets", &keep_onsets)) settings.expression_smooth.kink_ratio = keep_onsets ? 4.0 : 0.0;
+    ImGui::EndDisabled();
+    tip("smoothing the expression, keep a sudden onset (a jaw that opens within 3 frames) where it is instead of\n"
+        "spreading it onto the frames beside it; sharper onsets can make the compressed file larger\n"
+        "(docs/registration.md, \"Keeping the onsets\")");
     ImGui::BeginDisabled(settings.plan.method != RegisterMethod::Graph);
     ImGui::Checkbox("second pass over the take", &settings.second_pass);
     ImGui::EndDisabled();
