@@ -370,18 +370,16 @@ Expected<ExpressionSmoothResult> smooth_expression(const std::vector<MatrixX3f>&
             // A kink, not a glitch: frame f belongs to its side's smooth piece, so that side's fit without f
             // predicts it within the noise. A glitch (a frame the tracker got wrong, out and back) agrees
             // with neither side and is what the centred fit rightly smooths away.
-            {
-              const std::vector<double>& a = ml <= mr ? left_loo : right_loo;
-              const int a_lo = ml <= mr ? lo : f;
-              if (a.empty()) continue;
-              Eigen::RowVector3d pred = Eigen::RowVector3d::Zero();
-              double aa = 0;
-              for (int k = 0; k < int(a.size()); ++k) {
-                pred += a[size_t(k)] * frames[size_t(a_lo + k)].row(v).cast<double>();
-                aa += a[size_t(k)] * a[size_t(k)];
-              }
-              if ((pred - frames[size_t(f)].row(v).cast<double>()).squaredNorm() > 9.0 * 3.0 * noise * (1.0 + aa)) continue;
+            const std::vector<double>& loo = ml <= mr ? left_loo : right_loo;
+            const int loo_lo = ml <= mr ? lo : f;
+            if (loo.empty()) continue;
+            Eigen::RowVector3d pred = Eigen::RowVector3d::Zero();
+            double loo2 = 0;
+            for (int k = 0; k < int(loo.size()); ++k) {
+              pred += loo[size_t(k)] * frames[size_t(loo_lo + k)].row(v).cast<double>();
+              loo2 += loo[size_t(k)] * loo[size_t(k)];
             }
+            if ((pred - frames[size_t(f)].row(v).cast<double>()).squaredNorm() > 9.0 * 3.0 * noise * (1.0 + loo2)) continue;
             const double share = std::min(1.0, (z - kKinkZStart) / (kKinkZFull - kKinkZStart));
             y.row(v) = centred + share * (side - centred);
             ++res->one_sided;
