@@ -95,6 +95,10 @@ struct RegisterResult {
   // The source's rigid pose (mm): the rigid stage's, refined for the graph by the evidence test over the parts
   // it held (DeformationGraphResult::T_reference_correction). Tracking carries it as TrackState::T_pose.
   Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
+  // The graph: the rigid tracker's own pose, carried alongside (each frame's rigid step of the undeformed
+  // source from the last one, exactly as RegisterMethod::Rigid tracks; TrackParams::rigid_when_nothing_moved).
+  // Empty for the other methods and for a state saved before it was kept.
+  std::optional<Eigen::Matrix4d> T_rigid;
 };
 
 class RegisterSession {
@@ -159,6 +163,12 @@ struct TrackParams {
   // this on, rigid ICP of the undeformed source from that pose is a second candidate, and the test keeps the
   // one that explains more of the seen face (DeformationGraphPriors::rigid_alternatives).
   bool source_pose_candidate = true;
+  // The graph on sensor data (a target with a noise model): a frame where the evidence test frees no node
+  // (no part of the face moved clearly beyond the sensor's noise, DeformationGraphParams::evidence_z_full) is
+  // the rigid tracker's answer, carried alongside (TrackState::T_rigid): the graph is then exactly the rigid
+  // method on that frame instead of another estimate of the same pose with its own noise. Measured
+  // (tracking_bench, 2026-12-25): see docs/registration.md, "A frame where nothing moved".
+  bool rigid_when_nothing_moved = true;
   double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
   double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails
 };
@@ -171,6 +181,10 @@ struct TrackState {
   // but for the graph, whose T_rest stays the first frame's while its node maps carry the motion). The
   // graph's evidence test measures the scan against it and holds unsupported nodes there.
   Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
+  // The graph: the rigid tracker's own pose, carried alongside (each frame's rigid step of the undeformed
+  // source from the last one, exactly as RegisterMethod::Rigid tracks; TrackParams::rigid_when_nothing_moved).
+  // Empty for the other methods and for a state saved before it was kept.
+  std::optional<Eigen::Matrix4d> T_rigid;
 };
 
 struct TrackFrameResult {

@@ -230,6 +230,7 @@ nlohmann::json App::settings_json() const {
       {"register.stabilize", register_.settings.stabilize ? "on" : "off"},
       {"register.second_pass", register_.settings.second_pass ? "on" : "off"},
       {"register.source_pose", register_.settings.track.source_pose_candidate ? "on" : "off"},
+      {"register.rigid_when_still", register_.settings.track.rigid_when_nothing_moved ? "on" : "off"},
       {"register.measurement_refit", register_.settings.plan.refine_on_measurements ? "on" : "off"},
       {"register.head_smooth_frames", sigma(register_.settings.head_smooth.sigma_frames)},
       {"register.smooth_expression", sigma(register_.settings.expression_smooth.sigma_frames)},
@@ -1183,7 +1184,7 @@ bool App::apply_set(const AutomationStep& step) {
     compress_.export_path = v;
   } else if (key == "play.take" || key == "play.head_motion" || key == "register.stabilize" || key == "register.color" ||
              key == "register.second_pass" || key == "register.source_pose" || key == "register.measurement_refit" ||
-             key == "register.keep_onsets") {
+             key == "register.keep_onsets" || key == "register.rigid_when_still") {
     if (v != "on" && v != "off") {
       log_.error(key + ": '" + v + "' is not on or off");
       return false;
@@ -1193,6 +1194,7 @@ bool App::apply_set(const AutomationStep& step) {
     else if (key == "register.color") register_.settings.plan.graph.texture.w_texture = v == "on" ? TextureTermParams{}.w_texture : 0.0;
     else if (key == "register.second_pass") register_.settings.second_pass = v == "on";
     else if (key == "register.source_pose") register_.settings.track.source_pose_candidate = v == "on";
+    else if (key == "register.rigid_when_still") register_.settings.track.rigid_when_nothing_moved = v == "on";
     else if (key == "register.measurement_refit") register_.settings.plan.refine_on_measurements = v == "on";
     else if (key == "register.keep_onsets") register_.settings.expression_smooth.kink_ratio = v == "on" ? 4.0 : 0.0;
     else register_.settings.stabilize = v == "on";

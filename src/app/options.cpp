@@ -23,7 +23,7 @@ const std::vector<std::string>& known_set_fields() {
       "register.start",      "register.node_spacing_mm", "register.evidence_z", "register.max_rms_mm", "register.denoise_mm",
       "register.max_depth_mm", "register.background_gap_mm", "register.intrinsics", "register.depth_scale", "compress.codec",
       "compress.max_error_mm", "compress.components", "compress.save_to",    "compress.export_to",
-      "register.stabilize",  "register.second_pass", "register.source_pose", "register.measurement_refit", "register.head_smooth_frames", "register.smooth_expression", "register.keep_onsets", "register.color",        "play.take",             "play.head_motion",
+      "register.stabilize",  "register.second_pass", "register.source_pose", "register.rigid_when_still", "register.measurement_refit", "register.head_smooth_frames", "register.smooth_expression", "register.keep_onsets", "register.color",        "play.take",             "play.head_motion",
       "import.scale_points", "import.scale_mm",       "import.orient_points", "import.crop_sphere",  "import.crop_box",
       "import.keep_largest", "import.min_part_fraction", "import.decimate",   "import.decimate_error_mm",
       "import.fill_holes",   "import.smooth",         "import.save_to",      "import.photos"};

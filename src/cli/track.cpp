@@ -65,6 +65,9 @@ and DIR/<frame>.status for every frame.
                         pose carried through the last frame's deformed shape alone. Default: rigid ICP of
                         the undeformed base model is weighed against it, and the one that explains more of
                         the face is kept, so the pose does not drift after a large expression
+  --no-rigid-when-still graph: a frame where the evidence test freed no node stays the graph's own estimate.
+                        Default: it is the rigid tracker's answer, carried alongside (the graph is then
+                        exactly rigid tracking where nothing moved beyond the sensor's noise)
   --second-pass         graph: after the take, register every frame again, tied to the mean of its
                         neighbours' first-pass node maps (before and after it: no lag), which damps the
                         sensor noise's jitter; the frames are rewritten (twice the time; the first and
@@ -126,6 +129,10 @@ Status write_status(const std::string& path, const FrameStatus& f, const TrackSt
     for (int i = 0; i < 16; ++i) os << ' ' << s.T_rest(i / 4, i % 4);
     os << "\nT_pose";
     for (int i = 0; i < 16; ++i) os << ' ' << s.T_pose(i / 4, i % 4);
+    if (s.T_rigid) {
+      os << "\nT_rigid";
+      for (int i = 0; i < 16; ++i) os << ' ' << (*s.T_rigid)(i / 4, i % 4);
+    }
     os << "\nnode_params " << s.node_params.size();
     for (Eigen::Index i = 0; i < s.node_params.size(); ++i) os << ' ' << s.node_params(i);
     if (f.head_pose_own_mm) {
@@ -160,6 +167,10 @@ bool read_status(const std::string& path, FrameStatus& f, TrackState& s) {
     } else if (key == "T_pose") {
       for (int i = 0; i < 16; ++i) in >> s.T_pose(i / 4, i % 4);
       has_pose = true;
+    } else if (key == "T_rigid") {
+      Eigen::Matrix4d T;
+      for (int i = 0; i < 16; ++i) in >> T(i / 4, i % 4);
+      s.T_rigid = T;
     } else if (key == "node_params") {
       Eigen::Index n = 0;
       in >> n;
@@ -196,7 +207,7 @@ int cmd_track(const Argv& argv) {
              "depth-scale", "init", "node-spacing-mm", "evidence-z", "temporal-weight", "denoise-mm", "units", "source-units", "target-units", "max-iterations",
              "metric", "correspondence", "max-dist-mm", "min-depth-mm", "max-depth-mm", "background-gap-mm", "fps", "second-pass-weight",
              "head-smooth-frames", "smooth-expression"},
-            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-measurement-refit",
+            {"help", "resume", "stabilize", "no-stabilize", "no-color", "second-pass", "no-source-pose", "no-rigid-when-still", "no-measurement-refit",
              "keep-onsets"});
   if (args.flag("help")) {
     std::fputs(kHelp, stdout);
@@ -214,6 +225,7 @@ int cmd_track(const Argv& argv) {
   tp.w_temporal = args.get_double("temporal-weight", tp.w_temporal);
   if (!(tp.w_temporal >= 0)) throw UsageError("--temporal-weight must be >= 0");
   tp.source_pose_candidate = !args.flag("no-source-pose");
+  tp.rigid_when_nothing_moved = !args.flag("no-rigid-when-still");
   const bool second_pass = args.flag("second-pass");
   tp.second_pass_w_temporal = args.get_double("second-pass-weight", tp.second_pass_w_temporal);
   if (!(tp.second_pass_w_temporal >= 0)) throw UsageError("--second-pass-weight must be >= 0");

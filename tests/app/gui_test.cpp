@@ -862,7 +862,8 @@ TEST(StudioGui, TrackingSettingsTravelWithTheProject) {
   r = run_studio("--open-project '" + off.string() + "' --save-project '" + again.string() + "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(setting_in(again), "off");
-  // The background cut and the onset keeping travel the same way: 50 mm and off by default.
+  // The background cut, the onset keeping and the rigid answer where nothing moved travel the same way: 50 mm,
+  // off and on by default.
   const auto manifest = [](const fs::path& project) {
     std::ifstream f(project / meshreel::kProjectManifestName);
     std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -870,15 +871,18 @@ TEST(StudioGui, TrackingSettingsTravelWithTheProject) {
     return text;
   };
   EXPECT_NE(manifest(by_default).find("\"register.keep_onsets\":\"off\""), std::string::npos);
+  EXPECT_NE(manifest(by_default).find("\"register.rigid_when_still\":\"on\""), std::string::npos) << manifest(by_default);
   EXPECT_NE(manifest(by_default).find("\"register.background_gap_mm\":\"50"), std::string::npos) << manifest(by_default);
   const fs::path set = dir / "set.mrproj", set_again = dir / "set_again.mrproj";
-  r = run_studio("--set register.keep_onsets=on --set register.background_gap_mm=80 --save-project '" + set.string() +
+  r = run_studio("--set register.keep_onsets=on --set register.background_gap_mm=80 --set register.rigid_when_still=off "
+                 "--save-project '" + set.string() +
                  "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = run_studio("--open-project '" + set.string() + "' --save-project '" + set_again.string() + "' --frames 2", project_env(dir));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(manifest(set_again).find("\"register.keep_onsets\":\"on\""), std::string::npos) << manifest(set_again);
   EXPECT_NE(manifest(set_again).find("\"register.background_gap_mm\":\"80"), std::string::npos) << manifest(set_again);
+  EXPECT_NE(manifest(set_again).find("\"register.rigid_when_still\":\"off\""), std::string::npos) << manifest(set_again);
   r = run_studio("--set register.background_gap_mm=-5 --frames 1", project_env(dir));
   EXPECT_NE(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("register.background_gap_mm"), std::string::npos) << r.output;

@@ -448,6 +448,7 @@ bool set_knob(Knobs& k, const std::string& spec) {
       {"track.warm_stiffness_factor", [&] { k.track.warm_stiffness_factor = v; }},
       {"track.w_temporal", [&] { k.track.w_temporal = v; }},
       {"track.source_pose_candidate", [&] { k.track.source_pose_candidate = v != 0; }},
+      {"track.rigid_when_nothing_moved", [&] { k.track.rigid_when_nothing_moved = v != 0; }},
       {"second_pass", [&] { k.second_pass = v != 0; }},
       {"track.second_pass_w_temporal", [&] { k.track.second_pass_w_temporal = v; }},
       {"target.denoise_auto_mm", [&] { k.target.denoise_radius_auto_mm = v; }},
@@ -713,6 +714,9 @@ int run_take(const TakeSpec& take, const IctFaceModel& model, const Knobs& knobs
       if (knobs.second_pass) runs[m].state.push_back(r.ok ? std::optional<TrackState>(r.state) : std::nullopt);
       std::fprintf(stderr, " | %s %.4f (%.1fs%s)", runs[m].name.c_str(), runs[m].err.back().vis_rms,
                    runs[m].cpu.back(), r.ok ? "" : ", FAILED");
+      // The evidence test's nodes held / part way / free: where a graph frame differs from rigid and why.
+      if (runs[m].method == RegisterMethod::Graph)
+        std::fprintf(stderr, " [%d/%d/%d]", r.nodes_held, r.nodes_partial, r.nodes_free);
     }
     std::fprintf(stderr, "\n");
   }

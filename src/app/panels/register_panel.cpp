@@ -344,6 +344,10 @@ void RegisterPanel::Draw(PanelContext& ctx) {
       tip("each frame, the base model fitted rigidly as it is is weighed against the pose carried from the\n"
           "last frame's shape; the one that explains more of the face becomes the rigid answer the graph\n"
           "holds still parts at (keeps the pose from drifting after a large expression)");
+      ImGui::Checkbox("track: the rigid answer where nothing moved", &settings.track.rigid_when_nothing_moved);
+      tip("a frame where no part of the face moved clearly beyond the sensor's noise (the evidence test\n"
+          "freed no node) is the rigid tracker's own answer, carried alongside: the graph is then exactly\n"
+          "rigid tracking there instead of another, equally noisy estimate of the same pose");
 
     }
     ImGui::TreePop();

@@ -121,6 +121,20 @@ static void refine_step_on_measurements(const RegistrationTarget& target, const 
   if (m.iterations > 0) step.T_target_source = m.T_target_source;
 }
 
+// A later frame's rigid step: ICP of `placed` (the last frame's shape, already placed) from the identity, refined
+// as the rigid stage is. The one step both the rigid method and the graph's carried rigid tracker take.
+static RigidIcpResult warm_rigid_step(const RegistrationTarget& target, const Mesh& placed, const TrackParams& params,
+                                      const ProgressFn& progress) {
+  RigidIcpParams ip = params.plan.rigid;
+  ip.max_iterations = std::min(ip.max_iterations, params.warm_rigid_iterations);
+  RigidIcpResult rr = align_rigid(target, registration_source(placed), Eigen::Matrix4d::Identity(), ip, progress);
+  refine_step_on_measurements(target, placed, params.plan, rr);
+  return rr;
+}
+
+// The evidence test ran and freed no node: nothing moved clearly beyond the sensor's noise.
+static bool nothing_moved(int held, int partial, int free) { return free == 0 && held + partial > 0; }
+
 // ---- RegisterSession --------------------------------------------------------------------------------------
 
 struct RegisterSession::Impl {
@@ -395,6 +409,21 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.inlier_fraction = r->inlier_fraction;
     out.iterations = r->iterations;
     out.message = r->message;
+    if (method == RegisterMethod::Graph) {
+      // The rigid stage's answer is the rigid method's own first frame: the rigid tracker starts there.
+      out.state.T_rigid = r->rigid.T_target_source;
+      if (params_.rigid_when_nothing_moved && nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free)) {
+        // The graph's rest shape is the source at that pose (T_rest), so the rigid answer is every node's identity.
+        out.V = transform_points(source_.V, r->rigid.T_target_source);
+        out.state.T_pose = r->rigid.T_target_source;
+        out.state.node_params = Eigen::VectorXd::Zero(r->node_params.size());
+        for (Eigen::Index j = 0; j + 12 <= out.state.node_params.size(); j += 12)
+          out.state.node_params(j) = out.state.node_params(j + 4) = out.state.node_params(j + 8) = 1;
+        out.rms_mm = r->rigid.rms_mm;
+        out.inlier_fraction = r->rigid.inlier_fraction;
+        out.message += "; no node free: the rigid answer";
+      }
+    }
   } else {
     // Later frames: a short rigid step from the last good deformed shape onto this frame, composed with that
     // frame's state, then the method from there (the graph warm-started).
@@ -408,13 +437,9 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     const bool warm_graph = method == RegisterMethod::Graph && prev.node_params.size() > 0 &&
                             replay.init(target, rest, params_.plan.graph, prev.node_params).ok();
     if (warm_graph) prev_shape.V = replay.result().V;
-    RigidIcpParams ip = params_.plan.rigid;
-    ip.max_iterations = std::min(ip.max_iterations, params_.warm_rigid_iterations);
-    RigidIcpResult rr =
-        align_rigid(target, registration_source(prev_shape), Eigen::Matrix4d::Identity(), ip, sub(0.0, 0.2));
     // Refined for the graph too, though the shape moved is the last frame's deformed one: unrefined, the still
     // take's graph stayed at ICP's 0.065 mm where the refined chain gives 0.042 (docs/registration.md).
-    refine_step_on_measurements(target, prev_shape, params_.plan, rr);
+    RigidIcpResult rr = warm_rigid_step(target, prev_shape, params_, sub(0.0, 0.2));
     out.state = prev;
     out.state.T_pose = rr.T_target_source * prev.T_pose;
     if (warm_graph) {
@@ -471,14 +496,28 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
             Mesh posed = source_;
             posed.N.resize(0, 3);
             posed.V = transform_points(source_.V, out.state.T_pose);
-            RigidIcpResult rs = align_rigid(target, registration_source(posed), Eigen::Matrix4d::Identity(), ip);
-            refine_step_on_measurements(target, posed, params_.plan, rs);
+            const RigidIcpResult rs = warm_rigid_step(target, posed, params_, {});
             if (rs.T_target_source.allFinite() && rs.iterations > 0) {
               TrackState candidate = out.state;
               candidate.T_pose = rs.T_target_source * out.state.T_pose;
               priors.rigid_alternatives.push_back(rigid_reference(candidate, replay));
               source_pose = candidate.T_pose;
             }
+          }
+          // The rigid tracker carried alongside: the rigid method's own step from its own last pose.
+          std::optional<Eigen::Matrix4d> rigid_pose;
+          RigidIcpResult rigid_step;
+          if (prev.T_rigid && params_.rigid_when_nothing_moved && evidence_on) {
+            Mesh placed = source_;
+            placed.N.resize(0, 3);
+            placed.V = transform_points(source_.V, *prev.T_rigid);
+            rigid_step = warm_rigid_step(target, placed, params_, {});
+            const Eigen::Matrix4d T = rigid_step.T_target_source * *prev.T_rigid;
+            TrackFrameResult alone;
+            alone.V = transform_points(source_.V, T);
+            alone.rms_mm = rigid_step.rms_mm;
+            alone.inlier_fraction = rigid_step.inlier_fraction;
+            if (T.allFinite() && within_bounds(alone, source_.V.rows(), params_)) rigid_pose = T;
           }
           DeformationGraphResult r;
           if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
@@ -488,6 +527,15 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           }
           if (source_pose && r.rigid_reference_used == 1) out.state.T_pose = *source_pose;
           take_graph_result(r, source_.V.rows(), out);
+          if (rigid_pose) out.state.T_rigid = rigid_pose;
+          if (rigid_pose && warm_graph && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free)) {
+            out.V = transform_points(source_.V, *rigid_pose);
+            out.state.T_pose = *rigid_pose;
+            out.state.node_params = rigid_reference(out.state, replay);
+            out.rms_mm = rigid_step.rms_mm;
+            out.inlier_fraction = rigid_step.inlier_fraction;
+            out.message += "; no node free: the rigid tracker's answer";
+          }
           if (r.rigid_reference_scores.size() == 2) {
             char buf[160];
             std::snprintf(buf, sizeof buf, "; rigid answer: %s (unexplained share %.3f chained, %.3f source)",
@@ -555,6 +603,12 @@ TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, co
   }
   const DeformationGraphResult r = run_deformation_graph(solver, gp, progress);
   take_graph_result(r, source.V.rows(), out);
+  if (params.rigid_when_nothing_moved && state.T_rigid && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free)) {
+    // As the first pass: where nothing moved the frame is the rigid tracker's answer.
+    out.V = transform_points(source.V, *state.T_rigid);
+    out.state.T_pose = *state.T_rigid;
+    out.state.node_params = rigid_reference(out.state, solver);
+  }
   out.iterations = r.iterations;
   out.seconds = seconds_since(t0);
   out.ok = r.message != "cancelled" && within_bounds(out, source.V.rows(), params);

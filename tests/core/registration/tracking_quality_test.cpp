@@ -85,6 +85,17 @@ double visible_rms(const MatrixX3f& V, const Scan& s) {
   return n ? std::sqrt(acc / n) : 1e9;
 }
 
+// A moderate smile with the jaw a little open (face part, model frame); empty if the model lacks a shape.
+MatrixX3f smile_with_jaw(const Face& f) {
+  std::vector<double> w(f.model.deltas.size(), 0.0);
+  for (const char* name : {"mouthSmile_L", "mouthSmile_R", "jawOpen"}) {
+    const int k = f.model.shape_index(name);
+    if (k < 0) return {};
+    w[size_t(k)] = std::string(name) == "jawOpen" ? 0.25 : 0.5;
+  }
+  return f.model.pose(w).topRows(f.source.V.rows());
+}
+
 // The rigid stage from the automatic start, then the graph from its answer; `plan` is left set for the graph.
 void rigid_then_graph(const Face& f, const Scan& s, RegisterPlan& plan, std::optional<RegisterResult>& rigid,
                       std::optional<RegisterResult>& graph) {
@@ -155,17 +166,60 @@ TEST(TrackingQuality, GraphOnAnUndeformedScanStaysWithTheRigidAnswer) {
   EXPECT_LT(graph->rms_mm, 1.5 * rigid->rms_mm + 0.05) << "the graph fits the scan at least about as well";
 }
 
+// Issue 15's "graph <= rigid on every frame": two estimates of the same still pose differ by their noise, so
+// the graph tracker is the rigid tracker itself on a frame where the evidence test freed no node, exactly, and
+// its own answer on a frame where the face moved.
+TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
+  const Face* f = face();
+  if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
+  const MatrixX3f smile = smile_with_jaw(*f);
+  ASSERT_EQ(smile.rows(), f->source.V.rows()) << "the ICT model lacks a smile or jawOpen";
+  // Full size (the evidence test's noise per node as in the benchmark); the head turns a little each frame.
+  std::vector<Scan> take;
+  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 4, -2, {2, 1, 0}), 21, true));
+  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 5, -2, {2, 1, 1}), 22, true));
+  take.push_back(scan_of(*f, smile, camera_pose(*f, 6, -2, {3, 1, 1}), 23, true));
+  TrackParams tp;
+  tp.plan.method = RegisterMethod::Rigid;
+  Tracker rigid(f->source, tp);
+  tp.plan.method = RegisterMethod::Graph;
+  Tracker graph(f->source, tp);
+  for (size_t k = 0; k < take.size(); ++k) {
+    const TrackFrameResult r = rigid.track(take[k].target), g = graph.track(take[k].target);
+    ASSERT_TRUE(r.ok && g.ok) << r.message << " / " << g.message;
+    ASSERT_TRUE(g.state.T_rigid.has_value()) << "the graph carries the rigid tracker along";
+    const double e_rigid = visible_rms(r.V, take[k]), e_graph = visible_rms(g.V, take[k]);
+    std::printf("frame %zu: rigid %.4f mm, graph %.4f mm; nodes held %d, partial %d, free %d\n", k, e_rigid, e_graph,
+                g.nodes_held, g.nodes_partial, g.nodes_free);
+    // The carried rigid tracker is the rigid method's own, frame after frame, whatever the graph did.
+    EXPECT_EQ((*g.state.T_rigid - r.state.T_rest).cwiseAbs().maxCoeff(), 0.0) << "frame " << k;
+    if (k < 2) {
+      EXPECT_EQ(g.nodes_free, 0) << "frame " << k << ": the undeformed face; " << g.message;
+      EXPECT_EQ((g.V - r.V).cwiseAbs().maxCoeff(), 0.0f) << "frame " << k;
+      EXPECT_NE(g.message.find("rigid"), std::string::npos) << g.message;
+    } else {
+      EXPECT_GT(g.nodes_free, 0) << "the smile: " << g.message;
+      EXPECT_LT(e_graph, 0.8 * e_rigid) << "the smile: rigid " << e_rigid << " mm, graph " << e_graph << " mm";
+    }
+  }
+  // Off, the graph's later still frame is its own estimate of the pose (chained through its own shape, refitted
+  // over the parts it held): another draw of the noise, not the rigid tracker's.
+  tp.rigid_when_nothing_moved = false;
+  Tracker own(f->source, tp);
+  tp.plan.method = RegisterMethod::Rigid;
+  Tracker rigid_again(f->source, tp);
+  TrackFrameResult g1, r1;
+  for (size_t k = 0; k < 2; ++k) g1 = own.track(take[k].target), r1 = rigid_again.track(take[k].target);
+  ASSERT_TRUE(g1.ok && r1.ok) << g1.message << " / " << r1.message;
+  EXPECT_GT((g1.V - r1.V).cwiseAbs().maxCoeff(), 0.0f) << "else this test shows nothing";
+}
+
 TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
   const Face* f = face();
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
   // A moderate smile with the jaw a little open: the nodes around the mouth must be freed, the forehead held.
-  std::vector<double> w(f->model.deltas.size(), 0.0);
-  for (const char* name : {"mouthSmile_L", "mouthSmile_R", "jawOpen"}) {
-    const int k = f->model.shape_index(name);
-    ASSERT_GE(k, 0) << name;
-    w[size_t(k)] = std::string(name) == "jawOpen" ? 0.25 : 0.5;
-  }
-  const MatrixX3f X = f->model.pose(w).topRows(f->source.V.rows());
+  const MatrixX3f X = smile_with_jaw(*f);
+  ASSERT_EQ(X.rows(), f->source.V.rows()) << "the ICT model lacks a smile or jawOpen";
   const Eigen::Matrix4d T_true = camera_pose(*f, 6, -4, {3, -2, 5});
   const Scan s = scan_of(*f, X, T_true, 11, true);
   RegisterPlan plan;
