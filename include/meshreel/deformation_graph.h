@@ -75,8 +75,9 @@ struct DeformationGraphParams {
   // The evidence test: how much deformation the scan supports. Before the fit, the rigid answer (the source
   // as given, identity maps) is compared with the measured points around each node and its one ring: the
   // squared misfit along the normals (each point's clamped at 3 sigma) against the noise variance the
-  // target's denoising measured there (RegistrationTarget::noise_var_mm2), as z = (misfit / noise - 1) /
-  // sqrt(2 / n) over the n pairs. A node keeps none of the fit's change to its map where z <= evidence_z_start
+  // target's denoising measured there (RegistrationTarget::noise_var_mm2), as the z of that ratio over the n
+  // pairs (Wilson and Hilferty's cube root of a chi-square's ratio, about (ratio - 1) / sqrt(2 / n) for many
+  // pairs). A node keeps none of the fit's change to its map where z <= evidence_z_start
   // (the rigid answer already explains the scan up to its noise), all of it where z >= evidence_z_full, and a
   // linear share between; nodes with no pairs hold the rigid answer. On a still face under Kinect
   // noise the free fit moves the surface 0.34 mm (visible RMS) from the truth, the rigid answer 0.07 mm

@@ -194,7 +194,8 @@ void DeformationGraphSolver::Impl::add_reverse_pairs(const MatrixX3d& Vd, const 
 // radius, which a graph at node spacing follows): there the node keeps the rigid answer. The statistic is
 // the misfit of the measured (not denoised) points along the fitted normals, pooled over the node's one ring
 // for power: with n pairs of independent noise its ratio to the expected variance has a standard deviation
-// of sqrt(2 / n), so z counts how many of those the misfit stands above the noise. Pairs here are searched
+// of sqrt(2 / n), so z counts how many of those the misfit stands above the noise (taken on the cube root of
+// the ratio, which is close to normal even for few pairs; Wilson and Hilferty 1931). Pairs here are searched
 // without the adaptive cap: a far pair is strong evidence of motion (a jaw that opened), not an outlier to drop;
 // each point's share is clamped at 3 sigma instead, against flying pixels.
 void DeformationGraphSolver::Impl::test_evidence() {
@@ -251,7 +252,7 @@ void DeformationGraphSolver::Impl::test_evidence() {
   for (size_t j = 0; j < m; ++j) seen[j] = count[j] > 0;
   share.assign(m, -1.0);  // -1: no pairs around the node
   const double span = p.evidence_z_full - p.evidence_z_start;
-  // z of a node and its one ring: (misfit / noise - 1) / sqrt(2 / n), n the samples counted (divided by
+  // z of a node and its one ring from the ratio misfit / noise over n samples (the samples counted divided by
   // samples_per_independent); nothing below min_n samples or without noise.
   const auto ring_z = [&](const std::vector<double>& mis, const std::vector<double>& noi, const std::vector<int64_t>& cnt,
                           size_t j, double samples_per_independent, double min_n) -> std::optional<double> {
@@ -264,7 +265,12 @@ void DeformationGraphSolver::Impl::test_evidence() {
     }
     const double n = double(c) / samples_per_independent;
     if (n < min_n || !(v > 0)) return std::nullopt;
-    return (e / v - 1.0) / std::sqrt(2.0 / n);
+    // The ratio is about chi^2_n / n where nothing moved; its cube root is close to normal with mean 1 - 2/(9n)
+    // and variance 2/(9n) (Wilson and Hilferty 1931). (ratio - 1) / sqrt(2 / n) takes the chi-square for a
+    // normal and overstates its upper tail where n is small: an edge node of the turning take with 14 points
+    // reached z 4.6 on a face that had not moved (3.3 here), and freed alone made its frame worse than rigid.
+    const double a = 2.0 / (9.0 * n);
+    return (std::cbrt(e / v) - (1.0 - a)) / std::sqrt(a);
   };
   for (size_t j = 0; j < m; ++j) {
     // The ratio of two sums of c chi^2_1 terms, strongly correlated (both hold the same points' noise): its
