@@ -95,10 +95,6 @@ struct RegisterResult {
   // The source's rigid pose (mm): the rigid stage's, refined for the graph by the evidence test over the parts
   // it held (DeformationGraphResult::T_reference_correction). Tracking carries it as TrackState::T_pose.
   Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
-  // The graph: the rigid tracker's own pose, carried alongside (each frame's rigid step of the undeformed
-  // source from the last one, exactly as RegisterMethod::Rigid tracks; TrackParams::rigid_when_nothing_moved).
-  // Empty for the other methods and for a state saved before it was kept.
-  std::optional<Eigen::Matrix4d> T_rigid;
 };
 
 class RegisterSession {
@@ -183,7 +179,8 @@ struct TrackState {
   Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
   // The graph: the rigid tracker's own pose, carried alongside (each frame's rigid step of the undeformed
   // source from the last one, exactly as RegisterMethod::Rigid tracks; TrackParams::rigid_when_nothing_moved).
-  // Empty for the other methods and for a state saved before it was kept.
+  // Empty for the other methods, targets without a noise model, with it off, and in a state saved before it
+  // was kept (the next frame then starts it from T_pose).
   std::optional<Eigen::Matrix4d> T_rigid;
 };
 

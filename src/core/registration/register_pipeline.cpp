@@ -409,10 +409,10 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.inlier_fraction = r->inlier_fraction;
     out.iterations = r->iterations;
     out.message = r->message;
-    if (method == RegisterMethod::Graph) {
+    if (method == RegisterMethod::Graph && params_.rigid_when_nothing_moved && target.has_noise_model()) {
       // The rigid stage's answer is the rigid method's own first frame: the rigid tracker starts there.
       out.state.T_rigid = r->rigid.T_target_source;
-      if (params_.rigid_when_nothing_moved && nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free)) {
+      if (nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free)) {
         // The graph's rest shape is the source at that pose (T_rest), so the rigid answer is every node's identity.
         out.V = transform_points(source_.V, r->rigid.T_target_source);
         out.state.T_pose = r->rigid.T_target_source;
@@ -504,15 +504,17 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
               source_pose = candidate.T_pose;
             }
           }
-          // The rigid tracker carried alongside: the rigid method's own step from its own last pose.
+          // The rigid tracker carried alongside: the rigid method's own step from its own last pose (from the
+          // graph's, where a state saved before it was kept or the last frames had no noise model).
           std::optional<Eigen::Matrix4d> rigid_pose;
           RigidIcpResult rigid_step;
-          if (prev.T_rigid && params_.rigid_when_nothing_moved && evidence_on) {
+          if (params_.rigid_when_nothing_moved && evidence_on) {
+            const Eigen::Matrix4d T_last = prev.T_rigid ? *prev.T_rigid : prev.T_pose;
             Mesh placed = source_;
             placed.N.resize(0, 3);
-            placed.V = transform_points(source_.V, *prev.T_rigid);
+            placed.V = transform_points(source_.V, T_last);
             rigid_step = warm_rigid_step(target, placed, params_, {});
-            const Eigen::Matrix4d T = rigid_step.T_target_source * *prev.T_rigid;
+            const Eigen::Matrix4d T = rigid_step.T_target_source * T_last;
             TrackFrameResult alone;
             alone.V = transform_points(source_.V, T);
             alone.rms_mm = rigid_step.rms_mm;
@@ -527,7 +529,9 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           }
           if (source_pose && r.rigid_reference_used == 1) out.state.T_pose = *source_pose;
           take_graph_result(r, source_.V.rows(), out);
+          // Where the carried tracker did not run (off, or a target without a noise model) it is not carried on.
           if (rigid_pose) out.state.T_rigid = rigid_pose;
+          else if (!(params_.rigid_when_nothing_moved && evidence_on)) out.state.T_rigid.reset();
           if (rigid_pose && warm_graph && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free)) {
             out.V = transform_points(source_.V, *rigid_pose);
             out.state.T_pose = *rigid_pose;
