@@ -174,18 +174,20 @@ TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
   if (!f) GTEST_SKIP() << "no ICT FaceKit in " << kIct;
   const MatrixX3f smile = smile_with_jaw(*f);
   ASSERT_EQ(smile.rows(), f->source.V.rows()) << "the ICT model lacks a smile or jawOpen";
-  // Full size (the evidence test's noise per node as in the benchmark); the head turns a little each frame.
+  // 320 x 240 (the still frames' nodes all held or part way there as at full size); the head turns a little.
   std::vector<Scan> take;
-  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 4, -2, {2, 1, 0}), 21, true));
-  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 5, -2, {2, 1, 1}), 22, true));
-  take.push_back(scan_of(*f, smile, camera_pose(*f, 6, -2, {3, 1, 1}), 23, true));
+  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 4, -2, {2, 1, 0}), 21));
+  take.push_back(scan_of(*f, f->source.V, camera_pose(*f, 5, -2, {2, 1, 1}), 22));
+  take.push_back(scan_of(*f, smile, camera_pose(*f, 6, -2, {3, 1, 1}), 23));
   TrackParams tp;
   tp.plan.method = RegisterMethod::Rigid;
   Tracker rigid(f->source, tp);
   tp.plan.method = RegisterMethod::Graph;
   Tracker graph(f->source, tp);
+  MatrixX3f rigid_frame1;
   for (size_t k = 0; k < take.size(); ++k) {
     const TrackFrameResult r = rigid.track(take[k].target), g = graph.track(take[k].target);
+    if (k == 1) rigid_frame1 = r.V;
     ASSERT_TRUE(r.ok && g.ok) << r.message << " / " << g.message;
     ASSERT_TRUE(g.state.T_rigid.has_value()) << "the graph carries the rigid tracker along";
     const double e_rigid = visible_rms(r.V, take[k]), e_graph = visible_rms(g.V, take[k]);
@@ -206,12 +208,10 @@ TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
   // over the parts it held): another draw of the noise, not the rigid tracker's.
   tp.rigid_when_nothing_moved = false;
   Tracker own(f->source, tp);
-  tp.plan.method = RegisterMethod::Rigid;
-  Tracker rigid_again(f->source, tp);
-  TrackFrameResult g1, r1;
-  for (size_t k = 0; k < 2; ++k) g1 = own.track(take[k].target), r1 = rigid_again.track(take[k].target);
-  ASSERT_TRUE(g1.ok && r1.ok) << g1.message << " / " << r1.message;
-  EXPECT_GT((g1.V - r1.V).cwiseAbs().maxCoeff(), 0.0f) << "else this test shows nothing";
+  TrackFrameResult g1;
+  for (size_t k = 0; k < 2; ++k) g1 = own.track(take[k].target);
+  ASSERT_TRUE(g1.ok) << g1.message;
+  EXPECT_GT((g1.V - rigid_frame1).cwiseAbs().maxCoeff(), 0.0f) << "else this test shows nothing";
 }
 
 TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
