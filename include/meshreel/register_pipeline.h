@@ -162,8 +162,9 @@ struct TrackParams {
   // The graph on sensor data (a target with a noise model): a frame where the evidence test frees no node
   // (no part of the face moved clearly beyond the sensor's noise, DeformationGraphParams::evidence_z_full) is
   // the rigid tracker's answer, carried alongside (TrackState::T_rigid): the graph is then exactly the rigid
-  // method on that frame instead of another estimate of the same pose with its own noise. Measured
-  // (tracking_bench, 2026-12-25): see docs/registration.md, "A frame where nothing moved".
+  // method on that frame instead of another estimate of the same pose with its own noise; unless the two poses
+  // differ by over 1 mm (the rigid tracker slipped). A failed graph frame does not hold the rigid tracker back.
+  // Measured (tracking_bench, 2026-12-25): see docs/registration.md, "A frame where nothing moved".
   bool rigid_when_nothing_moved = true;
   double max_rms_mm = 3.0;         // a frame whose final RMS exceeds this fails
   double min_inlier_fraction = 0.2;  // a frame with fewer paired source vertices than this fails
@@ -179,8 +180,8 @@ struct TrackState {
   Eigen::Matrix4d T_pose = Eigen::Matrix4d::Identity();
   // The graph: the rigid tracker's own pose, carried alongside (each frame's rigid step of the undeformed
   // source from the last one, exactly as RegisterMethod::Rigid tracks; TrackParams::rigid_when_nothing_moved).
-  // Empty for the other methods, targets without a noise model, with it off, and in a state saved before it
-  // was kept (the next frame then starts it from T_pose).
+  // Empty for the other methods, targets without a noise model or with the evidence test off, with it off, and
+  // in a state saved before it was kept (the next frame then starts it from T_pose).
   std::optional<Eigen::Matrix4d> T_rigid;
 };
 
@@ -195,6 +196,9 @@ struct TrackFrameResult {
   std::string start;               // "first frame: ..." or "from frame k"
   std::string message;             // why it stopped, or why it failed
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (RegisterResult)
+  // Graph: the evidence test freed no node and the frame is the carried rigid tracker's answer
+  // (TrackParams::rigid_when_nothing_moved).
+  bool rigid_answer = false;
 };
 
 class Tracker {

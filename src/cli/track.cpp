@@ -107,6 +107,7 @@ struct FrameStatus {
   double rms_mm = 0, inlier_fraction = 0, seconds = 0;
   int iterations = 0;
   int nodes_held = 0, nodes_partial = 0, nodes_free = 0;  // graph: the evidence test (not kept for resumed frames)
+  bool rigid_answer = false;  // graph: nothing moved, the frame is the carried rigid tracker's answer
   bool second_pass = false;  // rewritten by --second-pass
   bool expression_smoothed = false;  // NAME.obj holds the smoothed expression (--smooth-expression)
   std::string message;
@@ -292,6 +293,7 @@ int cmd_track(const Argv& argv) {
     fst.nodes_held = r.nodes_held;
     fst.nodes_partial = r.nodes_partial;
     fst.nodes_free = r.nodes_free;
+    fst.rigid_answer = r.rigid_answer;
     fst.seconds = r.seconds;
     fst.message = r.message;
     const std::string obj = (fs::path(*out_dir) / (fst.name + ".obj")).string();
@@ -498,7 +500,7 @@ int cmd_track(const Argv& argv) {
                       {"inlier_fraction", f.inlier_fraction},
                       {"iterations", f.iterations},
                       {"evidence", {{"nodes_held", f.nodes_held}, {"nodes_partial", f.nodes_partial},
-                                    {"nodes_free", f.nodes_free}}},
+                                    {"nodes_free", f.nodes_free}, {"rigid_answer", f.rigid_answer}}},
                       {"seconds", f.seconds},
                       {"head_pose_mm", f.head_pose_mm ? matrix_json(*f.head_pose_mm) : nlohmann::ordered_json()},
                       {"head_pose_own_mm", f.head_pose_own_mm ? matrix_json(*f.head_pose_own_mm) : nlohmann::ordered_json()},

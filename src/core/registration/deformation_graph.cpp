@@ -270,7 +270,9 @@ void DeformationGraphSolver::Impl::test_evidence() {
     // normal and overstates its upper tail where n is small: an edge node of the turning take with 14 points
     // reached z 4.6 on a face that had not moved (3.3 here), and freed alone made its frame worse than rigid.
     const double a = 2.0 / (9.0 * n);
-    return (std::cbrt(e / v) - (1.0 - a)) / std::sqrt(a);
+    const double z = (std::cbrt(e / v) - (1.0 - a)) / std::sqrt(a);
+    if (!std::isfinite(z)) return std::nullopt;  // a non-finite misfit is no evidence: the node holds
+    return z;
   };
   for (size_t j = 0; j < m; ++j) {
     // The ratio of two sums of c chi^2_1 terms, strongly correlated (both hold the same points' noise): its

@@ -135,6 +135,19 @@ static RigidIcpResult warm_rigid_step(const RegistrationTarget& target, const Me
 // The evidence test ran and freed no node: nothing moved clearly beyond the sensor's noise.
 static bool nothing_moved(int held, int partial, int free) { return free == 0 && held + partial > 0; }
 
+// Where the graph's held pose and the carried rigid tracker's differ by more than this (RMS displacement of the
+// source's vertices), the rigid tracker has slipped (an expression pulled it) and the graph's answer stands.
+// Two estimates of a still pose differ by a few hundredths (tracking_bench --take still).
+constexpr double kMaxRigidAnswerGapMm = 1.0;
+
+static double pose_gap_mm(const MatrixX3f& V, const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {
+  if (V.rows() == 0) return 0.0;
+  return std::sqrt((transform_points(V, A) - transform_points(V, B)).rowwise().squaredNorm().mean());
+}
+
+// A frame the rule made the rigid tracker's answer: its pose is that tracker's, bit for bit.
+static bool is_rigid_answer(const TrackState& s) { return s.T_rigid && s.T_pose == *s.T_rigid; }
+
 // ---- RegisterSession --------------------------------------------------------------------------------------
 
 struct RegisterSession::Impl {
@@ -377,6 +390,7 @@ void Tracker::resume(const TrackState& last_good) { good_ = last_good; }
 TrackFrameResult Tracker::track(const RegistrationTarget& target, const ProgressFn& progress) {
   const auto t0 = Clock::now();
   TrackFrameResult out;
+  std::optional<Eigen::Matrix4d> carried;  // this frame's step of the carried rigid tracker, where it met the bounds
   const RegisterMethod method = params_.plan.method;
   bool cancelled = false;
   auto sub = [&](double from, double to) {
@@ -409,10 +423,17 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.inlier_fraction = r->inlier_fraction;
     out.iterations = r->iterations;
     out.message = r->message;
-    if (method == RegisterMethod::Graph && params_.rigid_when_nothing_moved && target.has_noise_model()) {
-      // The rigid stage's answer is the rigid method's own first frame: the rigid tracker starts there.
+    const DeformationGraphParams gp = graph_params(params_.plan);
+    TrackFrameResult alone;  // the rigid method's own first frame: the rigid stage's answer
+    alone.V = transform_points(source_.V, r->rigid.T_target_source);
+    alone.rms_mm = r->rigid.rms_mm;
+    alone.inlier_fraction = r->rigid.inlier_fraction;
+    if (method == RegisterMethod::Graph && params_.rigid_when_nothing_moved && target.has_noise_model() &&
+        gp.evidence_z_full > gp.evidence_z_start && within_bounds(alone, source_.V.rows(), params_)) {
+      // The rigid tracker starts there (where the rigid method's first frame would fail, it starts later).
       out.state.T_rigid = r->rigid.T_target_source;
-      if (nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free)) {
+      if (nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free) &&
+          pose_gap_mm(source_.V, r->T_pose, r->rigid.T_target_source) <= kMaxRigidAnswerGapMm) {
         // The graph's rest shape is the source at that pose (T_rest), so the rigid answer is every node's identity.
         out.V = transform_points(source_.V, r->rigid.T_target_source);
         out.state.T_pose = r->rigid.T_target_source;
@@ -421,6 +442,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           out.state.node_params(j) = out.state.node_params(j + 4) = out.state.node_params(j + 8) = 1;
         out.rms_mm = r->rigid.rms_mm;
         out.inlier_fraction = r->rigid.inlier_fraction;
+        out.rigid_answer = true;
         out.message += "; no node free: the rigid answer";
       }
     }
@@ -441,6 +463,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     // take's graph stayed at ICP's 0.065 mm where the refined chain gives 0.042 (docs/registration.md).
     RigidIcpResult rr = warm_rigid_step(target, prev_shape, params_, sub(0.0, 0.2));
     out.state = prev;
+    if (method != RegisterMethod::Graph) out.state.T_rigid.reset();  // e.g. resumed from a graph run
     out.state.T_pose = rr.T_target_source * prev.T_pose;
     if (warm_graph) {
       out.state.node_params = compose_rigid(rr.T_target_source, replay.node_positions(), prev.node_params);
@@ -530,14 +553,16 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           if (source_pose && r.rigid_reference_used == 1) out.state.T_pose = *source_pose;
           take_graph_result(r, source_.V.rows(), out);
           // Where the carried tracker did not run (off, or a target without a noise model) it is not carried on.
-          if (rigid_pose) out.state.T_rigid = rigid_pose;
+          if (rigid_pose) out.state.T_rigid = carried = rigid_pose;
           else if (!(params_.rigid_when_nothing_moved && evidence_on)) out.state.T_rigid.reset();
-          if (rigid_pose && warm_graph && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free)) {
+          if (rigid_pose && warm_graph && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free) &&
+              pose_gap_mm(source_.V, out.state.T_pose, *rigid_pose) <= kMaxRigidAnswerGapMm) {
             out.V = transform_points(source_.V, *rigid_pose);
             out.state.T_pose = *rigid_pose;
             out.state.node_params = rigid_reference(out.state, replay);
             out.rms_mm = rigid_step.rms_mm;
             out.inlier_fraction = rigid_step.inlier_fraction;
+            out.rigid_answer = true;
             out.message += "; no node free: the rigid tracker's answer";
           }
           if (r.rigid_reference_scores.size() == 2) {
@@ -560,6 +585,8 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     return out;
   }
   out.ok = within_bounds(out, source_.V.rows(), params_);
+  // A rigid tracker on its own would have moved on where its step met the bounds, whatever the graph did.
+  if (!out.ok && carried && good_) good_->T_rigid = carried;
   if (!out.ok) {
     char buf[192];
     std::snprintf(buf, sizeof buf, "failed: RMS %.3f mm (bound %.3f), inliers %.1f%% (bound %.1f%%); ", out.rms_mm,
@@ -581,6 +608,11 @@ TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, co
   const auto usable = [&](const TrackState* s) { return s && s->node_params.size() == state.node_params.size(); };
   if (params.plan.method != RegisterMethod::Graph || state.node_params.size() == 0) {
     out.message = "the second pass needs a frame tracked with the deformation graph";
+    return out;
+  }
+  if (is_rigid_answer(state)) {
+    // Nothing moved there beyond the noise: tying the frame to its neighbours would only move it off the pose.
+    out.message = "the first pass found nothing moved: the frame stays the rigid tracker's answer";
     return out;
   }
   if (!usable(before) || !usable(after)) {
@@ -607,12 +639,6 @@ TrackFrameResult retrack_frame(const Mesh& source, const TrackParams& params, co
   }
   const DeformationGraphResult r = run_deformation_graph(solver, gp, progress);
   take_graph_result(r, source.V.rows(), out);
-  if (params.rigid_when_nothing_moved && state.T_rigid && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free)) {
-    // As the first pass: where nothing moved the frame is the rigid tracker's answer.
-    out.V = transform_points(source.V, *state.T_rigid);
-    out.state.T_pose = *state.T_rigid;
-    out.state.node_params = rigid_reference(out.state, solver);
-  }
   out.iterations = r.iterations;
   out.seconds = seconds_since(t0);
   out.ok = r.message != "cancelled" && within_bounds(out, source.V.rows(), params);

@@ -185,9 +185,11 @@ TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
   tp.plan.method = RegisterMethod::Graph;
   Tracker graph(f->source, tp);
   MatrixX3f rigid_frame1;
+  std::vector<TrackState> states;
   for (size_t k = 0; k < take.size(); ++k) {
     const TrackFrameResult r = rigid.track(take[k].target), g = graph.track(take[k].target);
     if (k == 1) rigid_frame1 = r.V;
+    states.push_back(g.state);
     ASSERT_TRUE(r.ok && g.ok) << r.message << " / " << g.message;
     ASSERT_TRUE(g.state.T_rigid.has_value()) << "the graph carries the rigid tracker along";
     const double e_rigid = visible_rms(r.V, take[k]), e_graph = visible_rms(g.V, take[k]);
@@ -198,9 +200,11 @@ TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
     if (k < 2) {
       EXPECT_EQ(g.nodes_free, 0) << "frame " << k << ": the undeformed face; " << g.message;
       EXPECT_EQ((g.V - r.V).cwiseAbs().maxCoeff(), 0.0f) << "frame " << k;
-      EXPECT_NE(g.message.find("rigid"), std::string::npos) << g.message;
+      EXPECT_TRUE(g.rigid_answer) << g.message;
+      EXPECT_NE(g.message.find("no node free"), std::string::npos) << g.message;
     } else {
       EXPECT_GT(g.nodes_free, 0) << "the smile: " << g.message;
+      EXPECT_FALSE(g.rigid_answer);
       EXPECT_LT(e_graph, 0.8 * e_rigid) << "the smile: rigid " << e_rigid << " mm, graph " << e_graph << " mm";
     }
   }
@@ -211,7 +215,15 @@ TEST(TrackingQuality, GraphTrackerIsTheRigidTrackerWhereNothingMoved) {
   TrackFrameResult g1;
   for (size_t k = 0; k < 2; ++k) g1 = own.track(take[k].target);
   ASSERT_TRUE(g1.ok) << g1.message;
+  EXPECT_FALSE(g1.rigid_answer);
+  EXPECT_FALSE(g1.state.T_rigid.has_value()) << "off, nothing is carried";
+  EXPECT_EQ(g1.message.find("no node free"), std::string::npos) << g1.message;
   EXPECT_GT((g1.V - rigid_frame1).cwiseAbs().maxCoeff(), 0.0f) << "else this test shows nothing";
+  // The second pass leaves a frame that was the rigid tracker's answer as it is.
+  tp.rigid_when_nothing_moved = true;
+  const TrackFrameResult again = retrack_frame(f->source, tp, take[1].target, states[1], &states[0], &states[2]);
+  EXPECT_FALSE(again.ok);
+  EXPECT_NE(again.message.find("nothing moved"), std::string::npos) << again.message;
 }
 
 TEST(TrackingQuality, EvidenceTestLetsTheGraphFollowAnExpression) {
