@@ -148,6 +148,34 @@ static double pose_gap_mm(const MatrixX3f& V, const Eigen::Matrix4d& A, const Ei
 // A frame the rule made the rigid tracker's answer: its pose is that tracker's, bit for bit.
 static bool is_rigid_answer(const TrackState& s) { return s.T_rigid && s.T_pose == *s.T_rigid; }
 
+// The rigid method's frame at pose T (its step `s` gave the RMS and inliers) meets the tracker's bounds.
+static bool rigid_within_bounds(const Mesh& source, const Eigen::Matrix4d& T, const RigidIcpResult& s,
+                                const TrackParams& params) {
+  TrackFrameResult alone;
+  alone.V = transform_points(source.V, T);
+  alone.rms_mm = s.rms_mm;
+  alone.inlier_fraction = s.inlier_fraction;
+  return T.allFinite() && within_bounds(alone, source.V.rows(), params);
+}
+
+// The frame becomes the rigid answer at pose T: node maps `node_params` (that pose about the graph's rest
+// shape), RMS and inliers from the rigid step `s`.
+static void take_rigid_answer(const Mesh& source, const Eigen::Matrix4d& T, Eigen::VectorXd node_params,
+                              const RigidIcpResult& s, TrackFrameResult& out) {
+  out.V = transform_points(source.V, T);
+  out.state.T_pose = T;
+  out.state.node_params = std::move(node_params);
+  out.rms_mm = s.rms_mm;
+  out.inlier_fraction = s.inlier_fraction;
+  out.rigid_answer = true;
+  out.message += "; no node free: the rigid tracker's answer";
+}
+
+// Where the graph's evidence test runs: sensor data (a noise model) and the test switched on.
+static bool evidence_runs(const RegistrationTarget& target, const DeformationGraphParams& gp) {
+  return target.has_noise_model() && gp.evidence_z_full > gp.evidence_z_start;
+}
+
 // ---- RegisterSession --------------------------------------------------------------------------------------
 
 struct RegisterSession::Impl {
@@ -423,27 +451,18 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
     out.inlier_fraction = r->inlier_fraction;
     out.iterations = r->iterations;
     out.message = r->message;
-    const DeformationGraphParams gp = graph_params(params_.plan);
-    TrackFrameResult alone;  // the rigid method's own first frame: the rigid stage's answer
-    alone.V = transform_points(source_.V, r->rigid.T_target_source);
-    alone.rms_mm = r->rigid.rms_mm;
-    alone.inlier_fraction = r->rigid.inlier_fraction;
-    if (method == RegisterMethod::Graph && params_.rigid_when_nothing_moved && target.has_noise_model() &&
-        gp.evidence_z_full > gp.evidence_z_start && within_bounds(alone, source_.V.rows(), params_)) {
-      // The rigid tracker starts there (where the rigid method's first frame would fail, it starts later).
-      out.state.T_rigid = r->rigid.T_target_source;
+    // The rigid stage's answer is the rigid method's own first frame: the carried rigid tracker starts there
+    // (where that frame would fail, it starts later).
+    const Eigen::Matrix4d& T_rigid = r->rigid.T_target_source;
+    if (method == RegisterMethod::Graph && params_.rigid_when_nothing_moved &&
+        evidence_runs(target, graph_params(params_.plan)) && rigid_within_bounds(source_, T_rigid, r->rigid, params_)) {
+      out.state.T_rigid = T_rigid;
       if (nothing_moved(r->nodes_held, r->nodes_partial, r->nodes_free) &&
-          pose_gap_mm(source_.V, r->T_pose, r->rigid.T_target_source) <= kMaxRigidAnswerGapMm) {
+          pose_gap_mm(source_.V, r->T_pose, T_rigid) <= kMaxRigidAnswerGapMm) {
         // The graph's rest shape is the source at that pose (T_rest), so the rigid answer is every node's identity.
-        out.V = transform_points(source_.V, r->rigid.T_target_source);
-        out.state.T_pose = r->rigid.T_target_source;
-        out.state.node_params = Eigen::VectorXd::Zero(r->node_params.size());
-        for (Eigen::Index j = 0; j + 12 <= out.state.node_params.size(); j += 12)
-          out.state.node_params(j) = out.state.node_params(j + 4) = out.state.node_params(j + 8) = 1;
-        out.rms_mm = r->rigid.rms_mm;
-        out.inlier_fraction = r->rigid.inlier_fraction;
-        out.rigid_answer = true;
-        out.message += "; no node free: the rigid answer";
+        Eigen::VectorXd identity = Eigen::VectorXd::Zero(r->node_params.size());
+        for (Eigen::Index j = 0; j + 12 <= identity.size(); j += 12) identity(j) = identity(j + 4) = identity(j + 8) = 1;
+        take_rigid_answer(source_, T_rigid, std::move(identity), r->rigid, out);
       }
     }
   } else {
@@ -514,7 +533,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           // The second candidate: the undeformed source from the chained pose, rigid ICP onto this frame. Only
           // where the evidence test runs (sensor data with a noise model), which is what chooses between them.
           std::optional<Eigen::Matrix4d> source_pose;
-          const bool evidence_on = target.has_noise_model() && gp.evidence_z_full > gp.evidence_z_start;
+          const bool evidence_on = evidence_runs(target, gp);
           if (warm_graph && params_.source_pose_candidate && evidence_on) {
             Mesh posed = source_;
             posed.N.resize(0, 3);
@@ -538,11 +557,7 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
             placed.V = transform_points(source_.V, T_last);
             rigid_step = warm_rigid_step(target, placed, params_, {});
             const Eigen::Matrix4d T = rigid_step.T_target_source * T_last;
-            TrackFrameResult alone;
-            alone.V = transform_points(source_.V, T);
-            alone.rms_mm = rigid_step.rms_mm;
-            alone.inlier_fraction = rigid_step.inlier_fraction;
-            if (T.allFinite() && within_bounds(alone, source_.V.rows(), params_)) rigid_pose = T;
+            if (rigid_within_bounds(source_, T, rigid_step, params_)) rigid_pose = T;
           }
           DeformationGraphResult r;
           if (warm_graph && replay.restart(gp, out.state.node_params, priors).ok()) {
@@ -557,13 +572,9 @@ TrackFrameResult Tracker::track(const RegistrationTarget& target, const Progress
           else if (!(params_.rigid_when_nothing_moved && evidence_on)) out.state.T_rigid.reset();
           if (rigid_pose && warm_graph && nothing_moved(r.nodes_held, r.nodes_partial, r.nodes_free) &&
               pose_gap_mm(source_.V, out.state.T_pose, *rigid_pose) <= kMaxRigidAnswerGapMm) {
-            out.V = transform_points(source_.V, *rigid_pose);
-            out.state.T_pose = *rigid_pose;
-            out.state.node_params = rigid_reference(out.state, replay);
-            out.rms_mm = rigid_step.rms_mm;
-            out.inlier_fraction = rigid_step.inlier_fraction;
-            out.rigid_answer = true;
-            out.message += "; no node free: the rigid tracker's answer";
+            TrackState at_rigid = out.state;
+            at_rigid.T_pose = *rigid_pose;
+            take_rigid_answer(source_, *rigid_pose, rigid_reference(at_rigid, replay), rigid_step, out);
           }
           if (r.rigid_reference_scores.size() == 2) {
             char buf[160];
